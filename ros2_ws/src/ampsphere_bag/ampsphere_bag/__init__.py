@@ -1,0 +1,1 @@
+"""Record, play, inspect, recover and analyse MCAP bags in the rosbag2 layout."""

@@ -1,0 +1,1 @@
+"""Bring-up of the ampsphere graph and the ampsphere command-line tool."""

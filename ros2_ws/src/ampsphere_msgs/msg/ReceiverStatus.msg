@@ -1,0 +1,30 @@
+# State of the RF receiver and its channel outputs, published continuously (>= 10 Hz).
+
+uint8 MODE_MANUAL=0  # pilot's sticks drive the outputs
+uint8 MODE_AUTO=1    # CH1 / CH2 driven by fresh autopilot overrides
+
+std_msgs/Header header
+
+bool link_ok                      # an accepted frame arrived within the failsafe timeout
+bool failsafe                     # failsafe outputs are active (no accepted frame for failsafe_timeout)
+uint8 mode                        # MODE_MANUAL or MODE_AUTO (the mode in effect)
+bool auto_engaged                 # the mode switch asks for AUTO and AUTO is allowed
+bool override_active              # at least one fresh override is applied to an output
+bool video_link_ok                # camera video link in range (60 m by default)
+float32 distance_to_transmitter   # [m] horizontal distance of the robot from the transmitter
+
+uint32 bound_transmitter_id       # the only transmitter id whose frames count
+float32 frame_rate_hz             # [Hz] rate of accepted frames, averaged over about 1 s
+
+uint32 frames_accepted
+uint32 frames_rejected            # sum of the rejected_* counts below
+uint32 rejected_foreign_transmitter
+uint32 rejected_pulse_out_of_range
+uint32 rejected_stale_sequence
+uint32 rejected_non_finite
+uint32 rejected_malformed
+uint32 frames_lost_out_of_range   # frames dropped because the transmitter is beyond control range
+uint32 failsafe_events            # number of times failsafe was entered
+
+uint16[9] inputs_us               # [us] last accepted pilot pulses, CH1 first
+uint16[9] outputs_us              # [us] what each output drives now (after overrides / failsafe)
