@@ -1,0 +1,54 @@
+"""``ampsphere bench``: run every benchmark script and merge their figures into out/bench.json.
+
+Each ``benchmarks/bench_*.py`` in the project root is run in its own process and prints one
+JSON object mapping a figure's name to ``{"value": number, "unit": str, "target": str}``.
+Every benchmark measures its own baseline in the same run (these machines are shared and
+noisy), so ratios stay meaningful.
+"""
+
+import argparse
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+
+def project_root():
+    return Path(os.environ.get('AMPSPHERE_ROOT', Path.cwd()))
+
+
+def main(argv=None, prog='ampsphere bench'):
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.split('\n')[0])
+    parser.add_argument('--out', default=None, help='output JSON (default: out/bench.json)')
+    parser.add_argument('-k', dest='select', default='',
+                        help='run only benchmarks whose file name contains this text')
+    args = parser.parse_args(argv)
+    root = project_root()
+    scripts = sorted((root / 'benchmarks').glob('bench_*.py'))
+    scripts = [s for s in scripts if args.select in s.name]
+    if not scripts:
+        sys.stderr.write(f'{prog}: no benchmark scripts found in {root / "benchmarks"}\n')
+        return 1
+    figures, failed = {}, []
+    for script in scripts:
+        sys.stderr.write(f'bench: {script.name} ...\n')
+        proc = subprocess.run([sys.executable, str(script)], cwd=root,
+                              stdout=subprocess.PIPE, text=True, check=False)
+        try:
+            result = json.loads(proc.stdout)
+        except json.JSONDecodeError:
+            result = None
+        if proc.returncode != 0 or not isinstance(result, dict):
+            failed.append(script.name)
+            sys.stderr.write(f'bench: {script.name} failed (exit {proc.returncode})\n')
+            continue
+        figures.update(result)
+    out = Path(args.out) if args.out else root / 'out' / 'bench.json'
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(figures, indent=2, sort_keys=True) + '\n')
+    width = max((len(k) for k in figures), default=10)
+    for name, fig in sorted(figures.items()):
+        print(f'{name:<{width}}  {fig["value"]:>12.4g} {fig["unit"]:<8} target {fig["target"]}')
+    print(f'wrote {out}')
+    return 1 if failed else 0

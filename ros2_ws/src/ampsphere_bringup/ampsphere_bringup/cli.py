@@ -1,0 +1,75 @@
+"""The ``ampsphere`` command line: one entry for every tool of the project.
+
+Each subcommand lives in its own module and is imported only when it runs, so that
+``ampsphere --help`` is fast and a subcommand's dependencies never slow another one down.
+``exec`` is handled by the ``./ampsphere`` shell wrapper (it replaces itself with the command
+inside the environment); it is listed here so that ``--help`` shows it.
+"""
+
+import argparse
+import importlib
+import importlib.util
+import sys
+
+# name -> (module, function taking (argv, prog) and returning an exit code, one-line help)
+SUBCOMMANDS = {
+    'exec': (None, None, 'run any command inside the environment: ampsphere exec CMD [ARGS...]'),
+    'env': ('ampsphere_bringup.envinfo', 'main',
+            'show the environment: ROS distro, RMW, domain id, discovery range, paths'),
+    'demo': ('ampsphere_bringup.demo', 'main', 'run the main job (what `make demo` runs)'),
+    'simulate': ('ampsphere_sim.headless', 'main',
+                 'run the physics model without ROS and write a CSV'),
+    'calibrate': ('ampsphere_sim.calibrate', 'main',
+                  'fit the empirical model coefficients to the paper (scipy.optimize)'),
+    'bench': ('ampsphere_bringup.bench', 'main', 'run the benchmarks, write out/bench.json'),
+}
+
+
+def available():
+    """Return the subcommands whose module is installed, in declaration order."""
+    names = []
+    for name, (module, _, _) in SUBCOMMANDS.items():
+        if module is None or importlib.util.find_spec(module) is not None:
+            names.append(name)
+    return names
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog='ampsphere',
+        description='Simulator of the amphibious spherical robot with assistant fins, as a '
+                    'ROS 2 Jazzy graph. Every subcommand runs inside the project environment '
+                    '(ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless you set it).',
+        epilog='Run `ampsphere SUBCOMMAND --help` for the options of one subcommand.')
+    sub = parser.add_subparsers(dest='command', metavar='SUBCOMMAND')
+    for name in available():
+        sub.add_parser(name, help=SUBCOMMANDS[name][2], add_help=False)
+    return parser
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser()
+    if not argv or argv[0] in ('-h', '--help'):
+        parser.print_help()
+        return 0 if argv else 2
+    name, rest = argv[0], argv[1:]
+    if name not in available():
+        parser.print_usage(sys.stderr)
+        sys.stderr.write(f"ampsphere: error: unknown subcommand '{name}' "
+                         f"(choose from {', '.join(available())})\n")
+        return 2
+    module, func, _ = SUBCOMMANDS[name]
+    if module is None:
+        sys.stderr.write('ampsphere: exec is run by the ./ampsphere wrapper: '
+                         './ampsphere exec CMD [ARGS...]\n')
+        return 2
+    entry = getattr(importlib.import_module(module), func)
+    try:
+        return int(entry(rest, prog=f'ampsphere {name}') or 0)
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())
