@@ -21,6 +21,8 @@ SUBCOMMANDS = {
                  'run the physics model without ROS and write a CSV'),
     'calibrate': ('ampsphere_sim.calibrate', 'main',
                   'fit the empirical model coefficients to the paper (scipy.optimize)'),
+    'up': ('ampsphere_bringup.up', 'main', 'start the node graph (one process per node)'),
+    'echo': ('ampsphere_bringup.echo', 'main', 'print the messages of a topic (ros2 topic echo)'),
     'bench': ('ampsphere_bringup.bench', 'main', 'run the benchmarks, write out/bench.json'),
 }
 

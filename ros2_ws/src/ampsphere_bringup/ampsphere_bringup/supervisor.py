@@ -1,0 +1,167 @@
+"""Start a set of node processes, relay their output, report deaths, and shut down cleanly.
+
+What ``ros2 launch`` does for a plain list of nodes, without launch: every child runs in its
+own session (process group), asks the kernel to send it SIGTERM if the supervisor itself dies
+(``PR_SET_PDEATHSIG``), and on SIGINT / SIGTERM the supervisor forwards SIGINT to each group,
+escalating to SIGTERM and SIGKILL after grace periods, and reaps every child. Nothing is left
+behind. No rclpy.
+"""
+
+import ctypes
+import os
+import selectors
+import signal
+import subprocess
+import sys
+import time
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent():  # runs in the child between fork and exec
+    try:
+        libc = ctypes.CDLL('libc.so.6', use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    except OSError:
+        pass
+
+
+class Child:
+    def __init__(self, name, argv, proc):
+        self.name = name
+        self.argv = argv
+        self.proc = proc
+        self.buffers = {}
+        self.reported = False
+
+
+class Supervisor:
+    """Run named commands until told to stop (or until all of them have ended)."""
+
+    def __init__(self, out=None, sigint_grace=5.0, sigterm_grace=3.0, log_prefix='up'):
+        self.out = out or sys.stderr
+        self.sigint_grace = sigint_grace
+        self.sigterm_grace = sigterm_grace
+        self.log_prefix = log_prefix
+        self.children = []
+        self.selector = selectors.DefaultSelector()
+        self._stop_signal = None
+        self._stopping = False
+        self.unexpected_deaths = []
+
+    def log(self, text):
+        self.out.write(f'[{self.log_prefix}] {text}\n')
+        self.out.flush()
+
+    def start(self, name, argv, env=None):
+        proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                stdin=subprocess.DEVNULL, env=env, start_new_session=True,
+                                preexec_fn=_die_with_parent)
+        child = Child(name, argv, proc)
+        self.children.append(child)
+        for stream in (proc.stdout, proc.stderr):
+            os.set_blocking(stream.fileno(), False)
+            self.selector.register(stream, selectors.EVENT_READ, (child, stream))
+            child.buffers[stream] = b''
+        self.log(f'started {name} (pid {proc.pid})')
+        return child
+
+    def _on_signal(self, signum, frame):
+        self._stop_signal = signum
+
+    def install_signal_handlers(self):
+        signal.signal(signal.SIGINT, self._on_signal)
+        signal.signal(signal.SIGTERM, self._on_signal)
+        signal.signal(signal.SIGHUP, self._on_signal)
+
+    def _relay(self, timeout):
+        for key, _ in self.selector.select(timeout):
+            child, stream = key.data
+            try:
+                data = os.read(stream.fileno(), 65536)
+            except BlockingIOError:
+                continue
+            if not data:
+                self.selector.unregister(stream)
+                rest = child.buffers.pop(stream, b'')
+                if rest:
+                    self._emit(child, rest)
+                continue
+            lines = (child.buffers[stream] + data).split(b'\n')
+            child.buffers[stream] = lines.pop()
+            for line in lines:
+                self._emit(child, line)
+
+    def _emit(self, child, line):
+        self.out.write(f'[{child.name}] {line.decode(errors="replace")}\n')
+        self.out.flush()
+
+    def _check_deaths(self):
+        for child in self.children:
+            code = child.proc.poll()
+            if code is not None and not child.reported:
+                child.reported = True
+                if not self._stopping:
+                    self.unexpected_deaths.append((child.name, code))
+                    self.log(f'node {child.name} (pid {child.proc.pid}) died with exit code '
+                             f'{code}')
+
+    def alive(self):
+        return [c for c in self.children if c.proc.poll() is None]
+
+    def run(self, exit_on_death=False, until=None):
+        """Relay output until a stop signal, ``until()`` is true, or every child has ended."""
+        while self._stop_signal is None:
+            self._relay(0.1)
+            self._check_deaths()
+            if not self.alive():
+                self.log('every node has ended')
+                break
+            if exit_on_death and self.unexpected_deaths:
+                self.log('shutting down because a node died')
+                break
+            if until is not None and until():
+                break
+        self.shutdown()
+        return 1 if self.unexpected_deaths else 0
+
+    def _signal_groups(self, sig):
+        for child in self.alive():
+            try:
+                os.killpg(child.proc.pid, sig)
+            except ProcessLookupError:
+                pass
+
+    def _wait_all(self, grace):
+        deadline = time.monotonic() + grace
+        while self.alive() and time.monotonic() < deadline:
+            self._relay(0.05)
+        return not self.alive()
+
+    def shutdown(self):
+        """SIGINT every group, then SIGTERM, then SIGKILL; reap every child."""
+        self._check_deaths()
+        self._stopping = True
+        if self.alive():
+            self.log('stopping: SIGINT to every node')
+            self._signal_groups(signal.SIGINT)
+            if not self._wait_all(self.sigint_grace):
+                names = ', '.join(c.name for c in self.alive())
+                self.log(f'still running after {self.sigint_grace:g} s, SIGTERM: {names}')
+                self._signal_groups(signal.SIGTERM)
+                if not self._wait_all(self.sigterm_grace):
+                    names = ', '.join(c.name for c in self.alive())
+                    self.log(f'still running, SIGKILL: {names}')
+                    self._signal_groups(signal.SIGKILL)
+        for child in self.children:
+            child.proc.wait()
+            # A node's own helpers live in its group: end whatever is left of it.
+            try:
+                os.killpg(child.proc.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+        self._relay(0)
+        for key in list(self.selector.get_map().values()):
+            self.selector.unregister(key.fileobj)
+            key.fileobj.close()
+        self._check_deaths()

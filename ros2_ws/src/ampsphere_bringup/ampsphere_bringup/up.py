@@ -1,0 +1,136 @@
+"""``ampsphere up``: start the ampsphere node graph (what ``ros2 launch`` would do).
+
+One process per node, from one YAML description (``config/graph.yaml``). Defaults: real-time
+clock, power on, simulation running, no transmitter (start ``ampsphere teleop`` separately),
+the caller's ROS_DOMAIN_ID. SIGINT / SIGTERM stop every node cleanly; a node that dies is
+reported; no process is left behind.
+"""
+
+import argparse
+import os
+import sys
+
+from ament_index_python.packages import (
+    get_package_prefix,
+    get_package_share_directory,
+    PackageNotFoundError,
+)
+
+from .graph import check_namespace, CLOCK_MODES, GraphError, load_graph, node_command, parse_set
+from .supervisor import Supervisor
+
+DYNAMICS_NODE = 'dynamics'
+
+
+def default_graph_path():
+    try:
+        return os.path.join(get_package_share_directory('ampsphere_bringup'), 'config',
+                            'graph.yaml')
+    except PackageNotFoundError:
+        return os.path.join(os.path.dirname(__file__), '..', 'config', 'graph.yaml')
+
+
+def resolve_executable(package, executable):
+    try:
+        prefix = get_package_prefix(package)
+    except (PackageNotFoundError, ValueError):
+        raise GraphError(f"package '{package}' is not installed (build the workspace)")
+    path = os.path.join(prefix, 'lib', package, executable)
+    if not os.access(path, os.X_OK):
+        raise GraphError(f"package '{package}' has no executable '{executable}' ({path})")
+    return path
+
+
+def resolve_share(package):
+    try:
+        return get_package_share_directory(package)
+    except (PackageNotFoundError, ValueError):
+        raise GraphError(f"package '{package}' is not installed (build the workspace)")
+
+
+def build_parser(prog):
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.split('\n')[0])
+    parser.add_argument('--graph', default=None, help='graph description YAML '
+                        '(default: the ampsphere_bringup package config/graph.yaml)')
+    parser.add_argument('--namespace', default=None,
+                        help='robot namespace (default: the graph file, /ampsphere)')
+    parser.add_argument('--frame-prefix', default=None,
+                        help='prefix of frame ids (default: the namespace without "/")')
+    parser.add_argument('--medium', choices=('water', 'land'), default=None,
+                        help='where the robot starts (default: the dynamics parameters)')
+    parser.add_argument('--clock', choices=CLOCK_MODES, default='realtime',
+                        help='realtime: wall clock, 1x; fast: the dynamics node owns /clock '
+                             'and every node runs on use_sim_time')
+    parser.add_argument('--speed', type=float, default=0.0, metavar='N',
+                        help='fast mode: N x real time (0: as fast as possible, in lockstep)')
+    parser.add_argument('--paused', action='store_true', help='start with the simulation paused')
+    parser.add_argument('--power-off', action='store_true',
+                        help='start with the wireless power switch off')
+    parser.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
+                        help='override one node parameter (repeatable)')
+    parser.add_argument('--exit-on-death', action='store_true',
+                        help='stop the whole graph when one node dies')
+    parser.add_argument('--dry-run', action='store_true',
+                        help='print the command of every node and exit')
+    return parser
+
+
+def plan(args):
+    """Return [(name, argv)] for the enabled nodes, given the parsed options."""
+    if args.speed < 0 or args.speed != args.speed:
+        raise GraphError('--speed must be >= 0')
+    if args.speed and args.clock != 'fast':
+        raise GraphError('--speed needs --clock fast')
+    graph = load_graph(args.graph or default_graph_path())
+    namespace = graph.namespace
+    if args.namespace is not None:
+        namespace = check_namespace(args.namespace, '--namespace')
+    frame_prefix = args.frame_prefix
+    if frame_prefix is None:
+        frame_prefix = namespace.strip('/').replace('/', '_')
+    sets = parse_set(args.set)
+    unknown = set(sets) - {n.name for n in graph.nodes}
+    if unknown:
+        raise GraphError(f'--set names unknown node(s): {", ".join(sorted(unknown))}')
+    commands = []
+    for spec in graph.nodes:
+        if not spec.enabled:
+            continue
+        extra = {}
+        if args.clock == 'fast':
+            extra['use_sim_time'] = spec.name != DYNAMICS_NODE
+        if spec.name == DYNAMICS_NODE:
+            extra['clock_mode'] = args.clock
+            extra['speed'] = float(args.speed)
+            extra['frame_prefix'] = frame_prefix
+            if args.medium:
+                extra['medium'] = args.medium
+            if args.paused:
+                extra['start_paused'] = True
+            if args.power_off:
+                extra['power_on'] = False
+        extra.update(sets.get(spec.name, {}))
+        argv = node_command(spec, namespace, resolve_executable, resolve_share, extra)
+        commands.append((spec.name, argv))
+    return commands
+
+
+def main(argv=None, prog='ampsphere up'):
+    args = build_parser(prog).parse_args(argv)
+    try:
+        commands = plan(args)
+    except GraphError as exc:
+        sys.stderr.write(f'{prog}: error: {exc}\n')
+        return 2
+    if args.dry_run:
+        for name, cmd in commands:
+            print(f'{name}: {" ".join(cmd)}')
+        return 0
+    supervisor = Supervisor()
+    supervisor.install_signal_handlers()
+    for name, cmd in commands:
+        supervisor.start(name, cmd)
+    supervisor.log(f'graph up: {len(commands)} nodes, ROS_DOMAIN_ID='
+                   f'{os.environ.get("ROS_DOMAIN_ID", "0")}, clock {args.clock}; '
+                   'Ctrl-C to stop')
+    return supervisor.run(exit_on_death=args.exit_on_death)

@@ -1,0 +1,20 @@
+# The ampsphere node graph, started by `ampsphere up` (one process per node).
+# Every node's topics are relative, so they live under the robot namespace.
+namespace: /ampsphere
+nodes:
+  dynamics:                      # physics: ESC voltages in, state out; owns /clock in fast mode
+    package: ampsphere_sim
+    executable: dynamics
+    parameters: [ampsphere_sim/config/dynamics.yaml]
+  receiver:                      # RF receiver + two ESCs + camera servo
+    package: ampsphere_control
+    executable: receiver
+    parameters: [ampsphere_control/config/receiver.yaml]
+  roll_pid:                      # speed loop -> CH1 override in AUTO
+    package: ampsphere_control
+    executable: roll_pid
+    parameters: [ampsphere_control/config/roll_pid.yaml]
+  spin_pid:                      # heading loop -> CH2 override in AUTO
+    package: ampsphere_control
+    executable: spin_pid
+    parameters: [ampsphere_control/config/spin_pid.yaml]
