@@ -7,17 +7,19 @@ after --count frames.
 import argparse
 import json
 import os
+import sys
 
 from ampsphere_msgs.msg import RcFrame
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument('--count', type=int, default=5)
-    args = parser.parse_args()
-    rclpy.init()
+    args = parser.parse_args(remove_ros_args(sys.argv)[1:])
+    rclpy.init(args=sys.argv)
     node = rclpy.create_node('rc_listener')
     print(json.dumps({'domain_id': node.context.get_domain_id(),
                       'discovery_range': os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')}),

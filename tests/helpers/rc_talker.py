@@ -1,19 +1,21 @@
 """Test helper: a separate node process that publishes RcFrame until it has sent --count frames."""
 
 import argparse
+import sys
 
 from ampsphere_msgs.msg import RcFrame
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument('--count', type=int, default=1000)
     parser.add_argument('--transmitter-id', type=int, default=0x5A17)
-    args = parser.parse_args()
-    rclpy.init()
+    args = parser.parse_args(remove_ros_args(sys.argv)[1:])
+    rclpy.init(args=sys.argv)
     node = rclpy.create_node('rc_talker')
     qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
     pub = node.create_publisher(RcFrame, 'rc/frame', qos)

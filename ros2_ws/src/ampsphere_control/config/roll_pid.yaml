@@ -1,0 +1,22 @@
+# Roll loop (PID1, paper Fig. 4): speed setpoint [m/s] vs measured speed -> CH1 override.
+# Output u is a normalised stick in [-1, 1]; pulse = 1500 + 500 * output_sign * u.
+# Starting gains, to be tuned on the physics: full stick gives about 0.4 m/s on water
+# (reached in about 5 s, tau about 1.7 s) and 0.6 m/s on land, so kff = 2 covers land and
+# the integrator the rest.
+/**:
+  ros__parameters:
+    kp: 2.0  # [output/unit] proportional gain (output per unit of error)
+    ki: 1.2  # [output/(unit s)] integral gain
+    kd: 0.0  # [output s/unit] derivative gain, on the measurement
+    kff: 2.0  # [output/unit] feed-forward gain: output += kff * setpoint
+    u_min: -1.0  # [output] lower output limit
+    u_max: 1.0  # [output] upper output limit
+    i_min: -0.6  # [output] lower limit of the integral term
+    i_max: 0.6  # [output] upper limit of the integral term
+    d_filter_tau: 0.2  # [s] derivative low-pass time constant; 0 disables it
+    anti_windup: 'conditional'  # [-] 'conditional' or 'back_calculation'
+    kt: 1.0  # [1/s] back-calculation tracking gain (anti_windup back_calculation)
+    angle_wrap: false  # [-] wrap the error to [-pi, pi) (heading loops)
+    # [-] +1 or -1: sign from the PID output to the stick (pulse = 1500 + 500 * sign * u)
+    output_sign: 1
+    rate_hz: 20.0  # [Hz] rate at which the node steps the loop
