@@ -21,7 +21,7 @@ def test_doctests(name):
 
 
 def test_pure_cores_never_import_rclpy():
-    """If the package's sources are scanned, then expect no rclpy import and no /work/shared."""
+    """If the package's sources are scanned, then expect no rclpy import and no path outside the clone."""
     import ast
     import pathlib
     root = pathlib.Path(importlib.import_module('ampsphere_control').__file__).parent
