@@ -23,6 +23,8 @@ SUBCOMMANDS = {
                   'fit the empirical model coefficients to the paper (scipy.optimize)'),
     'up': ('ampsphere_bringup.up', 'main', 'start the node graph (one process per node)'),
     'echo': ('ampsphere_bringup.echo', 'main', 'print the messages of a topic (ros2 topic echo)'),
+    'bag': ('ampsphere_bag.cli', 'main',
+            'record, play, info, export, recover, analyze bags (ros2 bag)'),
     'bench': ('ampsphere_bringup.bench', 'main', 'run the benchmarks, write out/bench.json'),
 }
 
