@@ -1,0 +1,157 @@
+"""Repeatable calibration of the empirical coefficients (``ampsphere calibrate``).
+
+Fits, with ``scipy.optimize.least_squares`` from fixed starting values (deterministic):
+
+* ``roll_k_t``   - rolling motor constant (sets the no-load speed at 24 V),
+* ``c_traction`` - shell-traction coefficient beyond eq. 26 (propels the bare shell),
+* ``c_d_scale``  - factor on the Morsi-Alexander sphere C_D of the immersed cap,
+* ``fin_height`` - radial height of the fins (their area),
+
+to the paper's experiments at full throttle (24 V on the rolling motor, zero initial
+state): Table 1 (0.6 m/s on ground, 0.4 m/s on water with 16 fins) and Fig. 12 (16 fins
+reach 0.4 m/s in about 5 s, the bare shell in about 12 s; the final speed with fins only
+slightly higher). ``--write`` stores the result in the shipped defaults.
+"""
+
+import argparse
+import logging
+import math
+from pathlib import Path
+import sys
+import time
+
+from ampsphere_sim.model.params import DEFAULTS_PATH, dump_params, ModelParams
+from ampsphere_sim.model.simulator import simulate
+import numpy as np
+from scipy.optimize import least_squares
+
+LOG = logging.getLogger(__name__)
+
+FITTED = ('roll_k_t', 'c_traction', 'c_d_scale', 'fin_height')
+START = (0.070, 0.08, 0.6, 0.06)
+LOWER = (0.04, 0.0, 0.2, 0.02)
+UPPER = (0.12, 0.5, 1.5, 0.10)
+TARGETS = {'v_land': 0.60, 'v_water_fins': 0.42, 'fins_over_bare': 1.05,
+           't_fins': 5.0, 't_bare': 12.0}
+VOLTAGE = 24.0  # [V] full throttle
+CONFIG_COPY = Path(__file__).resolve().parents[1] / 'config' / 'model.yaml'
+
+
+def crossing_time(t: np.ndarray, v: np.ndarray, threshold: float) -> float:
+    """First time [s] at which v reaches threshold (linear interpolation), or inf."""
+    above = np.nonzero(v >= threshold)[0]
+    if above.size == 0:
+        return math.inf
+    k = int(above[0])
+    if k == 0:
+        return float(t[0])
+    return float(t[k - 1] + (threshold - v[k - 1]) * (t[k] - t[k - 1]) / (v[k] - v[k - 1]))
+
+
+def final_speed(t: np.ndarray, v: np.ndarray, window: float = 5.0) -> float:
+    """Mean speed [m/s] over the last ``window`` seconds."""
+    return float(np.mean(v[t >= t[-1] - window]))
+
+
+def fig12_threshold(v_bare: float) -> float:
+    """Speed [m/s] both runs are timed to: 0.4 m/s, or 98 % of the bare final speed."""
+    return min(0.4, 0.98 * v_bare)
+
+
+def measure(params: ModelParams, durations=(15.0, 25.0, 40.0), rate: float = 50.0) -> dict:
+    """Simulate the calibration experiments; return the measured figures."""
+    land = simulate(params, medium='land', duration=durations[0], rate=rate,
+                    roll_voltage=VOLTAGE)
+    fins = simulate(params, medium='water', duration=durations[1], rate=rate,
+                    roll_voltage=VOLTAGE)
+    bare = simulate(params.with_overrides({'n_fins': 0}), medium='water',
+                    duration=durations[2], rate=rate, roll_voltage=VOLTAGE)
+    v_bare = final_speed(bare['t'], bare['speed'])
+    thr = fig12_threshold(v_bare)
+    return {'v_land': final_speed(land['t'], land['speed']),
+            'v_water_fins': final_speed(fins['t'], fins['speed']),
+            'v_water_bare': v_bare,
+            'threshold': thr,
+            't_fins_0.4': crossing_time(fins['t'], fins['speed'], 0.4),
+            't_fins': crossing_time(fins['t'], fins['speed'], thr),
+            't_bare': crossing_time(bare['t'], bare['speed'], thr),
+            'horizon': durations}
+
+
+def residuals(m: dict) -> np.ndarray:
+    """Weighted residuals of the measured figures against TARGETS."""
+    horizon = m['horizon']
+    t_fins = m['t_fins'] if math.isfinite(m['t_fins']) else 2.0 * horizon[1]
+    t_bare = m['t_bare'] if math.isfinite(m['t_bare']) else 2.0 * horizon[2]
+    return np.array([
+        10.0 * (m['v_land'] / TARGETS['v_land'] - 1.0),
+        5.0 * (m['v_water_fins'] / TARGETS['v_water_fins'] - 1.0),
+        (m['v_water_fins'] / m['v_water_bare'] - TARGETS['fins_over_bare']) / 0.05,
+        math.log(t_fins / TARGETS['t_fins']),
+        math.log(t_bare / TARGETS['t_bare']),
+    ])
+
+
+def calibrate(base: ModelParams, max_nfev: int = 60) -> tuple:
+    """Run the fit from START; return (params, measured figures, objective, result)."""
+    cache = {}
+
+    def fun(x):
+        key = tuple(np.round(x, 12))
+        if key not in cache:
+            p = base.with_overrides(dict(zip(FITTED, x)))
+            cache[key] = residuals(measure(p))
+            LOG.info('x = %s  cost = %.5g', np.array2string(np.asarray(x), precision=5),
+                     0.5 * float(cache[key] @ cache[key]))
+        return cache[key]
+
+    res = least_squares(fun, np.array(START), bounds=(LOWER, UPPER), x_scale='jac',
+                        diff_step=1e-3, max_nfev=max_nfev, method='trf')
+    fitted = base.with_overrides(dict(zip(FITTED, res.x)))
+    m = measure(fitted)
+    r = residuals(m)
+    return fitted, m, 0.5 * float(r @ r), res
+
+
+def main(argv=None, prog: str = 'ampsphere calibrate') -> int:
+    """Command line: fit, print the fitted values and objective, optionally write YAML."""
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
+    parser.add_argument('--write', action='store_true',
+                        help='write the fitted parameters to the shipped defaults.yaml '
+                             '(and config/model.yaml when present)')
+    parser.add_argument('--out', metavar='FILE', help='also write the YAML to FILE')
+    parser.add_argument('--max-nfev', type=int, default=60, metavar='N',
+                        help='maximum objective evaluations (default 60)')
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format='%(message)s', stream=sys.stderr)
+    start = time.perf_counter()
+    fitted, m, cost, res = calibrate(ModelParams(), max_nfev=args.max_nfev)
+    print('fitted parameters:')
+    for name in FITTED:
+        print('  %-12s = %.6g' % (name, getattr(fitted, name)))
+    print('objective (0.5 * sum of squared weighted residuals) = %.6g' % cost)
+    print('measured: v_land = %.4f m/s, v_water(16 fins) = %.4f m/s, v_water(bare) = %.4f m/s'
+          % (m['v_land'], m['v_water_fins'], m['v_water_bare']))
+    print('Fig. 12 threshold %.4f m/s: t(16 fins) = %.3f s, t(bare) = %.3f s; '
+          't(16 fins, 0.4 m/s) = %.3f s' % (m['threshold'], m['t_fins'], m['t_bare'],
+                                            m['t_fins_0.4']))
+    print('evaluations: %d, status: %s, %.1f s' % (res.nfev, res.message,
+                                                   time.perf_counter() - start))
+    if args.write or args.out:
+        header = ('Default parameters of the ampsphere model: output of '
+                  '`python -m ampsphere_sim.calibrate --write`.\n'
+                  'Fitted: %s; objective %.6g.' % (', '.join(FITTED), cost))
+        text = dump_params(fitted, header)
+        targets = [Path(args.out)] if args.out else []
+        if args.write:
+            targets.append(DEFAULTS_PATH)
+            if CONFIG_COPY.parent.is_dir():
+                targets.append(CONFIG_COPY)
+        for path in targets:
+            path.write_text(text, encoding='utf-8')
+            print('wrote %s' % path)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,58 @@
+# Default parameters of the ampsphere model: output of `python -m ampsphere_sim.calibrate --write`.
+# Fitted: roll_k_t, c_traction, c_d_scale, fin_height; objective 0.325002.
+model:
+  radius: 0.175  # [m] shell radius R (diameter 350 mm)
+  m_s: 1.6  # [kg] shell with its fins
+  m_p: 2.0  # [kg] IDU platform (bar of length 2R on the main axis)
+  m_r: 2.2  # [kg] rotator (ballast)
+  l_oa: 0.08  # [m] main axis to rotator centre of mass, l_OA
+  i_s: 0.0308  # [kg m^2] shell inertia I_sYY (= I_sXX = I_sZZ, eq. 32)
+  i_p_yy: 0.00053  # [kg m^2] platform inertia about the main axis I_pYY
+  i_r_yy: 0.0045  # [kg m^2] rotator inertia I_rYY (= I_rXX, hollow cube)
+  zeta: 0.02  # [N m s] viscous damping between shell and IDU (eq. 41)
+  zeta_r: 0.001  # [N m s] viscous damping of the rotator bearing
+  g: 9.81  # [m/s^2] gravitational acceleration
+  rho_w: 1000.0  # [kg/m^3] water density
+  nu: 1.139e-06  # [m^2/s] kinematic viscosity of water at 15 C
+  added_mass_h: 0.5  # [-] horizontal added mass / displaced mass at rest
+  added_mass_v: 0.5  # [-] vertical (heave) added mass / displaced mass
+  heave_damping: 35.0  # [N s/m] linear heave (wave radiation) damping
+  yaw_damping_water: 0.005  # [N m s] linear skin yaw damping of the shell
+  friction_model: 'slip'  # [-] 'slip': eq. 26 from the shell's slip speed; 'paper': constant R_f
+  r_f_scale: 1.0  # [-] factor on the frictional resistance of eq. 21-26 only
+  r_f_paper: 0.04  # [N] paper's constant R_f (V_equ = 0.4 m/s)
+  v_eps: 0.01  # [m/s] regularising slip speed of the 'paper' friction
+  c_traction: 0.19073106012676885  # [-] shell-traction coefficient beyond eq. 26 (calibrated)
+  c_d_scale: 0.6243991017153925  # [-] factor on the Morsi-Alexander sphere C_D (calibrated)
+  n_fins: 16  # [-] total fin count, even, split equally between hemispheres
+  fin_shape: 'triangle'  # [-] 'triangle' (apex out) or 'rectangle'
+  fin_height: 0.027721179290457264  # [m] radial height of a fin above the shell
+  fin_base: 0.08  # [m] fin base length along the meridian
+  fin_polar_angle: 0.6981317007977318  # [rad] polar angle of the fin centre from the axis
+  fin_stagger: 0.39269908169872414  # [rad] azimuth offset of the second hemisphere fins
+  fin_levels: 2  # [-] radial strips per fin (each with its own velocity)
+  c_lmax: 0.92  # [-] fin maximum lift coefficient C_Lmax (eq. 27)
+  c_dmax: 1.12  # [-] fin maximum drag coefficient C_Dmax (eq. 28)
+  mu_ground: 0.8  # [-] shell-ground Coulomb friction coefficient
+  c_rr: 0.03  # [-] rolling-resistance coefficient (lever c_rr * R)
+  pivot_radius: 0.002  # [m] effective contact-patch radius of pivot friction
+  v_creep: 0.05  # [m/s] creep speed regularising ground friction
+  omega_creep: 0.05  # [rad/s] creep rate regularising rolling/pivot friction
+  roll_k_t: 0.059213380670183315  # [N m/A] roll motor torque / back-EMF constant (motor side)
+  roll_gear: 50.0  # [-] roll gearbox ratio
+  roll_r_w: 90.0  # [ohm] roll motor winding resistance
+  roll_i_max: 1.0  # [A] roll ESC current limit
+  roll_eff: 0.8  # [-] roll gearbox efficiency
+  spin_k_t: 0.07  # [N m/A] spin motor torque / back-EMF constant
+  spin_gear: 50.0  # [-] spin gearbox ratio
+  spin_r_w: 90.0  # [ohm] spin motor winding resistance
+  spin_i_max: 1.0  # [A] spin ESC current limit
+  spin_eff: 0.8  # [-] spin gearbox efficiency
+  battery_v_full: 25.2  # [V] open-circuit voltage when full
+  battery_v_empty: 21.0  # [V] open-circuit voltage when empty
+  battery_capacity: 0.45  # [A h] usable capacity
+  battery_r_int: 0.15  # [ohm] internal resistance
+  base_current: 0.35  # [A] receiver, camera, video link and BEC draw
+  servo_slew: 5.236  # [rad/s] servo slew rate (60 deg in 0.2 s)
+  servo_limit: 1.5708  # [rad] servo travel each side of centre
+  servo_current: 0.1  # [A] servo current while moving

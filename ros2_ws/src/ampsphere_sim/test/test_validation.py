@@ -1,0 +1,104 @@
+"""Paper reproduction checks with numbers (Fig. 7, Fig. 8, Fig. 12, Table 1).
+
+The measured values and the differences to the paper are tabulated in docs/model.md.
+"""
+
+from ampsphere_sim.calibrate import measure
+from ampsphere_sim.model import default_params, simulate
+import numpy as np
+import pytest
+from scipy.ndimage import uniform_filter1d
+
+
+def _fig7(zeta):
+    p = default_params().with_overrides({'zeta': zeta, 'friction_model': 'paper'})
+    return simulate(p, medium='water', duration=20.0, rate=100.0, roll_torque=0.4)
+
+
+@pytest.fixture(scope='module')
+def fig7():
+    return {0.02: _fig7(0.02), 0.0: _fig7(0.0)}
+
+
+@pytest.fixture(scope='module')
+def experiments():
+    return measure(default_params())
+
+
+def test_fig7_decaying_oscillations(fig7):
+    """If tau_l = 0.4 N m from rest (zeta 0.02), then x_dot, theta settle and x grows linearly."""
+    r = fig7[0.02]
+    t = r['t']
+    early, late = (t > 0.5) & (t < 3.0), t > 15.0
+    assert r['x_dot'][late].std() < 0.05 * r['x_dot'][early].std()
+    assert r['theta'][late].std() < 0.05 * r['theta'][early].std()
+    assert r['theta_dot'][late].std() < 0.01 and abs(r['theta_dot'][late].mean()) < 1e-3
+    assert r['alpha_s_dot'][late].mean() > 1.0
+    fit = np.polyfit(t[t > 10.0], r['x'][t > 10.0], 1, full=True)
+    ss = np.sum((r['x'][t > 10.0] - r['x'][t > 10.0].mean()) ** 2)
+    assert 1.0 - fit[1][0] / ss > 0.9999
+
+
+def test_fig7_zero_damping_oscillates_more_same_distance(fig7):
+    """If zeta = 0, then the oscillations grow while x stays within 30 % of zeta = 0.02."""
+    a, b = fig7[0.02], fig7[0.0]
+    sel = (a['t'] > 1.0) & (a['t'] < 10.0)
+
+    def oscillation(signal):
+        return np.std((signal - uniform_filter1d(signal, 100, mode='nearest'))[sel])
+
+    for name in ('x_dot', 'theta', 'theta_dot', 'alpha_s_dot'):
+        assert oscillation(b[name]) > 1.5 * oscillation(a[name]), name
+    assert 1.0 <= b['x'][-1] / a['x'][-1] < 1.3
+
+
+@pytest.mark.parametrize('zeta, tol', [(0.02, 1e-4), (0.0, 1e-3)])
+def test_steady_pendulum_balance(fig7, zeta, tol):
+    """If rolling is steady, then m_r g l_OA <sin theta> = -(tau_l - zeta <alpha_s_dot>)."""
+    p = default_params()
+    r = fig7[zeta]
+    late = r['t'] > 12.0
+    lhs = p.m_r * p.g * p.l_oa * np.mean(np.sin(r['theta'][late]))
+    rhs = -(0.4 - zeta * np.mean(r['alpha_s_dot'][late]))
+    assert lhs == pytest.approx(rhs, rel=tol)
+
+
+@pytest.fixture(scope='module')
+def fig8():
+    base = default_params().with_overrides({'friction_model': 'paper'})
+    out = {}
+    for key, over in (('m0.8', {'m_r': 0.8 * 2.2}), ('m1.0', {}), ('m1.2', {'m_r': 1.2 * 2.2}),
+                      ('f0', {'r_f_scale': 0.0}), ('f0.5', {'r_f_scale': 0.5}),
+                      ('f1.5', {'r_f_scale': 1.5})):
+        r = simulate(base.with_overrides(over), medium='water', duration=16.0, rate=50.0,
+                     roll_torque=0.4)
+        out[key] = float(np.mean(r['speed'][r['t'] > 12.0]))
+    return out
+
+
+def test_fig8b_friction_scale_has_no_clear_effect(fig8):
+    """If R_f is scaled by 0, 0.5, 1.5, then the steady speed changes by less than 1 %."""
+    for key in ('f0', 'f0.5', 'f1.5'):
+        assert fig8[key] == pytest.approx(fig8['m1.0'], rel=0.01)
+
+
+def test_fig8a_rotator_mass_effect_of_this_model(fig8):
+    """If m_r is 0.8 / 1.2 times nominal, then speed changes by a few % (sign: docs/model.md)."""
+    assert fig8['m0.8'] > fig8['m1.0'] > fig8['m1.2']
+    assert fig8['m0.8'] == pytest.approx(fig8['m1.0'], rel=0.06)
+    assert fig8['m1.2'] == pytest.approx(fig8['m1.0'], rel=0.06)
+
+
+def test_table1_speeds_at_full_throttle(experiments):
+    """If 24 V drives the rolling motor, then ground ~0.6 m/s and water (16 fins) ~0.4 m/s."""
+    assert experiments['v_land'] == pytest.approx(0.6, rel=0.03)
+    assert experiments['v_water_fins'] == pytest.approx(0.4, rel=0.10)
+    assert 0.6 < experiments['v_water_fins'] / experiments['v_land'] < 0.8
+
+
+def test_fig12_fins_speed_up_faster_final_speed_slightly_higher(experiments):
+    """If fins are fitted, then 0.4 m/s comes sooner (~5 s) and the final speed is a bit higher."""
+    assert experiments['t_fins_0.4'] == pytest.approx(5.0, abs=1.5)
+    assert experiments['t_bare'] > 1.3 * experiments['t_fins']
+    assert 4.0 < experiments['t_bare'] <= 12.0
+    assert 1.0 < experiments['v_water_fins'] / experiments['v_water_bare'] < 1.10
