@@ -24,7 +24,10 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-
+            'receiver = ampsphere_control.receiver_node:main',
+            'roll_pid = ampsphere_control.roll_pid_node:main',
+            'spin_pid = ampsphere_control.spin_pid_node:main',
+            'teleop = ampsphere_control.teleop_node:main',
         ],
     },
 )

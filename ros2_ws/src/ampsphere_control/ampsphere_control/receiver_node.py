@@ -1,0 +1,237 @@
+"""``ampsphere_control receiver``: the RF receiver, its two ESCs and the camera pan servo.
+
+Thin node over the pure cores (Receiver, Esc, PanServo). Subscribes to ``rc/frame`` (best
+effort: a lost radio frame is lost), ``rc/override`` and ``state`` (robot position for range,
+battery voltage for the ESCs' supply); publishes ``esc/roll``, ``esc/spin`` (on every accepted
+frame and at ``esc_rate_hz``), ``camera/pan``, ``receiver/status`` (at ``status_rate_hz``) and
+``/diagnostics``; serves ``power`` (std_srvs/SetBool, the wireless power switch of paper
+Section 2.3: off cuts both ESCs).
+"""
+
+import math
+
+from ampsphere_control.channels import CH_PAN, CH_ROLL, CH_SPIN
+from ampsphere_control.params import ParamSpec
+from ampsphere_control.rc.esc import Esc, ESC_PARAMETERS, EscConfig
+from ampsphere_control.rc.receiver import (
+    FrameResult,
+    OverrideResult,
+    Receiver,
+    RECEIVER_PARAMETERS,
+    ReceiverConfig,
+)
+from ampsphere_control.rc.servo import PanServo, SERVO_PARAMETERS, ServoConfig
+from ampsphere_control.ros.params import (
+    declare_specs,
+    frame_prefix,
+    on_set_validator,
+    run_node,
+    values,
+)
+from ampsphere_control.ros.qos import OUTPUT, RADIO, SENSOR
+from ampsphere_msgs.msg import EscState, RcFrame, RcOverride, ReceiverStatus, RobotState
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+from std_msgs.msg import Float64
+from std_srvs.srv import SetBool
+
+NODE_PARAMETERS = (
+    ParamSpec('esc_rate_hz', 100.0, 'Hz', 'rate of the ESC / servo update and EscState'),
+    ParamSpec('status_rate_hz', 20.0, 'Hz', 'rate of receiver/status'),
+    ParamSpec('diagnostics_rate_hz', 1.0, 'Hz', 'rate of /diagnostics'),
+    ParamSpec('power_on', True, '-', 'initial state of the wireless power switch'),
+    ParamSpec('nominal_supply_voltage', 24.0, 'V',
+              'ESC supply before the first robot state reports the battery voltage'),
+)
+ALL_PARAMETERS = RECEIVER_PARAMETERS + ESC_PARAMETERS + SERVO_PARAMETERS + NODE_PARAMETERS
+
+
+def _validate_node_params(p):
+    for name in ('esc_rate_hz', 'status_rate_hz', 'diagnostics_rate_hz'):
+        if not (math.isfinite(p[name]) and p[name] > 0.0):
+            raise ValueError(f'{name} must be > 0 [Hz], got {p[name]}')
+    if not (math.isfinite(p['nominal_supply_voltage']) and p['nominal_supply_voltage'] >= 0):
+        raise ValueError('nominal_supply_voltage must be >= 0 [V]')
+
+
+class ReceiverNode(Node):
+
+    def __init__(self):
+        super().__init__('receiver')
+        declare_specs(self, ALL_PARAMETERS)
+        p = values(self, ALL_PARAMETERS)
+        _validate_node_params(p)
+        self.receiver = Receiver.from_params(p)
+        esc_config = EscConfig.from_params(p)
+        self.escs = {'roll': Esc(esc_config), 'spin': Esc(esc_config)}
+        self.servo = PanServo(ServoConfig.from_params(p))
+        self.power_on = bool(p['power_on'])
+        self.supply_voltage = float(p['nominal_supply_voltage'])
+        self._last_now = None
+        self._last_esc_step = None
+        self._status_period = 1.0 / p['status_rate_hz']
+        self._next_status = 0.0
+        self._was_failsafe = True
+
+        self.esc_pubs = {name: self.create_publisher(EscState, f'esc/{name}', OUTPUT)
+                         for name in self.escs}
+        self.pan_pub = self.create_publisher(Float64, 'camera/pan', OUTPUT)
+        self.status_pub = self.create_publisher(ReceiverStatus, 'receiver/status', OUTPUT)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', OUTPUT)
+        self.create_subscription(RcFrame, 'rc/frame', self.frame_callback, RADIO)
+        self.create_subscription(RcOverride, 'rc/override', self.override_callback, RADIO)
+        self.create_subscription(RobotState, 'state', self.state_callback, SENSOR)
+        self.create_service(SetBool, 'power', self.power_callback)
+        self.esc_timer = self.create_timer(1.0 / p['esc_rate_hz'], self.esc_timer_callback)
+        self.diag_timer = self.create_timer(1.0 / p['diagnostics_rate_hz'],
+                                            self.diagnostics_callback)
+        on_set_validator(self, ALL_PARAMETERS, self.apply_parameters)
+        self.frame_prefix = frame_prefix(self)
+        self.get_logger().info(
+            f'receiver bound to transmitter {self.receiver.bound_transmitter_id:#x}; '
+            f'failsafe after {self.receiver.config.failsafe_timeout:g} s')
+
+    # ---- parameters -----------------------------------------------------------------------
+
+    def apply_parameters(self, p):
+        _validate_node_params(p)
+        config = ReceiverConfig.from_params(p)
+        esc_config = EscConfig.from_params(p)
+        servo_config = ServoConfig.from_params(p)
+        if config.bound_transmitter_id != self.receiver.bound_transmitter_id:
+            self.receiver.bind(config.bound_transmitter_id)
+        self.receiver.config = config
+        for esc in self.escs.values():
+            esc.config = esc_config
+        self.servo.config = servo_config
+        self._status_period = 1.0 / p['status_rate_hz']
+
+    # ---- time -----------------------------------------------------------------------------
+
+    def now(self):
+        """Node time [s] (simulated time under use_sim_time); a jump back resets the cores."""
+        now = self.get_clock().now().nanoseconds * 1e-9
+        if self._last_now is not None and now < self._last_now:
+            self.get_logger().warning('time jumped back (simulation reset?): receiver reset')
+            self.receiver.reset()
+            self._last_esc_step = None
+        self._last_now = now
+        return now
+
+    # ---- inputs ---------------------------------------------------------------------------
+
+    def frame_callback(self, msg):
+        now = self.now()
+        result = self.receiver.receive_frame(now, msg.transmitter_id, msg.sequence,
+                                             msg.channels_us)
+        if result is FrameResult.ACCEPTED:
+            self.update_outputs(now)
+        else:
+            self.get_logger().warning(
+                f'RcFrame {result.value} (transmitter {msg.transmitter_id:#x}, '
+                f'sequence {msg.sequence})', throttle_duration_sec=2.0)
+
+    def override_callback(self, msg):
+        result = self.receiver.receive_override(self.now(), msg.channels_us)
+        if result not in (OverrideResult.ACCEPTED, OverrideResult.IGNORED_NOT_AUTO):
+            self.get_logger().warning(f'RcOverride {result.value}', throttle_duration_sec=2.0)
+
+    def state_callback(self, msg):
+        if math.isfinite(msg.x) and math.isfinite(msg.y):
+            self.receiver.update_robot_position(msg.x, msg.y)
+        if math.isfinite(msg.battery_voltage) and msg.battery_voltage >= 0.0:
+            self.supply_voltage = float(msg.battery_voltage)
+
+    def power_callback(self, request, response):
+        self.power_on = bool(request.data)
+        self.get_logger().info(f'wireless power switch {"ON" if self.power_on else "OFF"}')
+        self.update_outputs(self.now())
+        response.success = True
+        response.message = f'power {"on" if self.power_on else "off"}'
+        return response
+
+    # ---- outputs --------------------------------------------------------------------------
+
+    def esc_timer_callback(self):
+        now = self.now()
+        self.update_outputs(now)
+        if now >= self._next_status:
+            self._next_status = now + self._status_period
+            self.publish_status(now)
+
+    def update_outputs(self, now):
+        """Step both ESCs and the servo to ``now`` and publish their state."""
+        dt = 0.0 if self._last_esc_step is None else max(0.0, now - self._last_esc_step)
+        self._last_esc_step = now
+        outputs = self.receiver.outputs_us(now)
+        failsafe = self.receiver.status(now).failsafe
+        if failsafe != self._was_failsafe:
+            self._was_failsafe = failsafe
+            log = self.get_logger().warning if failsafe else self.get_logger().info
+            log('FAILSAFE: no accepted frame, ESCs neutral' if failsafe else 'link restored')
+        stamp = self.get_clock().now().to_msg()
+        for name, channel in (('roll', CH_ROLL), ('spin', CH_SPIN)):
+            out = self.escs[name].step(outputs[channel], self.supply_voltage,
+                                       dt if dt > 0.0 else 1e-9, power_on=self.power_on,
+                                       failsafe=failsafe)
+            msg = EscState()
+            msg.header.stamp = stamp
+            msg.header.frame_id = self.frame_prefix + f'{name}_esc'
+            msg.input_us = int(out.input_us)
+            msg.duty = float(out.duty)
+            msg.voltage = float(out.voltage)
+            msg.supply_voltage = float(out.supply_voltage)
+            msg.armed = bool(out.armed)
+            msg.fault = int(out.fault)
+            self.esc_pubs[name].publish(msg)
+        angle = self.servo.step(outputs[CH_PAN], dt)
+        self.pan_pub.publish(Float64(data=float(angle)))
+
+    def publish_status(self, now):
+        data = self.receiver.status(now)
+        msg = ReceiverStatus()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        for name in ReceiverStatus.get_fields_and_field_types():
+            if name == 'header':
+                continue
+            value = getattr(data, name)
+            if name in ('inputs_us', 'outputs_us'):
+                value = [int(v) for v in value]
+            elif name == 'mode':
+                value = int(value)
+            elif isinstance(value, float):
+                value = float(value)
+            setattr(msg, name, value)
+        self.status_pub.publish(msg)
+
+    def diagnostics_callback(self):
+        now = self.now()
+        data = self.receiver.status(now)
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        link = DiagnosticStatus(name=f'{self.get_namespace().strip("/")}: receiver link',
+                                hardware_id='rf_receiver')
+        if data.failsafe:
+            link.level, link.message = DiagnosticStatus.ERROR, 'failsafe: no accepted frames'
+        elif not data.video_link_ok:
+            link.level, link.message = DiagnosticStatus.WARN, 'video link lost (out of range)'
+        else:
+            link.level, link.message = DiagnosticStatus.OK, 'link ok'
+        link.values = [KeyValue(key=k, value=str(getattr(data, k))) for k in (
+            'mode', 'frame_rate_hz', 'frames_accepted', 'frames_rejected',
+            'distance_to_transmitter', 'failsafe_events')]
+        arr.status.append(link)
+        for name, esc in self.escs.items():
+            out = esc.output
+            status = DiagnosticStatus(name=f'{self.get_namespace().strip("/")}: {name} ESC',
+                                      hardware_id=f'{name}_esc')
+            status.level = DiagnosticStatus.OK if out.fault == 0 else DiagnosticStatus.WARN
+            status.message = out.fault.name.lower() if hasattr(out.fault, 'name') else 'ok'
+            status.values = [KeyValue(key='voltage', value=f'{out.voltage:.2f}'),
+                             KeyValue(key='armed', value=str(out.armed))]
+            arr.status.append(status)
+        self.diag_pub.publish(arr)
+
+
+def main(args=None):
+    return run_node(ReceiverNode, args)

@@ -1,0 +1,42 @@
+"""``ampsphere_control roll_pid``: PID1 of paper Fig. 4, the speed loop.
+
+Speed setpoint (``setpoint/speed`` [m/s], or ``cmd_vel`` linear.x) against the measured
+forward speed (``state.speed``) -> CH1 override, only while the pilot has AUTO engaged.
+"""
+
+from ampsphere_control.channels import CH_ROLL
+from ampsphere_control.loops import ROLL_LOOP_PARAMETERS, SpeedLoop
+from ampsphere_control.ros.params import run_node
+from ampsphere_control.ros.pid_node import finite_or_none, PidLoopNode
+from ampsphere_control.ros.qos import COMMAND
+from std_msgs.msg import Float64
+
+
+class RollPidNode(PidLoopNode):
+    CHANNEL = CH_ROLL
+    LOOP_PARAMETERS = ROLL_LOOP_PARAMETERS
+    LOOP_CLASS = SpeedLoop
+
+    def __init__(self):
+        super().__init__('roll_pid')
+        self.speed_setpoint = None
+        self.create_subscription(Float64, 'setpoint/speed', self.setpoint_callback, COMMAND)
+
+    def setpoint_callback(self, msg):
+        value = finite_or_none(msg.data)
+        if value is None:
+            self.get_logger().warning('setpoint/speed NaN or inf ignored', throttle_duration_sec=2)
+            return
+        self.speed_setpoint = value
+
+    def on_cmd_vel(self, msg):
+        self.speed_setpoint = float(msg.linear.x)
+
+    def step_loop(self, dt, engaged, now):
+        return self.loop.step(dt, engaged=engaged, speed=float(self.state.speed),
+                              current_output_us=float(self.status.outputs_us[CH_ROLL]),
+                              speed_setpoint=self.speed_setpoint)
+
+
+def main(args=None):
+    return run_node(RollPidNode, args)

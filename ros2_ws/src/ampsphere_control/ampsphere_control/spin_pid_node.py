@@ -1,0 +1,42 @@
+"""``ampsphere_control spin_pid``: PID2 of paper Fig. 4, the heading loop.
+
+Heading setpoint (``setpoint/heading`` [rad], ENU yaw; or ``cmd_vel`` angular.z [rad/s],
+which moves the setpoint) against the measured yaw (``state.psi``), angles wrapped -> CH2
+override while AUTO is engaged. With no heading given it holds the heading the robot had when
+AUTO engaged.
+"""
+
+from ampsphere_control.channels import CH_SPIN
+from ampsphere_control.loops import HeadingLoop, SPIN_LOOP_PARAMETERS
+from ampsphere_control.ros.params import run_node
+from ampsphere_control.ros.pid_node import finite_or_none, PidLoopNode
+from ampsphere_control.ros.qos import COMMAND
+from std_msgs.msg import Float64
+
+
+class SpinPidNode(PidLoopNode):
+    CHANNEL = CH_SPIN
+    LOOP_PARAMETERS = SPIN_LOOP_PARAMETERS
+    LOOP_CLASS = HeadingLoop
+
+    def __init__(self):
+        super().__init__('spin_pid')
+        self.create_subscription(Float64, 'setpoint/heading', self.setpoint_callback, COMMAND)
+
+    def setpoint_callback(self, msg):
+        value = finite_or_none(msg.data)
+        if value is None:
+            self.get_logger().warning('setpoint/heading NaN or inf ignored',
+                                      throttle_duration_sec=2)
+            return
+        self.loop.setpoint.set(value)
+
+    def step_loop(self, dt, engaged, now):
+        yaw_rate = float(self.cmd_vel.angular.z) if self.fresh_cmd_vel(now) else 0.0
+        return self.loop.step(dt, engaged=engaged, yaw=float(self.state.psi),
+                              current_output_us=float(self.status.outputs_us[CH_SPIN]),
+                              yaw_rate=yaw_rate)
+
+
+def main(args=None):
+    return run_node(SpinPidNode, args)

@@ -1,0 +1,202 @@
+"""``ampsphere_control teleop``: the pilot's RF transmitter.
+
+Publishes ``rc/frame`` (ampsphere_msgs/RcFrame) at ``frame_rate_hz`` with its
+``transmitter_id`` and an incrementing sequence. Two ways to fly:
+
+* keyboard (``mission`` empty, stdin a terminal): the key map of
+  ``ampsphere_control.teleop.keyboard``; sticks spring back when keys are released; quitting,
+  Ctrl-C or any error sends neutral frames and restores the terminal;
+* scripted mission (``mission`` = a name in the package's ``missions/`` or a YAML path): the
+  timeline is played in the graph's time (simulated time under use_sim_time); its setpoints go
+  to ``setpoint/speed``, ``setpoint/heading`` and ``cmd_vel`` (yaw rate); at its end the
+  transmitter sends neutral frames and the node exits.
+"""
+
+import math
+import os
+import sys
+import threading
+
+from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
+from ampsphere_control.params import ParamSpec
+from ampsphere_control.ros.params import declare_specs, values
+from ampsphere_control.ros.qos import COMMAND, RADIO
+from ampsphere_control.teleop.keyboard import help_text, KEYBOARD_PARAMETERS, KeyboardPilot
+from ampsphere_control.teleop.mission import (
+    apply_sample,
+    Mission,
+    MISSION_PARAMETERS,
+    MissionError,
+    resolve_mission_path,
+)
+from ampsphere_control.teleop.terminal import cbreak, make_key_reader, run_keyboard
+from ampsphere_control.teleop.transmitter import (
+    Transmitter,
+    TRANSMITTER_PARAMETERS,
+    TransmitterConfig,
+)
+from ampsphere_msgs.msg import RcFrame
+from geometry_msgs.msg import Twist
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from std_msgs.msg import Float64
+
+NODE_PARAMETERS = (
+    ParamSpec('wait_for_receiver', 10.0, 's',
+              'mission mode: wait up to this long for a subscriber of rc/frame before starting'),
+    ParamSpec('neutral_tail', 0.5, 's', 'neutral frames sent after a mission ends'),
+    ParamSpec('setpoint_repeat', 1.0, 's', 'mission setpoints are re-sent at least this often'),
+)
+ALL_PARAMETERS = (TRANSMITTER_PARAMETERS + KEYBOARD_PARAMETERS + MISSION_PARAMETERS
+                  + NODE_PARAMETERS)
+
+
+def missions_dir():
+    try:
+        return os.path.join(get_package_share_directory('ampsphere_control'), 'missions')
+    except PackageNotFoundError:
+        return os.path.join(os.path.dirname(__file__), '..', 'missions')
+
+
+class TeleopNode(Node):
+
+    def __init__(self):
+        super().__init__('teleop')
+        declare_specs(self, ALL_PARAMETERS)
+        self.p = values(self, ALL_PARAMETERS)
+        for name in ('wait_for_receiver', 'neutral_tail', 'setpoint_repeat'):
+            if not (math.isfinite(self.p[name]) and self.p[name] >= 0.0):
+                raise ValueError(f'{name} must be >= 0 [s], got {self.p[name]}')
+        self.tx = Transmitter(TransmitterConfig.from_params(self.p))
+        self.frame_pub = self.create_publisher(RcFrame, 'rc/frame', RADIO)
+        self.speed_pub = self.create_publisher(Float64, 'setpoint/speed', COMMAND)
+        self.heading_pub = self.create_publisher(Float64, 'setpoint/heading', COMMAND)
+        self.cmd_vel_pub = self.create_publisher(Twist, 'cmd_vel', COMMAND)
+        self.mission = None
+        if self.p['mission']:
+            path = resolve_mission_path(self.p['mission'], missions_dir())
+            if not os.path.isfile(path):
+                raise ValueError(f"mission '{self.p['mission']}' not found ({path}); shipped: "
+                                 + ', '.join(sorted(f[:-5] for f in os.listdir(missions_dir())
+                                                    if f.endswith('.yaml'))))
+            self.mission = Mission.load(path)
+        self.done = threading.Event()
+
+    def now(self):
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def publish_frame(self, frame):
+        msg = RcFrame()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = 'transmitter'
+        msg.transmitter_id = frame.transmitter_id
+        msg.sequence = frame.sequence
+        msg.channels_us = list(frame.channels_us)
+        self.frame_pub.publish(msg)
+
+    # ---- mission mode ---------------------------------------------------------------------
+
+    def start_mission(self):
+        self._t0 = None
+        self._wait_start = None
+        self._sent_setpoints = {}
+        self._last_setpoint_time = -math.inf
+        self._tail_until = None
+        self.timer = self.create_timer(self.tx.period, self.mission_timer_callback)
+        self.get_logger().info(f"mission '{self.mission.name}': waiting for the receiver")
+
+    def mission_timer_callback(self):
+        now = self.now()
+        if now <= 0.0:
+            return  # simulated time not started yet
+        if self._t0 is None:
+            if self._wait_start is None:
+                self._wait_start = now
+            ready = self.frame_pub.get_subscription_count() > 0
+            if not ready and now - self._wait_start < self.p['wait_for_receiver']:
+                return
+            self._t0 = now
+            self.get_logger().info(f"mission '{self.mission.name}' started"
+                                   + ('' if ready else ' (no receiver seen)'))
+        t = now - self._t0
+        if self._tail_until is not None:
+            self.publish_frame(self.tx.frame(now))
+            if now >= self._tail_until:
+                self.timer.cancel()
+                self.done.set()
+            return
+        if self.mission.done(t):
+            self.tx.neutral()
+            self._tail_until = now + self.p['neutral_tail']
+            self.get_logger().info(f"mission '{self.mission.name}' done after {t:.1f} s")
+            self.publish_frame(self.tx.frame(now))
+            return
+        sample = self.mission.at(t)
+        apply_sample(self.tx, sample)
+        self.publish_frame(self.tx.frame(now))
+        self.publish_setpoints(sample.setpoints, now)
+
+    def publish_setpoints(self, setpoints, now):
+        changed = setpoints != self._sent_setpoints
+        if not setpoints or not (changed or now - self._last_setpoint_time
+                                 >= self.p['setpoint_repeat']):
+            return
+        self._sent_setpoints = dict(setpoints)
+        self._last_setpoint_time = now
+        if 'speed' in setpoints:
+            self.speed_pub.publish(Float64(data=float(setpoints['speed'])))
+        if 'heading' in setpoints:
+            self.heading_pub.publish(Float64(data=float(setpoints['heading'])))
+        if 'yaw_rate' in setpoints:
+            twist = Twist()
+            twist.linear.x = float(setpoints.get('speed', 0.0))
+            twist.angular.z = float(setpoints['yaw_rate'])
+            self.cmd_vel_pub.publish(twist)
+
+    # ---- keyboard mode --------------------------------------------------------------------
+
+    def run_keyboard(self, executor):
+        pilot = KeyboardPilot.from_params(self.tx, self.p)
+        sys.stderr.write(help_text() + '\n')
+        spinner = threading.Thread(target=executor.spin, daemon=True)
+        spinner.start()
+        with cbreak(sys.stdin):
+            run_keyboard(pilot, make_key_reader(sys.stdin), self.now, self.publish_frame,
+                         should_stop=lambda: not rclpy.ok())
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    logger = rclpy.logging.get_logger('teleop')
+    try:
+        node = TeleopNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        if node.mission is not None:
+            node.start_mission()
+            while rclpy.ok() and not node.done.is_set():
+                executor.spin_once(timeout_sec=0.1)
+        else:
+            if not sys.stdin.isatty():
+                logger.fatal('keyboard mode needs a terminal on stdin; '
+                             'give a mission (-p mission:=NAME) to fly without one')
+                return 2
+            node.run_keyboard(executor)
+    except (ValueError, ParameterException, MissionError) as exc:
+        logger.fatal(str(exc).splitlines()[0])
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            try:
+                node.tx.neutral()
+                node.publish_frame(node.tx.frame(node.now()))
+            except Exception:  # noqa: B902 - best effort on the way out; never mask the exit
+                pass
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
