@@ -38,17 +38,20 @@ def _with_defaults(specs, **defaults):
     return tuple(replace(spec, default=defaults.get(spec.name, spec.default)) for spec in specs)
 
 
-# Starting gains, to be tuned on the physics. Roll: full stick gives about 0.4 m/s on water
-# (reached in about 5 s, tau about 1.7 s) and 0.6 m/s on land, so kff = 2 [stick per m/s]
-# covers land and the integrator the rest; kp * 0.4 / 1.7 puts the closed-loop pole near
-# 1 rad/s, ki / kp about 1 / tau.
+# Gains tuned on the physics with the closed-loop harness (ampsphere_bringup.closed_loop,
+# docs/control.md). Roll: full stick gives about 0.43 m/s on water and 0.59 m/s on land, so
+# kff = 2 [stick per m/s] covers most of the steady stick and the PI the rest; a 0 -> 0.3 m/s
+# step on water rises (10-90 %) in 1.4 s, overshoots 3 % and settles within +-0.03 m/s in 2.0 s.
 ROLL_LOOP_PARAMETERS = _with_defaults(
-    LOOP_PARAMETERS, kp=2.0, ki=1.2, kd=0.0, kff=2.0, i_min=-0.6, i_max=0.6, d_filter_tau=0.2)
-# Spin: the rotator acts as a reaction wheel, so the stick sets roughly a yaw rate (an
-# integrating plant): PD on the heading with a small, tightly clamped integral.
+    LOOP_PARAMETERS, kp=3.0, ki=1.5, kd=0.0, kff=2.0, i_min=-0.6, i_max=0.6, d_filter_tau=0.2)
+# Spin: the rotator is a reaction wheel; the robot yaws against the rotator's acceleration
+# (a positive spin voltage turns psi negative, hence output_sign = -1). On land the pivot
+# friction holds the heading once the rotator stops accelerating, so the integral term stores
+# the rotator speed the turn needs; the derivative (on the yaw) brakes. A 90 deg step on land
+# from rest settles within 5 deg in 1.3 s without overshoot.
 SPIN_LOOP_PARAMETERS = _with_defaults(
-    LOOP_PARAMETERS, kp=1.2, ki=0.1, kd=0.3, kff=0.0, i_min=-0.3, i_max=0.3,
-    d_filter_tau=0.1, angle_wrap=True)
+    LOOP_PARAMETERS, kp=1.2, ki=0.7, kd=0.45, kff=0.0, i_min=-0.5, i_max=0.5,
+    d_filter_tau=0.05, angle_wrap=True, output_sign=-1)
 
 
 @dataclass(frozen=True)

@@ -1,12 +1,12 @@
 # Roll loop (PID1, paper Fig. 4): speed setpoint [m/s] vs measured speed -> CH1 override.
 # Output u is a normalised stick in [-1, 1]; pulse = 1500 + 500 * output_sign * u.
-# Starting gains, to be tuned on the physics: full stick gives about 0.4 m/s on water
-# (reached in about 5 s, tau about 1.7 s) and 0.6 m/s on land, so kff = 2 covers land and
-# the integrator the rest.
+# Gains tuned on the physics (ampsphere_bringup.closed_loop, docs/control.md): kff = 2 covers
+# most of the steady stick, the PI the rest; 0 -> 0.3 m/s on water: rise 1.4 s, overshoot 3 %,
+# settled within +-0.03 m/s in 2.0 s.
 /**:
   ros__parameters:
-    kp: 2.0  # [output/unit] proportional gain (output per unit of error)
-    ki: 1.2  # [output/(unit s)] integral gain
+    kp: 3.0  # [output/unit] proportional gain (output per unit of error)
+    ki: 1.5  # [output/(unit s)] integral gain
     kd: 0.0  # [output s/unit] derivative gain, on the measurement
     kff: 2.0  # [output/unit] feed-forward gain: output += kff * setpoint
     u_min: -1.0  # [output] lower output limit

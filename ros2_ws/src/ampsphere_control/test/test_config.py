@@ -66,8 +66,9 @@ def test_yaml_builds_the_cores():
     ReceiverConfig.from_params(load('receiver.yaml'))
     ServoConfig.from_params(load('receiver.yaml'))
     EscConfig.from_params(load('esc.yaml'))
-    assert SpeedLoop.from_params(load('roll_pid.yaml')).pid.config.kp == 2.0
-    assert HeadingLoop.from_params(load('spin_pid.yaml')).pid.config.angle_wrap
+    assert SpeedLoop.from_params(load('roll_pid.yaml')).pid.config.kp == 3.0
+    heading = HeadingLoop.from_params(load('spin_pid.yaml'))
+    assert heading.pid.config.angle_wrap and heading.config.output_sign == -1
     teleop = load('teleop.yaml')
     tx = Transmitter(TransmitterConfig.from_params(teleop))
     assert KeyboardPilot.from_params(tx, teleop).key_release_timeout == 0.6

@@ -65,7 +65,9 @@ def test_heading_loop_holds_heading_at_engage():
     assert loop.setpoint.value == pytest.approx(1.0) and out.override_us == 1500
     out = loop.step(DT, engaged=True, yaw=0.9, current_output_us=out.override_us)
     assert out.state.setpoint == pytest.approx(1.0)
-    assert out.state.error == pytest.approx(0.1) and out.override_us > 1500
+    # output_sign = -1: a negative spin voltage accelerates the rotator the other way and
+    # turns psi positive, so a positive error gives a pulse below neutral.
+    assert out.state.error == pytest.approx(0.1) and out.override_us < 1500
 
 
 def test_heading_loop_uses_setpoint_given_before_engage_and_clears_after():

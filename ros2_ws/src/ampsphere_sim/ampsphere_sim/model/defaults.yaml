@@ -28,25 +28,26 @@ model:
   fin_shape: 'triangle'  # [-] 'triangle' (apex out) or 'rectangle'
   fin_height: 0.027721179290457264  # [m] radial height of a fin above the shell
   fin_base: 0.08  # [m] fin base length along the meridian
-  fin_polar_angle: 0.6981317007977318  # [rad] polar angle of the fin centre from the axis
+  fin_polar_angle: 0.6981317007977318  # [rad] polar angle of the fin centre from the main axis
   fin_stagger: 0.39269908169872414  # [rad] azimuth offset of the second hemisphere fins
   fin_levels: 2  # [-] radial strips per fin (each with its own velocity)
   c_lmax: 0.92  # [-] fin maximum lift coefficient C_Lmax (eq. 27)
   c_dmax: 1.12  # [-] fin maximum drag coefficient C_Dmax (eq. 28)
   mu_ground: 0.8  # [-] shell-ground Coulomb friction coefficient
   c_rr: 0.03  # [-] rolling-resistance coefficient (lever c_rr * R)
-  pivot_radius: 0.002  # [m] effective contact-patch radius of pivot friction
+  pivot_radius: 0.001  # [m] effective pivot-friction radius r_p (torque mu N r_p)
   v_creep: 0.05  # [m/s] creep speed regularising ground friction
-  omega_creep: 0.05  # [rad/s] creep rate regularising rolling/pivot friction
+  omega_creep: 0.05  # [rad/s] creep rate regularising rolling resistance
+  pivot_creep: 0.005  # [rad/s] creep yaw rate regularising pivot friction (static-like below it)
   roll_k_t: 0.059213380670183315  # [N m/A] roll motor torque / back-EMF constant (motor side)
   roll_gear: 50.0  # [-] roll gearbox ratio
   roll_r_w: 90.0  # [ohm] roll motor winding resistance
   roll_i_max: 1.0  # [A] roll ESC current limit
   roll_eff: 0.8  # [-] roll gearbox efficiency
-  spin_k_t: 0.07  # [N m/A] spin motor torque / back-EMF constant
-  spin_gear: 50.0  # [-] spin gearbox ratio
-  spin_r_w: 90.0  # [ohm] spin motor winding resistance
-  spin_i_max: 1.0  # [A] spin ESC current limit
+  spin_k_t: 0.02  # [N m/A] spin motor torque / back-EMF constant (motor side)
+  spin_gear: 20.0  # [-] spin gearbox ratio
+  spin_r_w: 6.0  # [ohm] spin motor winding resistance
+  spin_i_max: 1.5  # [A] spin ESC current limit
   spin_eff: 0.8  # [-] spin gearbox efficiency
   battery_v_full: 25.2  # [V] open-circuit voltage when full
   battery_v_empty: 21.0  # [V] open-circuit voltage when empty

@@ -245,7 +245,7 @@ def reference_rhs(y, params, derived, u, medium):
         w_h = np.array([w_s[0], w_s[1], 0.0])
         t_roll = -p.c_rr * R * w_h / math.sqrt(w_h @ w_h + p.omega_creep ** 2)
         t_piv = np.array([0.0, 0.0, -p.mu_ground * p.pivot_radius * w_s[2]
-                          / math.hypot(w_s[2], p.omega_creep)])
+                          / math.hypot(w_s[2], p.pivot_creep)])
         q_n = np.concatenate([f1, np.zeros(5)]) + js.T @ (np.cross(r_c, f1) + t_roll + t_piv)
         q_n[2] += 1.0
         # KKT system: M q_dd - N q_n = b, z_dd = 0.

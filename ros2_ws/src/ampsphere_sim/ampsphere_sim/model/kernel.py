@@ -455,7 +455,7 @@ def rhs_ws(y, p, fins, u, medium, dy, aux, J, W, V):
         wh = math.sqrt(ws0 * ws0 + ws1 * ws1 + p[32] * p[32])
         tr0 = -p[29] * R * ws0 / wh
         tr1 = -p[29] * R * ws1 / wh
-        tpz = -p[28] * p[30] * ws2 / math.sqrt(ws2 * ws2 + p[32] * p[32])
+        tpz = -p[28] * p[30] * ws2 / math.sqrt(ws2 * ws2 + p[48] * p[48])
         qn = V[4]
         for i in range(8):
             qn[i] = (Js[0, i] * (tf0 + tr0) + Js[1, i] * (tf1 + tr1)

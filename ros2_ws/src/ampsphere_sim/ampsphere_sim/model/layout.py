@@ -46,7 +46,7 @@ PACKED = ('radius', 'm_s', 'm_p', 'm_r', 'l_oa', 'i_s', 'i_p_xx', 'i_p_yy', 'i_r
           'roll_k_t', 'roll_gear', 'roll_r_w', 'roll_i_max', 'roll_eff',
           'spin_k_t', 'spin_gear', 'spin_r_w', 'spin_i_max', 'spin_eff',
           'battery_v_full', 'battery_v_empty', 'battery_charge', 'battery_r_int',
-          'base_current')
+          'base_current', 'pivot_creep')
 PI = {name: i for i, name in enumerate(PACKED)}
 
 

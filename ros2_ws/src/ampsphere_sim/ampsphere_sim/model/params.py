@@ -76,20 +76,23 @@ class ModelParams:
     # Ground.
     mu_ground: float = _p(0.8, '-', 'shell-ground Coulomb friction coefficient')
     c_rr: float = _p(0.03, '-', 'rolling-resistance coefficient (lever c_rr * R)')
-    pivot_radius: float = _p(0.002, 'm', 'effective contact-patch radius of pivot friction')
+    pivot_radius: float = _p(0.001, 'm', 'effective pivot-friction radius r_p (torque mu N r_p)')
     v_creep: float = _p(0.05, 'm/s', 'creep speed regularising ground friction')
-    omega_creep: float = _p(0.05, 'rad/s', 'creep rate regularising rolling/pivot friction')
+    omega_creep: float = _p(0.05, 'rad/s', 'creep rate regularising rolling resistance')
+    pivot_creep: float = _p(0.005, 'rad/s',
+                            'creep yaw rate regularising pivot friction (static-like below it)')
     # Rolling motor (24 V brushed DC gear motor through its ESC).
     roll_k_t: float = _p(0.0700, 'N m/A', 'roll motor torque / back-EMF constant (motor side)')
     roll_gear: float = _p(50.0, '-', 'roll gearbox ratio')
     roll_r_w: float = _p(90.0, 'ohm', 'roll motor winding resistance')
     roll_i_max: float = _p(1.0, 'A', 'roll ESC current limit')
     roll_eff: float = _p(0.8, '-', 'roll gearbox efficiency')
-    # Spinning motor.
-    spin_k_t: float = _p(0.0700, 'N m/A', 'spin motor torque / back-EMF constant')
-    spin_gear: float = _p(50.0, '-', 'spin gearbox ratio')
-    spin_r_w: float = _p(90.0, 'ohm', 'spin motor winding resistance')
-    spin_i_max: float = _p(1.0, 'A', 'spin ESC current limit')
+    # Spinning motor: a separate, faster motor driving the rotator as a reaction wheel
+    # (no-load 60 rad/s at 24 V, 0.48 N m at the current limit; docs/model.md Section 5).
+    spin_k_t: float = _p(0.0200, 'N m/A', 'spin motor torque / back-EMF constant (motor side)')
+    spin_gear: float = _p(20.0, '-', 'spin gearbox ratio')
+    spin_r_w: float = _p(6.0, 'ohm', 'spin motor winding resistance')
+    spin_i_max: float = _p(1.5, 'A', 'spin ESC current limit')
     spin_eff: float = _p(0.8, '-', 'spin gearbox efficiency')
     # Battery and electronics.
     battery_v_full: float = _p(25.2, 'V', 'open-circuit voltage when full')
@@ -126,7 +129,7 @@ _STR_FIELDS = {'friction_model': FRICTION_MODELS, 'fin_shape': FIN_SHAPES}
 _POSITIVE = ('radius', 'm_s', 'm_p', 'm_r', 'i_s', 'i_p_yy', 'i_r_yy', 'g', 'rho_w', 'nu',
              'roll_k_t', 'roll_gear', 'roll_r_w', 'roll_i_max', 'spin_k_t', 'spin_gear',
              'spin_r_w', 'spin_i_max', 'battery_capacity', 'servo_slew', 'servo_limit',
-             'v_eps', 'v_creep', 'omega_creep', 'fin_base')
+             'v_eps', 'v_creep', 'omega_creep', 'pivot_creep', 'fin_base')
 _NON_NEGATIVE = ('l_oa', 'zeta', 'zeta_r', 'added_mass_h', 'added_mass_v', 'heave_damping',
                  'yaw_damping_water', 'r_f_scale', 'r_f_paper', 'c_traction', 'c_d_scale',
                  'fin_height', 'c_lmax', 'c_dmax', 'mu_ground', 'c_rr', 'pivot_radius',
