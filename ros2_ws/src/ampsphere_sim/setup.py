@@ -24,7 +24,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-
+            'dynamics = ampsphere_sim.dynamics_node:main',
+            'simulate = ampsphere_sim.headless:main',
         ],
     },
 )

@@ -22,6 +22,8 @@ SUBCOMMANDS = {
     'calibrate': ('ampsphere_sim.calibrate', 'main',
                   'fit the empirical model coefficients to the paper (scipy.optimize)'),
     'up': ('ampsphere_bringup.up', 'main', 'start the node graph (one process per node)'),
+    'teleop': ('ampsphere_bringup.teleop', 'main',
+               "fly the robot: the pilot's transmitter, by keyboard or a mission"),
     'echo': ('ampsphere_bringup.echo', 'main', 'print the messages of a topic (ros2 topic echo)'),
     'bag': ('ampsphere_bag.cli', 'main',
             'record, play, info, export, recover, analyze bags (ros2 bag)'),

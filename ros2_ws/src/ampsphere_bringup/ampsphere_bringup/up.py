@@ -20,6 +20,7 @@ from .graph import check_namespace, CLOCK_MODES, GraphError, load_graph, node_co
 from .supervisor import Supervisor
 
 DYNAMICS_NODE = 'dynamics'
+RECEIVER_NODE = 'receiver'
 
 
 def default_graph_path():
@@ -107,8 +108,8 @@ def plan(args):
                 extra['medium'] = args.medium
             if args.paused:
                 extra['start_paused'] = True
-            if args.power_off:
-                extra['power_on'] = False
+        if spec.name == RECEIVER_NODE and args.power_off:
+            extra['power_on'] = False
         extra.update(sets.get(spec.name, {}))
         argv = node_command(spec, namespace, resolve_executable, resolve_share, extra)
         commands.append((spec.name, argv))

@@ -9,7 +9,7 @@ nodes:
   receiver:                      # RF receiver + two ESCs + camera servo
     package: ampsphere_control
     executable: receiver
-    parameters: [ampsphere_control/config/receiver.yaml]
+    parameters: [ampsphere_control/config/receiver.yaml, ampsphere_control/config/esc.yaml]
   roll_pid:                      # speed loop -> CH1 override in AUTO
     package: ampsphere_control
     executable: roll_pid

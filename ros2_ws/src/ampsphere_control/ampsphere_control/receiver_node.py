@@ -21,6 +21,7 @@ from ampsphere_control.rc.receiver import (
     ReceiverConfig,
 )
 from ampsphere_control.rc.servo import PanServo, SERVO_PARAMETERS, ServoConfig
+from ampsphere_control.ros.clock import NodeClock
 from ampsphere_control.ros.params import (
     declare_specs,
     frame_prefix,
@@ -82,9 +83,11 @@ class ReceiverNode(Node):
         self.create_subscription(RcOverride, 'rc/override', self.override_callback, RADIO)
         self.create_subscription(RobotState, 'state', self.state_callback, SENSOR)
         self.create_service(SetBool, 'power', self.power_callback)
-        self.esc_timer = self.create_timer(1.0 / p['esc_rate_hz'], self.esc_timer_callback)
-        self.diag_timer = self.create_timer(1.0 / p['diagnostics_rate_hz'],
-                                            self.diagnostics_callback)
+        self.clock = NodeClock(self)
+        self.esc_timer = self.clock.create_periodic(1.0 / p['esc_rate_hz'],
+                                                    self.esc_timer_callback)
+        self.diag_timer = self.clock.create_periodic(1.0 / p['diagnostics_rate_hz'],
+                                                     self.diagnostics_callback)
         on_set_validator(self, ALL_PARAMETERS, self.apply_parameters)
         self.frame_prefix = frame_prefix(self)
         self.get_logger().info(
@@ -110,7 +113,7 @@ class ReceiverNode(Node):
 
     def now(self):
         """Node time [s] (simulated time under use_sim_time); a jump back resets the cores."""
-        now = self.get_clock().now().nanoseconds * 1e-9
+        now = self.clock.now()
         if self._last_now is not None and now < self._last_now:
             self.get_logger().warning('time jumped back (simulation reset?): receiver reset')
             self.receiver.reset()
@@ -169,7 +172,7 @@ class ReceiverNode(Node):
             self._was_failsafe = failsafe
             log = self.get_logger().warning if failsafe else self.get_logger().info
             log('FAILSAFE: no accepted frame, ESCs neutral' if failsafe else 'link restored')
-        stamp = self.get_clock().now().to_msg()
+        stamp = self.clock.stamp()
         for name, channel in (('roll', CH_ROLL), ('spin', CH_SPIN)):
             out = self.escs[name].step(outputs[channel], self.supply_voltage,
                                        dt if dt > 0.0 else 1e-9, power_on=self.power_on,
@@ -190,7 +193,7 @@ class ReceiverNode(Node):
     def publish_status(self, now):
         data = self.receiver.status(now)
         msg = ReceiverStatus()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = self.clock.stamp()
         for name in ReceiverStatus.get_fields_and_field_types():
             if name == 'header':
                 continue
@@ -208,7 +211,7 @@ class ReceiverNode(Node):
         now = self.now()
         data = self.receiver.status(now)
         arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.header.stamp = self.clock.stamp()
         link = DiagnosticStatus(name=f'{self.get_namespace().strip("/")}: receiver link',
                                 hardware_id='rf_receiver')
         if data.failsafe:

@@ -19,6 +19,7 @@ import threading
 
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 from ampsphere_control.params import ParamSpec
+from ampsphere_control.ros.clock import NodeClock
 from ampsphere_control.ros.params import declare_specs, values
 from ampsphere_control.ros.qos import COMMAND, RADIO
 from ampsphere_control.teleop.keyboard import help_text, KEYBOARD_PARAMETERS, KeyboardPilot
@@ -74,6 +75,7 @@ class TeleopNode(Node):
         self.speed_pub = self.create_publisher(Float64, 'setpoint/speed', COMMAND)
         self.heading_pub = self.create_publisher(Float64, 'setpoint/heading', COMMAND)
         self.cmd_vel_pub = self.create_publisher(Twist, 'cmd_vel', COMMAND)
+        self.clock = NodeClock(self)
         self.mission = None
         if self.p['mission']:
             path = resolve_mission_path(self.p['mission'], missions_dir())
@@ -85,11 +87,11 @@ class TeleopNode(Node):
         self.done = threading.Event()
 
     def now(self):
-        return self.get_clock().now().nanoseconds * 1e-9
+        return self.clock.now()
 
     def publish_frame(self, frame):
         msg = RcFrame()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = self.clock.stamp()
         msg.header.frame_id = 'transmitter'
         msg.transmitter_id = frame.transmitter_id
         msg.sequence = frame.sequence
@@ -104,7 +106,7 @@ class TeleopNode(Node):
         self._sent_setpoints = {}
         self._last_setpoint_time = -math.inf
         self._tail_until = None
-        self.timer = self.create_timer(self.tx.period, self.mission_timer_callback)
+        self.timer = self.clock.create_periodic(self.tx.period, self.mission_timer_callback)
         self.get_logger().info(f"mission '{self.mission.name}': waiting for the receiver")
 
     def mission_timer_callback(self):
@@ -124,7 +126,7 @@ class TeleopNode(Node):
         if self._tail_until is not None:
             self.publish_frame(self.tx.frame(now))
             if now >= self._tail_until:
-                self.timer.cancel()
+                self.clock.destroy_periodic(self.timer)
                 self.done.set()
             return
         if self.mission.done(t):

@@ -12,6 +12,7 @@ import math
 from ampsphere_control.channels import NUM_CHANNELS, OVERRIDE_NO_CHANGE
 from ampsphere_control.params import ParamSpec
 from ampsphere_control.pid import PID_PARAMETERS
+from ampsphere_control.ros.clock import NodeClock
 from ampsphere_control.ros.params import declare_specs, on_set_validator, values
 from ampsphere_control.ros.qos import COMMAND, OUTPUT, SENSOR
 from ampsphere_msgs.msg import PidState, RcOverride, ReceiverStatus, RobotState
@@ -54,7 +55,8 @@ class PidLoopNode(Node):
                                  SENSOR)
         self.create_subscription(RobotState, 'state', self.state_callback, SENSOR)
         self.create_subscription(Twist, 'cmd_vel', self.cmd_vel_callback, COMMAND)
-        self.timer = self.create_timer(self.loop.config.period, self.timer_callback)
+        self.clock = NodeClock(self)
+        self.timer = self.clock.create_periodic(self.loop.config.period, self.timer_callback)
         on_set_validator(self, self.specs, self.apply_parameters)
 
     @staticmethod
@@ -72,12 +74,11 @@ class PidLoopNode(Node):
         self.cmd_vel_timeout = self._check_timeout(p['cmd_vel_timeout'])
         self.loop.pid.apply_update(pid_changes)
         self.loop.config = new_loop.config
-        self.timer.cancel()
-        self.destroy_timer(self.timer)
-        self.timer = self.create_timer(self.loop.config.period, self.timer_callback)
+        self.clock.destroy_periodic(self.timer)
+        self.timer = self.clock.create_periodic(self.loop.config.period, self.timer_callback)
 
     def now(self):
-        return self.get_clock().now().nanoseconds * 1e-9
+        return self.clock.now()
 
     def status_callback(self, msg):
         self.status = msg
@@ -111,7 +112,7 @@ class PidLoopNode(Node):
         engaged = bool(self.status.auto_engaged and not self.status.failsafe)
         out = self.step_loop(dt, engaged, now)
         msg = RcOverride()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = self.clock.stamp()
         channels = [OVERRIDE_NO_CHANGE] * NUM_CHANNELS
         channels[self.CHANNEL] = int(out.override_us)
         msg.channels_us = channels

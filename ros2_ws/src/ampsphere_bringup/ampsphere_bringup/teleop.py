@@ -1,0 +1,67 @@
+"""``ampsphere teleop``: run the pilot's transmitter (keyboard, or a scripted mission).
+
+Starts the ``ampsphere_control teleop`` node in the foreground (so the keyboard reaches it).
+With ``--clock auto`` (the default) it uses simulated time when the graph publishes
+``/clock`` (``ampsphere up --clock fast``), so missions play in the graph's time.
+"""
+
+import argparse
+import os
+import sys
+import time
+
+from .graph import check_namespace, GraphError, parse_set
+from .up import resolve_executable
+
+
+def build_parser(prog):
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.split('\n')[0])
+    parser.add_argument('--mission', default='', metavar='NAME|FILE',
+                        help='play a mission (a shipped name such as water_straight, land_turn, '
+                             'auto_setpoints, or a YAML file); default: keyboard')
+    parser.add_argument('--namespace', default='/ampsphere', help='robot namespace')
+    parser.add_argument('--clock', choices=('auto', 'realtime', 'sim'), default='auto',
+                        help='sim: use_sim_time; auto: sim if /clock is published')
+    parser.add_argument('--transmitter-id', type=int, default=None,
+                        help='transmitter id (default: the receiver default, 0x5A17)')
+    parser.add_argument('--set', action='append', default=[], metavar='PARAM=VALUE',
+                        help='any other teleop parameter (repeatable)')
+    return parser
+
+
+def clock_is_published(timeout=1.5):
+    import rclpy
+    rclpy.init()
+    try:
+        node = rclpy.create_node('ampsphere_teleop_probe', start_parameter_services=False)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if node.count_publishers('/clock') > 0:
+                return True
+            rclpy.spin_once(node, timeout_sec=0.05)
+        return False
+    finally:
+        rclpy.try_shutdown()
+
+
+def main(argv=None, prog='ampsphere teleop'):
+    args = build_parser(prog).parse_args(argv)
+    try:
+        namespace = check_namespace(args.namespace, '--namespace')
+        sets = parse_set([f'teleop.{item}' for item in args.set]).get('teleop', {})
+        exe = resolve_executable('ampsphere_control', 'teleop')
+    except GraphError as exc:
+        sys.stderr.write(f'{prog}: error: {str(exc).replace("teleop.", "")}\n')
+        return 2
+    if args.mission:
+        sets['mission'] = args.mission
+    if args.transmitter_id is not None:
+        sets['transmitter_id'] = args.transmitter_id
+    sim = args.clock == 'sim' or (args.clock == 'auto' and clock_is_published())
+    if sim:
+        sets['use_sim_time'] = True
+    argv = [exe, '--ros-args', '-r', f'__ns:={namespace}']
+    for name, value in sets.items():
+        text = ('true' if value else 'false') if isinstance(value, bool) else str(value)
+        argv += ['-p', f'{name}:={text}']
+    os.execv(exe, argv)
