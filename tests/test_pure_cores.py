@@ -1,8 +1,8 @@
 """Pure core, thin node: only node modules import rclpy in the product packages.
 
 In ampsphere_sim, ampsphere_control and ampsphere_bag, a module that imports rclpy must be a
-node module (``*_node.py``) or live in the package's ``ros/`` glue subpackage; everything
-else is a core that tests exercise without a graph.
+node module (``*_node.py``), a command line (``cli.py``) or live in the package's ``ros/``
+glue subpackage; everything else is a core that tests exercise without a graph.
 """
 
 import ast
@@ -33,7 +33,7 @@ def test_only_node_modules_import_rclpy(pkg):
     root = SRC / pkg / pkg
     offenders = [str(path.relative_to(root)) for path in sorted(root.rglob('*.py'))
                  if _imports_rclpy(path) and not path.name.endswith('_node.py')
-                 and 'ros' not in path.relative_to(root).parts[:-1]]
+                 and path.name != 'cli.py' and 'ros' not in path.relative_to(root).parts[:-1]]
     assert not offenders, f'{pkg}: core modules importing rclpy: {offenders}'
 
 

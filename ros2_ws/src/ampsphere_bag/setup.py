@@ -22,7 +22,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-
+            'record = ampsphere_bag.cli:record_entry',
+            'play = ampsphere_bag.cli:play_entry',
         ],
     },
 )

@@ -172,7 +172,7 @@ class BagReader:
                 if summary is not None and summary.statistics is not None:
                     for meta in reader.iter_metadata():
                         self._take_metadata(info, meta)
-        except CORRUPT_ERRORS:
+        except CORRUPT_ERRORS + (OSError,):  # OSError: seek before a tiny file
             summary = None
         if summary is not None and summary.statistics is not None:
             stats = summary.statistics

@@ -93,7 +93,7 @@ def _stats_from_summary(path: str, relative: str) -> Optional[_FileStats]:
     try:
         with open(path, 'rb') as stream:
             summary = SeekingReader(stream).get_summary()
-    except CORRUPT_ERRORS:
+    except CORRUPT_ERRORS + (OSError,):  # OSError: seek before a tiny file
         return None
     if summary is None or summary.statistics is None:
         return None

@@ -1,0 +1,315 @@
+"""``ampsphere bag record / play / recover`` with real node processes (own domain, LOCALHOST).
+
+Publishers are ``helpers/bag_talker.py`` processes that wait until the recorder's subscription
+matched, publish numbered messages and report how many they sent. Bags are read back with
+``rosbags`` (an independent rosbag2 reader) and every message is decoded.
+"""
+
+import json
+import os
+from pathlib import Path
+import shutil
+import signal
+import subprocess
+import sys
+
+from graphtools import AMPSPHERE, Processes, ROOT, run_cli, wait_for
+import pytest
+import yaml
+
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+
+HELPERS = Path(__file__).resolve().parent / 'helpers'
+TALKER = [sys.executable, str(HELPERS / 'bag_talker.py')]
+CALL = [sys.executable, str(HELPERS / 'bag_call.py')]
+MSG_DIR = ROOT / 'ros2_ws' / 'src' / 'ampsphere_msgs' / 'msg'
+
+# the shared recording: (topic, talker kind, rate [Hz], count)
+STREAMS = [('/chatter', 'string', 200, 300), ('/imu', 'imu', 100, 150),
+           ('/rc', 'rcframe', 50, 75), ('/ampsphere/state', 'state', 50, 75)]
+TOPICS = [s[0] for s in STREAMS]
+
+
+# -- helpers ---------------------------------------------------------------------------------
+
+def metadata_count(bag):
+    """Message count of ``bag``'s metadata.yaml (rewritten every second while recording)."""
+    try:
+        with open(os.path.join(bag, 'metadata.yaml'), encoding='utf-8') as stream:
+            return yaml.safe_load(stream)['rosbag2_bagfile_information']['message_count']
+    except (OSError, TypeError, KeyError, yaml.YAMLError):
+        return -1
+
+
+def start_recorder(procs, bag, *args):
+    return procs.start([AMPSPHERE, 'bag', 'record', '-o', str(bag), *args])
+
+
+def start_talker(procs, *pubs, extra=()):
+    args = list(TALKER)
+    for topic, kind, rate, count in pubs:
+        args += ['--pub', f'{topic}:{kind}:{rate}:{count}']
+    return procs.start(args + list(extra))
+
+
+def talker_report(proc, timeout=60):
+    out, err = proc.communicate(timeout=timeout)
+    assert proc.returncode == 0, err
+    lines = [json.loads(line) for line in out.splitlines() if line.startswith('{')]
+    assert lines, f'talker printed no report: {out!r} {err!r}'
+    return lines[-1]
+
+
+def stop(proc, timeout=20):
+    """SIGINT a recorder / player, return (stdout, stderr) after it exited with 0."""
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=timeout)
+    assert proc.returncode == 0, err
+    assert 'Traceback' not in err, err
+    return out, err
+
+
+def stop_when_count(proc, bag, count, timeout=30):
+    wait_for(lambda: metadata_count(bag) >= count or proc.poll() is not None, timeout,
+             message=f'{bag} to hold {count} messages (has {metadata_count(bag)})')
+    return stop(proc)
+
+
+def typestore():
+    from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types = {}
+    for path in sorted(MSG_DIR.glob('*.msg')):
+        types.update(get_types_from_msg(path.read_text(), f'ampsphere_msgs/msg/{path.stem}'))
+    store.register(types)
+    return store
+
+
+def read_rosbags(bag, decode=True):
+    """Return ``{topic: [(log_time, raw bytes, decoded)]}`` read with ``rosbags``."""
+    from rosbags.rosbag2 import Reader
+
+    store = typestore() if decode else None
+    out = {}
+    with Reader(bag) as reader:
+        for conn, timestamp, raw in reader.messages():
+            msg = store.deserialize_cdr(raw, conn.msgtype) if decode else None
+            out.setdefault(conn.topic, []).append((timestamp, bytes(raw), msg))
+    return out
+
+
+def number_of(topic, msg):
+    """Return the sequence number a talker message carries."""
+    if topic == '/chatter':
+        return int(msg.data)
+    if topic == '/rc':
+        return int(msg.sequence)
+    return int(msg.header.frame_id)
+
+
+def metadata_topics(bag):
+    """``{topic: message_count}`` of ``bag``'s metadata.yaml ({} while unreadable)."""
+    try:
+        with open(os.path.join(bag, 'metadata.yaml'), encoding='utf-8') as stream:
+            info = yaml.safe_load(stream)['rosbag2_bagfile_information']
+        return {t['topic_metadata']['name']: t['message_count']
+                for t in info['topics_with_message_count']}
+    except (OSError, TypeError, KeyError, yaml.YAMLError):
+        return {}
+
+
+# -- the shared recording --------------------------------------------------------------------
+
+@pytest.fixture(scope='module')
+def recorded(tmp_path_factory):
+    """Record the four STREAMS once (the recorder started first, so every topic is 'late')."""
+    bag = tmp_path_factory.mktemp('rec') / 'bag_a'
+    procs = Processes()
+    try:
+        rec = start_recorder(procs, bag, *TOPICS)
+        talker = start_talker(procs, *STREAMS, extra=['--wait-subs', '1'])
+        report = talker_report(talker)
+        out, err = stop_when_count(rec, bag, sum(report['sent'].values()))
+    finally:
+        procs.reap()
+    return {'bag': str(bag), 'sent': report['sent'], 'stdout': out, 'stderr': err}
+
+
+def test_record_counts_and_decodes_with_rosbags(recorded):
+    """Every message sent is in the bag, decodes with rosbags, in order, with no gap."""
+    assert recorded['sent'] == {t: c for t, _, _, c in STREAMS}
+    data = read_rosbags(recorded['bag'])
+    assert {t: len(v) for t, v in data.items()} == recorded['sent']
+    for topic, items in data.items():
+        numbers = [number_of(topic, msg) for _, _, msg in items]
+        assert numbers == list(range(len(items))), topic
+    assert data['/rc'][0][2].channels_us.tolist()[:2] == [1000, 1100]
+    summary = recorded['stdout'].strip().splitlines()[-1]
+    assert summary.startswith('Recorded 600 messages')
+    assert '/chatter 300' in summary and '/ampsphere/state 75' in summary
+
+
+def test_record_metadata_qos_and_type_hash(recorded):
+    with open(os.path.join(recorded['bag'], 'metadata.yaml'), encoding='utf-8') as stream:
+        info = yaml.safe_load(stream)['rosbag2_bagfile_information']
+    assert info['version'] == 9 and info['storage_identifier'] == 'mcap'
+    assert info['relative_file_paths'] == ['bag_a_0.mcap']
+    topics = {t['topic_metadata']['name']: t for t in info['topics_with_message_count']}
+    assert set(topics) == set(TOPICS)
+    chatter = topics['/chatter']['topic_metadata']
+    assert chatter['type'] == 'std_msgs/msg/String'
+    assert chatter['type_description_hash'].startswith('RIHS01_')
+    assert chatter['offered_qos_profiles'][0]['reliability'] == 'reliable'
+    assert chatter['offered_qos_profiles'][0]['durability'] == 'volatile'
+
+
+def test_late_topic_is_picked_up(processes, tmp_path):
+    """A topic that appears while recording is subscribed to (the talker waits for that)."""
+    bag = tmp_path / 'late'
+    rec = start_recorder(processes, bag, '--regex', '^/late_', '-p', '100')
+    first = talker_report(start_talker(processes, ('/late_a', 'string', 100, 50)))
+    wait_for(lambda: metadata_count(bag) >= 50, 20, message='the first topic recorded')
+    second = talker_report(start_talker(processes, ('/late_b', 'uint64', 100, 40),
+                                        extra=['--node-name', 'late_talker']))
+    stop_when_count(rec, bag, 90)
+    data = read_rosbags(str(bag))
+    assert len(data['/late_a']) == first['sent']['/late_a'] == 50
+    assert [m.data for _, _, m in data['/late_b']] == list(range(second['sent']['/late_b']))
+
+
+def test_round_trip_record_play_record(processes, recorded, tmp_path):
+    """Record -> play -> record gives the same bytes in the same order, and reliable QoS."""
+    bag_b = tmp_path / 'bag_b'
+    rec = start_recorder(processes, bag_b, *TOPICS)
+    play = processes.start([AMPSPHERE, 'bag', 'play', recorded['bag'],
+                            '--wait-for-subscribers', '1'])
+    out, err = play.communicate(timeout=60)
+    assert play.returncode == 0, err
+    assert out.strip().startswith('Played 600 messages'), out
+    stop_when_count(rec, bag_b, 600)
+    first = read_rosbags(recorded['bag'], decode=False)
+    second = read_rosbags(str(bag_b), decode=False)
+    for topic in TOPICS:
+        assert [d for _, d, _ in second[topic]] == [d for _, d, _ in first[topic]], topic
+    with open(bag_b / 'metadata.yaml', encoding='utf-8') as stream:
+        info = yaml.safe_load(stream)['rosbag2_bagfile_information']
+    for item in info['topics_with_message_count']:
+        assert item['topic_metadata']['offered_qos_profiles'][0]['reliability'] == 'reliable'
+
+
+def test_play_rate_topics_remap_clock(processes, recorded, tmp_path):
+    """--rate 2 halves the recorded span, --topics filters, --remap renames, --clock ticks."""
+    bag_c = tmp_path / 'bag_c'
+    rec = start_recorder(processes, bag_c, '/fast_chatter', '/imu', '/rc', '/chatter', '/clock')
+    play = processes.start([AMPSPHERE, 'bag', 'play', recorded['bag'], '--rate', '2',
+                            '--topics', '/chatter', '/imu', '-m', '/chatter:=/fast_chatter',
+                            '--clock', '50', '--wait-for-subscribers', '1', '--delay', '0.5'])
+    out, err = play.communicate(timeout=60)
+    assert play.returncode == 0, err
+    wait_for(lambda: metadata_count(bag_c) >= 450, 20, message='450 messages')
+    wait_for(lambda: metadata_topics(bag_c).get('/clock'), 10, message='/clock recorded')
+    stop(rec)
+    original = read_rosbags(recorded['bag'])
+    fast = read_rosbags(str(bag_c))
+    assert set(fast) == {'/fast_chatter', '/imu', '/clock'}
+    assert [d for _, d, _ in fast['/fast_chatter']] == [d for _, d, _ in original['/chatter']]
+    assert len(fast['/imu']) == 150
+
+    def span(items):
+        return (items[-1][0] - items[0][0]) / 1e9
+
+    assert span(fast['/fast_chatter']) == pytest.approx(span(original['/chatter']) / 2,
+                                                        rel=0.2)
+    clock_ns = [m.clock.sec * 10**9 + m.clock.nanosec for _, _, m in fast['/clock']]
+    start = original['/chatter'][0][0]
+    end = max(items[-1][0] for items in original.values())
+    assert all(start <= t <= end for t in clock_ns)
+    assert clock_ns == sorted(clock_ns)
+
+
+def test_play_pause_resume_services(processes, recorded, tmp_path):
+    """The Trigger services pause, step, toggle and resume a playing bag."""
+    bag_d = tmp_path / 'bag_d'
+    rec = start_recorder(processes, bag_d, '/chatter')
+    play = processes.start([AMPSPHERE, 'bag', 'play', recorded['bag'], '--topics', '/chatter',
+                            '--start-paused', '--wait-for-subscribers', '1', '--rate', '0.5'])
+    calls = subprocess.run(CALL + ['/ampsphere_player', 'is_paused', 'play_next',
+                                   'toggle_paused', 'pause', 'is_paused', 'resume',
+                                   'is_paused'],
+                           capture_output=True, text=True, timeout=60, check=False)
+    assert calls.returncode == 0, calls.stdout + calls.stderr
+    replies = [json.loads(line) for line in calls.stdout.splitlines()]
+    assert [(r['service'], r['success']) for r in replies] == [
+        ('is_paused', True), ('play_next', True), ('toggle_paused', True), ('pause', True),
+        ('is_paused', True), ('resume', True), ('is_paused', False)]
+    assert replies[2]['message'] == 'playing'
+    out, err = play.communicate(timeout=60)
+    assert play.returncode == 0, err
+    stop_when_count(rec, bag_d, 300)
+    data = read_rosbags(str(bag_d))
+    assert [int(m.data) for _, _, m in data['/chatter']] == list(range(300))
+
+
+def test_sigkill_then_recover(processes, tmp_path):
+    """SIGKILL loses at most about the last second; recover makes the bag whole again."""
+    bag = tmp_path / 'killed'
+    rate, count = 300, 1800
+    rec = start_recorder(processes, bag, '/stream')
+    talker = start_talker(processes, ('/stream', 'uint64', rate, count),
+                          extra=['--linger', '5'])
+    wait_for(lambda: talker.stdout.readline().startswith('{') or talker.poll() is not None,
+             60, interval=0.0, message='the talker to finish sending')
+    os.kill(rec.pid, signal.SIGKILL)
+    rec.wait(timeout=10)
+    result = run_cli('bag', 'recover', str(bag))
+    assert result.returncode == 0, result.stderr
+    assert 'Traceback' not in result.stderr
+    data = read_rosbags(str(bag))
+    numbers = [m.data for _, _, m in data['/stream']]
+    assert numbers == list(range(numbers[0], numbers[0] + len(numbers)))
+    assert numbers[0] == 0
+    assert len(numbers) >= count - rate * 1.5
+    info = run_cli('bag', 'info', str(bag))
+    assert info.returncode == 0 and f'Messages:          {len(numbers)}' in info.stdout
+
+
+def test_info_export_analyze_on_recorded_bag(recorded, tmp_path):
+    bag = recorded['bag']
+    info = run_cli('bag', 'info', bag)
+    assert info.returncode == 0, info.stderr
+    assert 'Messages:          600' in info.stdout
+    assert 'ampsphere_msgs/msg/RcFrame' in info.stdout
+    as_json = json.loads(run_cli('bag', 'info', bag, '--json').stdout)
+    assert {t['name']: t['count'] for t in as_json['topics']}['/imu'] == 150
+    csv_path = tmp_path / 'rc.csv'
+    exp = run_cli('bag', 'export', bag, '--topic', '/rc', '--csv', str(csv_path))
+    assert exp.returncode == 0, exp.stderr
+    rows = csv_path.read_text().splitlines()
+    assert len(rows) == 1 + 75
+    assert 'sequence' in rows[0] and 'channels_us.8' in rows[0]
+    out = tmp_path / 'analysis'
+    ana = run_cli('bag', 'analyze', bag, '--out', str(out), '--threshold', '0.3')
+    assert ana.returncode == 0, ana.stderr
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['speed_source'] == '/ampsphere/state'
+    assert summary['top_speed_mps'] > 0.3 and summary['time_to_threshold_s'] is not None
+    for name in ('trajectory.png', 'speed.png', 'theta.png', 'motor_current.png'):
+        assert (out / name).stat().st_size > 1000, name
+        assert name in summary['plots']
+
+
+def test_record_split_and_lz4(processes, tmp_path):
+    """--max-bag-size splits into several files; --compression lz4 is honoured; rosbags reads."""
+    bag = tmp_path / 'split'
+    rec = start_recorder(processes, bag, '/big', '--max-bag-size', '20000',
+                         '--compression', 'lz4')
+    report = talker_report(start_talker(processes, ('/big', 'imu', 200, 400)))
+    stop_when_count(rec, bag, report['sent']['/big'])
+    files = sorted(p.name for p in bag.glob('*.mcap'))
+    assert len(files) >= 2
+    info = run_cli('bag', 'info', str(bag))
+    assert 'lz4' in info.stdout
+    data = read_rosbags(str(bag))
+    assert [int(m.header.frame_id) for _, _, m in data['/big']] == list(range(400))
+    shutil.rmtree(bag)
