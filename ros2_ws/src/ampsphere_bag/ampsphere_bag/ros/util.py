@@ -13,8 +13,8 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
-from .errors import BagError
-from .qos import DURATION_INFINITE, normalize_profile
+from ..errors import BagError
+from ..qos import DURATION_INFINITE, normalize_profile
 
 _HISTORY = {'system_default': HistoryPolicy.SYSTEM_DEFAULT, 'keep_last': HistoryPolicy.KEEP_LAST,
             'keep_all': HistoryPolicy.KEEP_ALL, 'unknown': HistoryPolicy.SYSTEM_DEFAULT}
