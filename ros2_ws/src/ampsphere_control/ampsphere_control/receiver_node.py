@@ -37,7 +37,8 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 
 NODE_PARAMETERS = (
-    ParamSpec('esc_rate_hz', 100.0, 'Hz', 'rate of the ESC / servo update and EscState'),
+    ParamSpec('esc_rate_hz', 100.0, 'Hz',
+              'rate of the ESC / servo update and EscState (every /clock tick in sim time)'),
     ParamSpec('status_rate_hz', 20.0, 'Hz', 'rate of receiver/status'),
     ParamSpec('diagnostics_rate_hz', 1.0, 'Hz', 'rate of /diagnostics'),
     ParamSpec('power_on', True, '-', 'initial state of the wireless power switch'),
@@ -84,8 +85,10 @@ class ReceiverNode(Node):
         self.create_subscription(RobotState, 'state', self.state_callback, SENSOR)
         self.create_service(SetBool, 'power', self.power_callback)
         self.clock = NodeClock(self)
-        self.esc_timer = self.clock.create_periodic(1.0 / p['esc_rate_hz'],
-                                                    self.esc_timer_callback)
+        # Under simulated time the ESC states go out on every /clock tick: the dynamics node
+        # in lockstep waits for them before it steps.
+        self.esc_timer = self.clock.create_every_tick(self.esc_timer_callback,
+                                                      1.0 / p['esc_rate_hz'])
         self.diag_timer = self.clock.create_periodic(1.0 / p['diagnostics_rate_hz'],
                                                      self.diagnostics_callback)
         on_set_validator(self, ALL_PARAMETERS, self.apply_parameters)
@@ -124,17 +127,26 @@ class ReceiverNode(Node):
     # ---- inputs ---------------------------------------------------------------------------
 
     def frame_callback(self, msg):
+        if not self.clock.started:
+            # Simulated time has not reached this node yet: a frame accepted "at 0" would be
+            # 'stale' at the first tick (a spurious failsafe event). The radio is still booting.
+            return
         now = self.now()
         result = self.receiver.receive_frame(now, msg.transmitter_id, msg.sequence,
                                              msg.channels_us)
         if result is FrameResult.ACCEPTED:
-            self.update_outputs(now)
+            if not self.clock.sim:
+                # Real time: the ESCs answer the frame at once (teleop latency); under
+                # simulated time they answer on the next tick, in step with the physics.
+                self.update_outputs(now)
         else:
             self.get_logger().warning(
                 f'RcFrame {result.value} (transmitter {msg.transmitter_id:#x}, '
                 f'sequence {msg.sequence})', throttle_duration_sec=2.0)
 
     def override_callback(self, msg):
+        if not self.clock.started:
+            return
         result = self.receiver.receive_override(self.now(), msg.channels_us)
         if result not in (OverrideResult.ACCEPTED, OverrideResult.IGNORED_NOT_AUTO):
             self.get_logger().warning(f'RcOverride {result.value}', throttle_duration_sec=2.0)
@@ -170,8 +182,12 @@ class ReceiverNode(Node):
         failsafe = self.receiver.status(now).failsafe
         if failsafe != self._was_failsafe:
             self._was_failsafe = failsafe
-            log = self.get_logger().warning if failsafe else self.get_logger().info
-            log('FAILSAFE: no accepted frame, ESCs neutral' if failsafe else 'link restored')
+            # One call site per severity: rclpy raises ValueError when a call site's severity
+            # changes between calls (that killed the node on the first failsafe after a link).
+            if failsafe:
+                self.get_logger().warning('FAILSAFE: no accepted frame, ESCs neutral')
+            else:
+                self.get_logger().info('link restored')
         stamp = self.clock.stamp()
         for name, channel in (('roll', CH_ROLL), ('spin', CH_SPIN)):
             out = self.escs[name].step(outputs[channel], self.supply_voltage,

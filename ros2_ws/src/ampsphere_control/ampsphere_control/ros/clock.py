@@ -2,17 +2,16 @@
 
 rclpy wakes a timer on simulated time only when its period has passed on the wall clock as
 well, so a graph running many times faster than real time would see its timers fire late and
-rarely. Under use_sim_time a :class:`NodeClock` therefore subscribes to ``/clock`` and runs
-every periodic task that is due on each tick, at exactly the simulated times; stamps and
-``now()`` are the tick's time. In real time it hands periodic tasks to ordinary timers.
+rarely. Under use_sim_time a :class:`NodeClock` therefore registers a jump handler on the
+node's ROS clock -- called by rclpy's own /clock subscription on every tick, so no second
+subscription costs a callback -- and runs every periodic task that is due, at exactly the
+simulated times; stamps and ``now()`` are the tick's time. In real time it hands periodic
+tasks to ordinary timers.
 """
 
 from builtin_interfaces.msg import Time
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock
-
-CLOCK_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
-                       durability=DurabilityPolicy.VOLATILE)
+from rclpy.clock import JumpThreshold
+from rclpy.duration import Duration
 
 
 class _Task:
@@ -34,7 +33,15 @@ class NodeClock:
         self.latest_ns = None
         self.tasks = []
         if self.sim:
-            node.create_subscription(Clock, '/clock', self.clock_callback, CLOCK_QOS)
+            self._jump_handler = node.get_clock().create_jump_callback(
+                JumpThreshold(min_forward=Duration(nanoseconds=1),
+                              min_backward=Duration(nanoseconds=-1), on_clock_change=False),
+                post_callback=self.jump_callback)
+
+    @property
+    def started(self):
+        """False under use_sim_time until the first /clock tick (node time is not known)."""
+        return not self.sim or self.latest_ns is not None
 
     def now_ns(self):
         if self.sim:
@@ -48,6 +55,17 @@ class NodeClock:
     def stamp(self):
         t = self.now_ns()
         return Time(sec=t // 1_000_000_000, nanosec=t % 1_000_000_000)
+
+    def create_every_tick(self, callback, period):
+        """Under use_sim_time run ``callback()`` on every /clock tick, else every ``period``.
+
+        For outputs that a lockstep simulator waits for at each tick (the ESC states).
+        """
+        if not self.sim:
+            return self.node.create_timer(period, callback)
+        task = _Task(1, callback)
+        self.tasks.append(task)
+        return task
 
     def create_periodic(self, period, callback):
         """Run ``callback()`` every ``period`` [s] of node time; return a cancellable handle."""
@@ -65,8 +83,11 @@ class NodeClock:
             handle.cancel()
             self.node.destroy_timer(handle)
 
-    def clock_callback(self, msg):
-        t = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+    def jump_callback(self, jump):
+        self.tick(self.node.get_clock().now().nanoseconds)
+
+    def tick(self, t):
+        """Run the periodic tasks due at simulated time ``t`` [ns]."""
         if self.latest_ns is not None and t < self.latest_ns:
             for task in self.tasks:
                 task.next_ns = None  # time jumped back: start the schedules afresh

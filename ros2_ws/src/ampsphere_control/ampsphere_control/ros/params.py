@@ -60,15 +60,20 @@ def frame_prefix(node):
 
 
 def run_node(node_class, args=None):
-    """Create and spin ``node_class()``; a user's bad parameter is one fatal line, exit 2."""
+    """Create and spin ``node_class()``; a user's bad parameter is one fatal line, exit 2.
+
+    Only the construction (reading and validating the parameters) maps ValueError to that
+    line: an exception from a callback while spinning is a crash, with its traceback.
+    """
     rclpy.init(args=args)
     node = None
     try:
-        node = node_class()
+        try:
+            node = node_class()
+        except (ValueError, ParameterException) as exc:
+            rclpy.logging.get_logger(node_class.__name__).fatal(str(exc).splitlines()[0])
+            return 2
         rclpy.spin(node)
-    except (ValueError, ParameterException) as exc:
-        rclpy.logging.get_logger(node_class.__name__).fatal(str(exc).splitlines()[0])
-        return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:  # noqa: B902
