@@ -29,7 +29,7 @@ def build_parser(prog):
     return parser
 
 
-def clock_is_published(timeout=1.5):
+def clock_is_published(timeout=5.0):
     import rclpy
     rclpy.init()
     try:
@@ -60,6 +60,8 @@ def main(argv=None, prog='ampsphere teleop'):
     sim = args.clock == 'sim' or (args.clock == 'auto' and clock_is_published())
     if sim:
         sets['use_sim_time'] = True
+    sys.stderr.write(f'{prog}: transmitter on {namespace}/rc/frame, '
+                     f'{"simulated time (/clock)" if sim else "wall-clock time"}\n')
     argv = [exe, '--ros-args', '-r', f'__ns:={namespace}']
     for name, value in sets.items():
         text = ('true' if value else 'false') if isinstance(value, bool) else str(value)
