@@ -16,6 +16,7 @@ slightly higher). ``--write`` stores the result in the shipped defaults.
 import argparse
 import logging
 import math
+import os
 from pathlib import Path
 import sys
 import time
@@ -113,6 +114,21 @@ def calibrate(base: ModelParams, max_nfev: int = 60) -> tuple:
     return fitted, m, 0.5 * float(r @ r), res
 
 
+def default_targets():
+    """Return where ``--write`` stores the defaults: the source tree when there is one.
+
+    Run from a workspace (``ampsphere calibrate`` sets AMPSPHERE_ROOT), the package sources
+    are written -- the next build installs them; otherwise the files next to this module.
+    """
+    root = os.environ.get('AMPSPHERE_ROOT')
+    if root:
+        pkg = Path(root) / 'ros2_ws' / 'src' / 'ampsphere_sim'
+        if (pkg / 'ampsphere_sim' / 'model' / 'defaults.yaml').is_file():
+            return [pkg / 'ampsphere_sim' / 'model' / 'defaults.yaml',
+                    pkg / 'config' / 'model.yaml']
+    return [DEFAULTS_PATH] + ([CONFIG_COPY] if CONFIG_COPY.parent.is_dir() else [])
+
+
 def main(argv=None, prog: str = 'ampsphere calibrate') -> int:
     """Command line: fit, print the fitted values and objective, optionally write YAML."""
     parser = argparse.ArgumentParser(prog=prog, description=__doc__.splitlines()[0])
@@ -144,9 +160,7 @@ def main(argv=None, prog: str = 'ampsphere calibrate') -> int:
         text = dump_params(fitted, header)
         targets = [Path(args.out)] if args.out else []
         if args.write:
-            targets.append(DEFAULTS_PATH)
-            if CONFIG_COPY.parent.is_dir():
-                targets.append(CONFIG_COPY)
+            targets.extend(default_targets())
         for path in targets:
             path.write_text(text, encoding='utf-8')
             print('wrote %s' % path)
