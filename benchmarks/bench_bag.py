@@ -18,11 +18,9 @@ Runs in its own ROS_DOMAIN_ID (1-101, claimed with the same lock files as the te
 LOCALHOST discovery; every process inherits that.
 """
 
-import fcntl
 import json
 import os
 from pathlib import Path
-import random
 import shutil
 import signal
 import struct
@@ -31,31 +29,14 @@ import sys
 import tempfile
 import time
 
+from ampsphere_bringup.domain import claim_domain_id
+
 ROOT = Path(__file__).resolve().parent.parent
 AMPSPHERE = str(ROOT / 'ampsphere')
 TALKER = [sys.executable, str(ROOT / 'tests' / 'helpers' / 'bag_talker.py')]
 RATES = (5000, 10000, 20000, 30000, 40000)
 STEP_S = 3.0
 DELAY = os.environ.get('BENCH_DELAY', '0')
-_LOCK = None
-
-
-def claim_domain():
-    global _LOCK
-    lock_dir = os.path.join(tempfile.gettempdir(), 'ampsphere-ros-domains')
-    os.makedirs(lock_dir, exist_ok=True)
-    ids = list(range(1, 102))
-    random.shuffle(ids)
-    for domain in ids:
-        handle = open(os.path.join(lock_dir, f'{domain}.lock'), 'w')
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            handle.close()
-            continue
-        _LOCK = handle
-        return domain
-    raise SystemExit('no free ROS_DOMAIN_ID')
 
 
 def start(args, **kwargs):
@@ -222,7 +203,7 @@ def replay_timing(tmp, seconds=4.0):
 
 
 def main():
-    os.environ['ROS_DOMAIN_ID'] = str(claim_domain())
+    os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id())
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='bench_bag_roslog_'))
     tmp = tempfile.mkdtemp(prefix='bench_bag_')

@@ -15,7 +15,9 @@ Clock modes:
 * ``fast``: the node owns simulated time and publishes ``/clock`` every ``clock_period``;
   every other node runs on use_sim_time. ``speed`` > 0 paces simulated time at ``speed`` x
   wall time; ``speed`` = 0 runs as fast as possible in lockstep: each tick waits until the
-  ESC states of that tick have arrived, so the controllers never fall behind the physics.
+  ESC states of that tick have arrived and the transmitter's frames (``rc/frame``) and the
+  autopilot's overrides (``rc/override``) have caught up, so neither the electronics nor
+  the pilot fall behind the physics (:mod:`ampsphere_sim.lockstep`).
 
 Services (modelled on simulation_interfaces): ``reset_simulation``, ``pause_simulation``,
 ``resume_simulation`` (std_srvs/Trigger) and ``step_simulation``
@@ -26,8 +28,9 @@ import math
 import os
 import time
 
-from ampsphere_msgs.msg import EscState, RobotState
+from ampsphere_msgs.msg import EscState, RcFrame, RcOverride, RobotState
 from ampsphere_msgs.srv import StepSimulation
+from ampsphere_sim.lockstep import Lockstep
 from ampsphere_sim.loop_timing import LoopTiming
 from ampsphere_sim.model import load_params, ParameterError, Simulator
 from ampsphere_sim.model.params import parameter_doc, parameter_names
@@ -64,7 +67,7 @@ NODE_PARAMETERS = (
     ('speed', 0.0, 'x', 'fast mode: simulated / wall time; 0 = as fast as possible, lockstep'),
     ('clock_period', 0.01, 's', 'fast mode: simulated time between /clock ticks'),
     ('lockstep_timeout', 0.5, 's',
-     'fast lockstep: wall time to wait for the ESC states of a tick before going on'),
+     'fast lockstep: wall time to wait for a silent participant before going on without it'),
     ('esc_timeout', 0.5, 's', 'an ESC voltage older than this (node time) is taken as 0 V'),
     ('start_paused', False, '-', 'start with the simulation paused'),
     ('initial_x', 0.0, 'm', 'start position, east'),
@@ -155,7 +158,11 @@ class DynamicsNode(Node):
         self._reset_state()
         self.inputs = {'roll': (0.0, -math.inf), 'spin': (0.0, -math.inf)}
         self.esc_faults = {'roll': 0, 'spin': 0}
-        self.esc_stamp_ns = {'roll': -1, 'spin': -1}
+        self.lockstep = Lockstep(round(p['clock_period'] * 1e9))
+        for name in ('esc/roll', 'esc/spin'):
+            self.lockstep.add(name, every_tick=True)
+        self.lockstep.add('rc/frame')
+        self.lockstep.add('rc/override')
         self.paused = bool(p['start_paused'])
         self.fast = p['clock_mode'] == 'fast'
         self.sim_time_ns = 0
@@ -180,6 +187,13 @@ class DynamicsNode(Node):
         self.create_subscription(EscState, 'esc/spin', lambda m: self.esc_callback('spin', m),
                                  INPUT_QOS)
         self.create_subscription(Float64, 'camera/pan', self.pan_callback, INPUT_QOS)
+        if self.fast:  # lockstep participants: the pilot's transmitter and the autopilot
+            self.create_subscription(RcFrame, 'rc/frame',
+                                     lambda m: self.participant_callback('rc/frame', m),
+                                     INPUT_QOS)
+            self.create_subscription(RcOverride, 'rc/override',
+                                     lambda m: self.participant_callback('rc/override', m),
+                                     INPUT_QOS)
         self.create_service(Trigger, 'reset_simulation', self.reset_callback)
         self.create_service(Trigger, 'pause_simulation', self.pause_callback)
         self.create_service(Trigger, 'resume_simulation', self.resume_callback)
@@ -245,7 +259,11 @@ class DynamicsNode(Node):
         t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         self.inputs[name] = (voltage, self.node_time())
         self.esc_faults[name] = int(msg.fault)
-        self.esc_stamp_ns[name] = t_ns
+        if self.fast:
+            self.lockstep.seen(f'esc/{name}', t_ns)
+
+    def participant_callback(self, name, msg):
+        self.lockstep.seen(name, msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
 
     def pan_callback(self, msg):
         if not math.isfinite(msg.data):
@@ -381,16 +399,15 @@ class DynamicsNode(Node):
             if speed > 0.0:
                 target = self.wall_start + (self.sim_time_ns - sim_at_start) * 1e-9 / speed
                 self.spin_until(executor, target)
-            elif min(self.esc_stamp_ns.values()) >= 0:  # lockstep once a receiver is seen
+            else:
                 t = self.sim_time_ns
                 if not self.spin_until(executor, time.monotonic() + self.p['lockstep_timeout'],
-                                       lambda: min(self.esc_stamp_ns.values()) >= t):
+                                       lambda: self.lockstep.ready(t)):
                     self.lockstep_fallbacks += 1
-                    if self.lockstep_fallbacks in (1, 10, 100) or \
-                            self.lockstep_fallbacks % 1000 == 0:
-                        self.get_logger().warning(
-                            'lockstep: no ESC state for this tick within lockstep_timeout; '
-                            f'stepping without it ({self.lockstep_fallbacks} times)')
+                    gone = self.lockstep.drop_lagging(t)
+                    self.get_logger().info(
+                        f'lockstep: {", ".join(gone)} silent for {self.p["lockstep_timeout"]:g} '
+                        's; going on without it until it publishes again')
             executor.spin_once(timeout_sec=0.0)
             while self.paused and rclpy.ok():
                 executor.spin_once(timeout_sec=0.05)
