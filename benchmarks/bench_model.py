@@ -46,12 +46,14 @@ def main() -> None:
     per_step = _rtf_per_step()
     print(json.dumps({
         'model_rtf': {'value': round(compiled, 1), 'unit': 'x', 'target': '>= 100'},
-        'model_rtf_reference': {'value': round(reference, 3), 'unit': 'x'},
-        'model_speedup_vs_reference': {'value': round(compiled / reference, 1), 'unit': 'x'},
+        'model_rtf_reference': {'value': round(reference, 3), 'unit': 'x',
+                                'target': 'baseline (pure-Python reference model)'},
+        'model_speedup_vs_reference': {'value': round(compiled / reference, 1), 'unit': 'x',
+                                       'target': 'report'},
         'model_rtf_step_1ms_calls': {'value': round(per_step, 1), 'unit': 'x',
-                                     'note': 'one step(0.001) call per physics tick'},
+                                     'target': 'report (one step(0.001) call per tick)'},
         'model_first_call': {'value': round(first_call, 2), 'unit': 's',
-                             'note': 'numba compile or cache load'},
+                             'target': 'report (numba compile or cache load)'},
     }))
 
 

@@ -49,6 +49,7 @@ def main(argv=None, prog='ampsphere bench'):
     out.write_text(json.dumps(figures, indent=2, sort_keys=True) + '\n')
     width = max((len(k) for k in figures), default=10)
     for name, fig in sorted(figures.items()):
-        print(f'{name:<{width}}  {fig["value"]:>12.4g} {fig["unit"]:<8} target {fig["target"]}')
+        print(f'{name:<{width}}  {fig.get("value", float("nan")):>12.4g} '
+              f'{fig.get("unit", ""):<8} target {fig.get("target", "-")}')
     print(f'wrote {out}')
     return 1 if failed else 0
