@@ -191,8 +191,7 @@ class PlayNode:
         gc.collect()
         gc.freeze()  # before anchoring: what exists now is never scanned again
         with self.lock:
-            self.player.seek(self.player.start_ns, time.monotonic_ns() +
-                             int(round(delay_s * 1e9)))
+            self.player.reanchor(time.monotonic_ns() + int(round(delay_s * 1e9)))
             self.player.peek()  # reads the first chunk now, not at the first deadline
 
     def run(self, stop) -> bool:

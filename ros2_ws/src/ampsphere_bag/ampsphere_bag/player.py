@@ -298,6 +298,19 @@ class Player:
         self._last_deadline = now
         return event
 
+    def reanchor(self, now_ns: Optional[int] = None):
+        """Start the schedule afresh at ``now_ns`` from where the player stands in the bag.
+
+        For the moment playing really starts (after waiting for subscribers): unlike
+        :meth:`seek` it keeps the position, so a message stepped while paused is not replayed.
+        """
+        now = self._clock() if now_ns is None else now_ns
+        if not self._paused:
+            self._anchor_wall = now
+        if self._clock_period:
+            self._next_clock = now
+        self._last_deadline = now
+
     def seek(self, bag_time_ns: int, now_ns: Optional[int] = None):
         """Continue from bag time ``bag_time_ns`` (clamped to the bag; messages at it or later)."""
         now = self._clock() if now_ns is None else now_ns

@@ -281,6 +281,11 @@ class BagWriter:
             size = self._stream.tell()
             if self.compression == 'none':
                 size += self._pending_bytes
+            elif self._pending_messages and size + self._pending_bytes >= self.max_bag_size:
+                # The chunk in progress might reach the limit once compressed: write it now
+                # and decide on what is really in the file (independent of flush timing).
+                self._flush_chunk()
+                size = self._stream.tell()
             return size >= self.max_bag_size
         return False
 
