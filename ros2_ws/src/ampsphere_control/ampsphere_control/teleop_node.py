@@ -36,7 +36,7 @@ from ampsphere_control.teleop.transmitter import (
     TRANSMITTER_PARAMETERS,
     TransmitterConfig,
 )
-from ampsphere_msgs.msg import RcFrame
+from ampsphere_msgs.msg import RcFrame, ReceiverStatus
 from geometry_msgs.msg import Twist
 import rclpy
 from rclpy.exceptions import ParameterException
@@ -46,7 +46,8 @@ from std_msgs.msg import Float64
 
 NODE_PARAMETERS = (
     ParamSpec('wait_for_receiver', 10.0, 's',
-              'mission mode: wait up to this long for a subscriber of rc/frame before starting'),
+              'mission mode: wait up to this long for the receiver to report the link before '
+              'starting'),
     ParamSpec('neutral_tail', 0.5, 's', 'neutral frames sent after a mission ends'),
     ParamSpec('setpoint_repeat', 1.0, 's', 'mission setpoints are re-sent at least this often'),
 )
@@ -77,6 +78,7 @@ class TeleopNode(Node):
         self.cmd_vel_pub = self.create_publisher(Twist, 'cmd_vel', COMMAND)
         self.clock = NodeClock(self)
         self.mission = None
+        self._receiver_linked = False
         if self.p['mission']:
             path = resolve_mission_path(self.p['mission'], missions_dir())
             if not os.path.isfile(path):
@@ -84,7 +86,12 @@ class TeleopNode(Node):
                                  + ', '.join(sorted(f[:-5] for f in os.listdir(missions_dir())
                                                     if f.endswith('.yaml'))))
             self.mission = Mission.load(path)
+            self.create_subscription(ReceiverStatus, 'receiver/status', self.status_callback,
+                                     RADIO)
         self.done = threading.Event()
+
+    def status_callback(self, msg):
+        self._receiver_linked = bool(msg.link_ok)
 
     def now(self):
         return self.clock.now()
@@ -116,8 +123,13 @@ class TeleopNode(Node):
         if self._t0 is None:
             if self._wait_start is None:
                 self._wait_start = now
-            ready = self.frame_pub.get_subscription_count() > 0
+            # A matched subscriber does not mean the receiver hears us yet (discovery is not
+            # symmetric, and a best-effort frame to a reader not yet matched is lost): send the
+            # mission's opening sticks until the receiver reports the link, then start.
+            ready = self.frame_pub.get_subscription_count() > 0 and self._receiver_linked
             if not ready and now - self._wait_start < self.p['wait_for_receiver']:
+                apply_sample(self.tx, self.mission.at(0.0))
+                self.publish_frame(self.tx.frame(now))
                 return
             self._t0 = now
             self.get_logger().info(f"mission '{self.mission.name}' started"
