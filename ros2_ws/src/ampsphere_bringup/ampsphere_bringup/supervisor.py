@@ -26,11 +26,17 @@ def _die_with_parent():  # runs in the child between fork and exec
         pass
 
 
+# A node younger than this may still be importing: SIGINT would print a KeyboardInterrupt
+# traceback from inside an import, so such a node gets SIGTERM (its silent default) instead.
+STARTUP_GRACE_S = 5.0
+
+
 class Child:
     def __init__(self, name, argv, proc):
         self.name = name
         self.argv = argv
         self.proc = proc
+        self.started = time.monotonic()
         self.buffers = {}
         self.reported = False
 
@@ -38,8 +44,10 @@ class Child:
 class Supervisor:
     """Run named commands until told to stop (or until all of them have ended)."""
 
-    def __init__(self, out=None, sigint_grace=5.0, sigterm_grace=3.0, log_prefix='up'):
+    def __init__(self, out=None, sigint_grace=5.0, sigterm_grace=3.0, log_prefix='up',
+                 startup_grace=STARTUP_GRACE_S):
         self.out = out or sys.stderr
+        self.startup_grace = startup_grace
         self.sigint_grace = sigint_grace
         self.sigterm_grace = sigterm_grace
         self.log_prefix = log_prefix
@@ -126,9 +134,13 @@ class Supervisor:
         return 1 if self.unexpected_deaths else 0
 
     def _signal_groups(self, sig):
+        now = time.monotonic()
         for child in self.alive():
+            first = sig
+            if sig == signal.SIGINT and now - child.started < self.startup_grace:
+                first = signal.SIGTERM
             try:
-                os.killpg(child.proc.pid, sig)
+                os.killpg(child.proc.pid, first)
             except ProcessLookupError:
                 pass
 

@@ -34,7 +34,7 @@ def test_stop_escalates_and_reaps_everything(tmp_path):
               f'open({str(pidfile)!r}, "w").write(str(p.pid)); print("parent up", flush=True); '
               'time.sleep(60)')
     out = io.StringIO()
-    sup = Supervisor(out=out, sigint_grace=0.5, sigterm_grace=0.5)
+    sup = Supervisor(out=out, sigint_grace=0.5, sigterm_grace=0.5, startup_grace=0.0)
     a = sup.start('stubborn', [PY, '-c', stubborn])
     b = sup.start('parent', [PY, '-c', parent])
     deadline = time.monotonic() + 20
@@ -66,3 +66,25 @@ def test_a_node_that_dies_is_reported():
     assert 'node crasher' in out.getvalue() and 'exit code 3' in out.getvalue()
     assert sup.unexpected_deaths == [('crasher', 3)]
     assert not sup.alive()
+
+
+def test_a_node_still_starting_gets_sigterm_not_sigint():
+    """If a node is stopped right after its start, then it gets SIGTERM (no import traceback)."""
+    code = ('import signal, sys, time\n'
+            'def say(text, code):\n'
+            '    print(text, flush=True)\n'
+            '    sys.exit(code)\n'
+            'signal.signal(signal.SIGINT, lambda *a: say("got INT", 5))\n'
+            'signal.signal(signal.SIGTERM, lambda *a: say("got TERM", 0))\n'
+            'print("up", flush=True)\n'
+            'time.sleep(60)\n')
+    out = io.StringIO()
+    sup = Supervisor(out=out, startup_grace=30.0)
+    sup.start('young', [PY, '-c', code])
+    deadline = time.monotonic() + 20
+    while '[young] up' not in out.getvalue():
+        sup._relay(0.05)
+        assert time.monotonic() < deadline, out.getvalue()
+    sup._stop_signal = signal.SIGINT
+    assert sup.run() == 0
+    assert '[young] got TERM' in out.getvalue() and 'got INT' not in out.getvalue()
