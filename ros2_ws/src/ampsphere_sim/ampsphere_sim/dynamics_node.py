@@ -410,6 +410,7 @@ class DynamicsNode(Node):
                 next_start = finished
         running[0] = False
         spinner.join(timeout=2.0)
+        gc.unfreeze()  # let shutdown finalise everything in order again
 
     def run_fast(self, executor):
         """Own simulated time: tick /clock, wait for the controllers (lockstep) or pace."""
