@@ -42,7 +42,7 @@ Status = namedtuple('Status', 't failsafe mode auto_engaged frames_accepted fram
 Frame = namedtuple('Frame', 't sequence transmitter_id channels_us')
 
 # Reliable with a deep queue: a busy test process must not lose samples it measures on.
-RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
+RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,

@@ -376,8 +376,11 @@ class DynamicsNode(Node):
         running = [True]
 
         def serve():
-            while running[0] and rclpy.ok():
-                executor.spin_once(timeout_sec=0.05)
+            try:
+                while running[0] and rclpy.ok():
+                    executor.spin_once(timeout_sec=0.05)
+            except ExternalShutdownException:
+                pass  # SIGINT shut the context down: the physics loop ends too
 
         spinner = threading.Thread(target=serve, name='callbacks', daemon=True)
         spinner.start()
