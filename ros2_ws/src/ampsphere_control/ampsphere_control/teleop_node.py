@@ -16,6 +16,7 @@ import math
 import os
 import sys
 import threading
+import time
 
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 from ampsphere_control.params import ParamSpec
@@ -46,8 +47,8 @@ from std_msgs.msg import Float64
 
 NODE_PARAMETERS = (
     ParamSpec('wait_for_receiver', 10.0, 's',
-              'mission mode: wait up to this long for the receiver to report the link before '
-              'starting'),
+              '[wall time] mission mode: wait up to this long for the receiver to report the '
+              'link before starting'),
     ParamSpec('neutral_tail', 0.5, 's', 'neutral frames sent after a mission ends'),
     ParamSpec('setpoint_repeat', 1.0, 's', 'mission setpoints are re-sent at least this often'),
 )
@@ -122,12 +123,12 @@ class TeleopNode(Node):
             return  # simulated time not started yet
         if self._t0 is None:
             if self._wait_start is None:
-                self._wait_start = now
+                self._wait_start = time.monotonic()  # wall time: sim time may race ahead
             # A matched subscriber does not mean the receiver hears us yet (discovery is not
             # symmetric, and a best-effort frame to a reader not yet matched is lost): send the
             # mission's opening sticks until the receiver reports the link, then start.
             ready = self.frame_pub.get_subscription_count() > 0 and self._receiver_linked
-            if not ready and now - self._wait_start < self.p['wait_for_receiver']:
+            if not ready and time.monotonic() - self._wait_start < self.p['wait_for_receiver']:
                 apply_sample(self.tx, self.mission.at(0.0))
                 self.publish_frame(self.tx.frame(now))
                 return

@@ -74,6 +74,8 @@ NODE_PARAMETERS = (
     ('lockstep_timeout', 0.5, 's',
      'fast lockstep: wall time to wait for a silent participant before going on without it'),
     ('esc_timeout', 0.5, 's', 'an ESC voltage older than this (node time) is taken as 0 V'),
+    ('startup_timeout', 20.0, 's',
+     'fast lockstep: wall time to hold /clock at its start until the receiver answers'),
     ('start_paused', False, '-', 'start with the simulation paused'),
     ('initial_x', 0.0, 'm', 'start position, east'),
     ('initial_y', 0.0, 'm', 'start position, north'),
@@ -224,7 +226,7 @@ class DynamicsNode(Node):
         if p['clock_mode'] not in ('realtime', 'fast'):
             raise ValueError(f"clock_mode must be 'realtime' or 'fast', got {p['clock_mode']!r}")
         for name in ('physics_dt', 'publish_rate_hz', 'battery_rate_hz', 'diagnostics_rate_hz',
-                     'clock_period', 'lockstep_timeout', 'esc_timeout'):
+                     'clock_period', 'lockstep_timeout', 'esc_timeout', 'startup_timeout'):
             if not (math.isfinite(p[name]) and p[name] > 0.0):
                 raise ValueError(f'{name} must be > 0, got {p[name]}')
         if not (math.isfinite(p['speed']) and p['speed'] >= 0.0):
@@ -421,6 +423,8 @@ class DynamicsNode(Node):
         period_ns = round(period * 1e9)
         pubs_every = max(1, round(1.0 / (self.p['publish_rate_hz'] * period)))
         tick = 0
+        if self.p['speed'] == 0.0:
+            self._await_receiver(executor)
         self.wall_start = time.monotonic()
         sim_at_start = 0
         while rclpy.ok():
@@ -450,6 +454,29 @@ class DynamicsNode(Node):
             self.sim_time_ns += period_ns
             self.timing.record(math.inf, began, time.monotonic())
             tick += 1
+
+    def _await_receiver(self, executor):
+        """Lockstep start: hold simulated time until the receiver answers a /clock tick.
+
+        Without it the physics would free-run while the graph is still discovering itself,
+        and a mission started meanwhile would play out before the electronics exist. Gives up
+        (free-running, with a warning) after ``startup_timeout`` seconds of wall time.
+        """
+        deadline = time.monotonic() + self.p['startup_timeout']
+        warned = False
+        while rclpy.ok() and not self.lockstep.active():
+            if time.monotonic() > deadline:
+                self.get_logger().warning(
+                    f"no receiver answered /clock within {self.p['startup_timeout']:g} s: "
+                    'running without lockstep until one does')
+                return
+            if not warned:
+                self.get_logger().info('lockstep: holding simulated time for the receiver')
+                warned = True
+            self.publish_outputs(self.last_output)
+            self.clock_pub.publish(self.clock_msg(self.sim_time_ns))
+            self.spin_until(executor, time.monotonic() + 0.05)
+        self.get_logger().info('lockstep: receiver present, simulation running')
 
     def clock_msg(self, t_ns):
         self._clock.clock.sec = int(t_ns // 1_000_000_000)

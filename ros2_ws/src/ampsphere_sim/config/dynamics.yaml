@@ -13,6 +13,7 @@
     clock_period: 0.01       # [s] fast mode: simulated time between /clock ticks
     lockstep_timeout: 0.5    # [s] fast lockstep: wall wait for a tick's ESC states
     esc_timeout: 0.5         # [s] an ESC voltage older than this is taken as 0 V
+    startup_timeout: 20.0    # [s] fast lockstep: hold /clock at start until the receiver answers
     start_paused: false      # [-] start with the simulation paused
     initial_x: 0.0           # [m] start position, east
     initial_y: 0.0           # [m] start position, north

@@ -2,16 +2,21 @@
 
 rclpy wakes a timer on simulated time only when its period has passed on the wall clock as
 well, so a graph running many times faster than real time would see its timers fire late and
-rarely. Under use_sim_time a :class:`NodeClock` therefore registers a jump handler on the
-node's ROS clock -- called by rclpy's own /clock subscription on every tick, so no second
-subscription costs a callback -- and runs every periodic task that is due, at exactly the
-simulated times; stamps and ``now()`` are the tick's time. In real time it hands periodic
-tasks to ordinary timers.
+rarely. Under use_sim_time a :class:`NodeClock` therefore subscribes to ``/clock`` itself
+and runs every periodic task that is due on each tick, at exactly the simulated times; stamps
+and ``now()`` are the tick's time. In real time it hands periodic tasks to ordinary timers.
+
+(A clock-jump callback on rclpy's own /clock subscription would save one callback per tick,
+but in about one fast-mode start in five it never fired, leaving a node without time; the
+subscription of its own is reliable and fails loudly.)
 """
 
 from builtin_interfaces.msg import Time
-from rclpy.clock import JumpThreshold
-from rclpy.duration import Duration
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+CLOCK_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
+                       durability=DurabilityPolicy.VOLATILE)
 
 
 class _Task:
@@ -33,10 +38,7 @@ class NodeClock:
         self.latest_ns = None
         self.tasks = []
         if self.sim:
-            self._jump_handler = node.get_clock().create_jump_callback(
-                JumpThreshold(min_forward=Duration(nanoseconds=1),
-                              min_backward=Duration(nanoseconds=-1), on_clock_change=False),
-                post_callback=self.jump_callback)
+            node.create_subscription(Clock, '/clock', self.clock_callback, CLOCK_QOS)
 
     @property
     def started(self):
@@ -83,8 +85,8 @@ class NodeClock:
             handle.cancel()
             self.node.destroy_timer(handle)
 
-    def jump_callback(self, jump):
-        self.tick(self.node.get_clock().now().nanoseconds)
+    def clock_callback(self, msg):
+        self.tick(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
 
     def tick(self, t):
         """Run the periodic tasks due at simulated time ``t`` [ns]."""
