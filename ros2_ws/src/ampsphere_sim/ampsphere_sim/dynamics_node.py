@@ -15,11 +15,12 @@ Clock modes:
 * ``fast``: the node owns simulated time and publishes ``/clock`` every ``clock_period``;
   every other node runs on use_sim_time. ``speed`` > 0 paces simulated time at ``speed`` x
   wall time; ``speed`` = 0 runs as fast as possible in lockstep: each tick waits until the
-  ESC states of that tick have arrived (:mod:`ampsphere_sim.lockstep`), so the electronics
-  never fall behind the physics. The transmitter and the PID nodes follow /clock without
-  holding it back (waiting on them too was tried, and disturbed the heading loop on land
-  for reasons not yet understood); repeated missions agree to about 1 mm while the sticks
-  hold still and to about 15 mm after a stick change (tests/test_graph_behaviour.py).
+  ESC states of that tick have arrived and the pilot's frames (``rc/frame``) and the
+  autopilot's overrides (``rc/override``) have caught up (:mod:`ampsphere_sim.lockstep`), so
+  neither the electronics nor the pilot fall behind the physics -- a transmitter that lagged
+  a simulated second would put the receiver in failsafe. Repeated missions agree to about
+  1 mm while the sticks hold still and to a few cm after a stick change
+  (tests/test_graph_behaviour.py).
 
 Services (modelled on simulation_interfaces): ``reset_simulation``, ``pause_simulation``,
 ``resume_simulation`` (std_srvs/Trigger) and ``step_simulation``
@@ -33,7 +34,7 @@ import os
 import threading
 import time
 
-from ampsphere_msgs.msg import EscState, RobotState
+from ampsphere_msgs.msg import EscState, RcFrame, RcOverride, RobotState
 from ampsphere_msgs.srv import StepSimulation
 from ampsphere_sim.lockstep import Lockstep
 from ampsphere_sim.loop_timing import LoopTiming
@@ -179,6 +180,8 @@ class DynamicsNode(Node):
         self.lockstep = Lockstep(round(p['clock_period'] * 1e9))
         for name in ('esc/roll', 'esc/spin'):
             self.lockstep.add(name, every_tick=True)
+        self.lockstep.add('rc/frame')     # the pilot's transmitter, at its own rate
+        self.lockstep.add('rc/override')  # the autopilot, at its loop rate
         self.paused = bool(p['start_paused'])
         self.fast = p['clock_mode'] == 'fast'
         self.sim_time_ns = 0
@@ -203,6 +206,13 @@ class DynamicsNode(Node):
         self.create_subscription(EscState, 'esc/spin', lambda m: self.esc_callback('spin', m),
                                  INPUT_QOS)
         self.create_subscription(Float64, 'camera/pan', self.pan_callback, INPUT_QOS)
+        if self.fast:  # lockstep participants besides the ESCs
+            self.create_subscription(RcFrame, 'rc/frame',
+                                     lambda m: self.participant_callback('rc/frame', m),
+                                     INPUT_QOS)
+            self.create_subscription(RcOverride, 'rc/override',
+                                     lambda m: self.participant_callback('rc/override', m),
+                                     INPUT_QOS)
         self.create_service(Trigger, 'reset_simulation', self.reset_callback)
         self.create_service(Trigger, 'pause_simulation', self.pause_callback)
         self.create_service(Trigger, 'resume_simulation', self.resume_callback)
@@ -270,6 +280,9 @@ class DynamicsNode(Node):
         self.esc_faults[name] = int(msg.fault)
         if self.fast:
             self.lockstep.seen(f'esc/{name}', t_ns)
+
+    def participant_callback(self, name, msg):
+        self.lockstep.seen(name, msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
 
     def pan_callback(self, msg):
         if not math.isfinite(msg.data):
