@@ -76,3 +76,32 @@ def run_cli(*args, env=None, timeout=120, stdin_text=None):
     full_env.update(env or {})
     return subprocess.run([AMPSPHERE, *args], env=full_env, cwd=ROOT, capture_output=True,
                           text=True, timeout=timeout, input=stdin_text, check=False)
+
+
+def descendants(pid):
+    """Return the pids of every living descendant of ``pid`` (from /proc)."""
+    children = {}
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / 'stat').read_text()
+        except OSError:
+            continue
+        ppid = int(stat.rsplit(')', 1)[1].split()[1])
+        children.setdefault(ppid, []).append(int(entry.name))
+    found, todo = [], [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            found.append(child)
+            todo.append(child)
+    return found
+
+
+def alive(pid):
+    """Return True if ``pid`` runs (a zombie counts as gone)."""
+    try:
+        state = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != 'Z'

@@ -11,13 +11,12 @@ behaviour, run ``--clock realtime``.
 """
 
 import math
-from pathlib import Path
 import signal
 import subprocess
 import threading
 
 from ampsphere_sim.model import simulate
-from graphtools import AMPSPHERE, run_cli, wait_for
+from graphtools import alive, AMPSPHERE, descendants, run_cli, wait_for
 from helpers.graph_probe import channels, GraphProbe
 import numpy as np
 import pytest
@@ -64,13 +63,6 @@ class Graph:
                 pids[name] = int(rest.split(')')[0])
         return pids
 
-
-def _alive(pid):
-    try:
-        state = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != 'Z'
 
 
 def wait_sim(probe, records, t, message):
@@ -173,7 +165,7 @@ def test_failsafe_when_frames_stop(processes):
                  for name, escs in probe.escs.items()}
         assert graph.proc.poll() is None, graph.log()
         pids = graph.node_pids()
-        assert _alive(pids['receiver']), graph.log()
+        assert alive(pids['receiver']), graph.log()
     for name, first in firsts.items():
         delay = first.t - last.t
         print(f'{name} ESC failsafe {delay:.4f} s after the last frame')
@@ -243,7 +235,7 @@ def test_out_of_range_pulses_are_rejected(processes):
         wait_sim(probe, statuses, t_good + 0.5, 'receiver/status')
         accepted = statuses[-1]
         assert graph.proc.poll() is None, graph.log()
-        assert _alive(graph.node_pids()['receiver']), graph.log()
+        assert alive(graph.node_pids()['receiver']), graph.log()
     assert rejected.frames_accepted == 0 and rejected.failsafe
     assert rejected.rejected_pulse_out_of_range >= 40
     assert rejected.frames_rejected == rejected.rejected_pulse_out_of_range
@@ -403,24 +395,6 @@ def test_power_service_cuts_and_restores_the_escs(processes):
 
 # ---- 9. SIGINT ---------------------------------------------------------------------------
 
-def _descendants(pid):
-    children = {}
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / 'stat').read_text()
-        except OSError:
-            continue
-        ppid = int(stat.rsplit(')', 1)[1].split()[1])
-        children.setdefault(ppid, []).append(int(entry.name))
-    found, todo = [], [pid]
-    while todo:
-        for child in children.get(todo.pop(), []):
-            found.append(child)
-            todo.append(child)
-    return found
-
 
 def test_sigint_to_up_stops_the_real_graph(processes):
     """If ./ampsphere up runs the shipped graph and gets SIGINT, then nothing is left behind."""
@@ -430,11 +404,11 @@ def test_sigint_to_up_stops_the_real_graph(processes):
                  message='receiver/status and state')
         pids = graph.node_pids()
         assert sorted(pids) == ['dynamics', 'receiver', 'roll_pid', 'spin_pid']
-        everything = set(_descendants(graph.proc.pid)) | set(pids.values())
-        assert all(_alive(pid) for pid in pids.values())
+        everything = set(descendants(graph.proc.pid)) | set(pids.values())
+        assert all(alive(pid) for pid in pids.values())
         graph.proc.send_signal(signal.SIGINT)
         assert graph.proc.wait(timeout=60) == 0, graph.log()
-    wait_for(lambda: not [pid for pid in everything if _alive(pid)], 30,
+    wait_for(lambda: not [pid for pid in everything if alive(pid)], 30,
              message='every node process gone')
     log = graph.log()
     assert 'died' not in log, log

@@ -1,40 +1,12 @@
 """`./ampsphere up`: the supervisor as a user runs it, with real rclpy node processes."""
 
 import os
-from pathlib import Path
 import signal
 import subprocess
 import time
 
-from graphtools import AMPSPHERE, ROOT, run_cli, wait_for
+from graphtools import alive, AMPSPHERE, descendants, ROOT, run_cli, wait_for
 import pytest
-
-
-def _descendants(pid):
-    children = {}
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / 'stat').read_text()
-        except OSError:
-            continue
-        ppid = int(stat.rsplit(')', 1)[1].split()[1])
-        children.setdefault(ppid, []).append(int(entry.name))
-    found, todo = [], [pid]
-    while todo:
-        for child in children.get(todo.pop(), []):
-            found.append(child)
-            todo.append(child)
-    return found
-
-
-def _alive(pid):
-    try:
-        state = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != 'Z'
 
 
 @pytest.fixture
@@ -63,7 +35,7 @@ def test_sigint_to_up_leaves_no_process_behind(processes, talker_graph):
         return 'graph up: 2 nodes' in line or up.poll() is not None
 
     wait_for(graph_up, timeout=60, message='graph up')
-    nodes = wait_for(lambda: len(_descendants(up.pid)) >= 2 and _descendants(up.pid),
+    nodes = wait_for(lambda: len(descendants(up.pid)) >= 2 and descendants(up.pid),
                      timeout=30, message='two node processes')
     # The nodes are in the graph: their frames arrive under the namespace.
     echo = run_cli('echo', '/uptest/rc/frame', '--once', '--timeout', '30')
@@ -72,9 +44,9 @@ def test_sigint_to_up_leaves_no_process_behind(processes, talker_graph):
     up.send_signal(signal.SIGINT)
     assert up.wait(timeout=30) == 0
     deadline = time.monotonic() + 10
-    while any(_alive(pid) for pid in nodes) and time.monotonic() < deadline:
+    while any(alive(pid) for pid in nodes) and time.monotonic() < deadline:
         time.sleep(0.05)
-    assert not [pid for pid in nodes if _alive(pid)], 'node processes left behind'
+    assert not [pid for pid in nodes if alive(pid)], 'node processes left behind'
 
 
 @pytest.mark.graph
