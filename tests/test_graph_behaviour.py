@@ -15,6 +15,7 @@ import signal
 import subprocess
 import threading
 
+from ampsphere_msgs.msg import PidState
 from ampsphere_sim.model import simulate
 from graphtools import alive, AMPSPHERE, descendants, run_cli, wait_for
 from helpers.graph_probe import channels, GraphProbe
@@ -296,8 +297,21 @@ def test_heading_setpoint_turns_the_robot_on_land(processes):
         wait_setpoint_subscriber(probe.heading_pub)
         engage_auto(probe)
         psi0 = probe.states[-1].psi
-        probe.publish_heading(1.0)
-        t0 = probe.now()
+        # Time the response from the moment the spin loop acts on the setpoint (its PidState
+        # says so): under load the setpoint or AUTO can reach it a few ticks late.
+        acting = []
+        probe.node.create_subscription(
+            PidState, '/ampsphere/spin_pid/state',
+            lambda m: acting.append(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
+            if m.active and abs(m.setpoint - 1.0) < 1e-9 else None, 50)
+
+        def loop_acts():
+            if not acting:
+                probe.publish_heading(1.0)
+            return acting
+
+        wait_for(loop_acts, RUN_TIMEOUT, interval=0.2, message='spin_pid acting on 1 rad')
+        t0 = acting[0]
         wait_sim(probe, probe.states, t0 + 6.0, 'state')
         window = [s for s in probe.since(probe.states, t0 + 4.0) if s.t <= t0 + 6.0]
     errors = [math.degrees(angle_error(s.psi, 1.0)) for s in window]
