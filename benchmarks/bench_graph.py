@@ -18,7 +18,6 @@ Prints one JSON object. Runs on a ROS_DOMAIN_ID of its own with LOCALHOST discov
 import json
 import os
 from pathlib import Path
-import signal
 import statistics
 import subprocess
 import sys
@@ -26,6 +25,7 @@ import threading
 import time
 
 from ampsphere_bringup.domain import claim_domain_id
+from ampsphere_bringup.procs import descendants, end_group
 
 ROOT = Path(__file__).resolve().parent.parent
 AMPSPHERE = str(ROOT / 'ampsphere')
@@ -35,21 +35,6 @@ SAMPLES = 600
 def start(args):
     return subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             text=True, start_new_session=True)
-
-
-def stop(proc):
-    if proc.poll() is not None:
-        return
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-        try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            return
-        try:
-            proc.wait(timeout=15)
-            return
-        except subprocess.TimeoutExpired:
-            continue
 
 
 def wait_graph_up(up):
@@ -67,23 +52,6 @@ def wait_graph_up(up):
 def percentile(data, q):
     data = sorted(data)
     return data[min(len(data) - 1, int(round(q / 100 * (len(data) - 1))))]
-
-
-def node_pids(root_pid):
-    children = {}
-    for entry in Path('/proc').iterdir():
-        if entry.name.isdigit():
-            try:
-                ppid = int((entry / 'stat').read_text().rsplit(')', 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            children.setdefault(ppid, []).append(int(entry.name))
-    found, todo = [], [root_pid]
-    while todo:
-        for child in children.get(todo.pop(), []):
-            found.append(child)
-            todo.append(child)
-    return found
 
 
 def cpu_seconds(pids):
@@ -169,7 +137,7 @@ def echo_baseline(probe):
         return probe.latency('/bench/ping', Int64, '/bench/pong', Int64,
                              lambda i: (Int64(data=i), i), lambda m: m.data)
     finally:
-        stop(echo)
+        end_group(echo)
 
 
 def main():
@@ -186,7 +154,7 @@ def main():
     try:
         wait_graph_up(up)
         probe.spin_for(3.0)
-        pids = node_pids(up.pid)
+        pids = descendants(up.pid)
         cpu0, wall0 = cpu_seconds(pids), time.monotonic()
         lat = probe.latency('/ampsphere/rc/frame', RcFrame, '/ampsphere/esc/roll', EscState,
                             frame_maker(), lambda m: m.input_us)
@@ -202,7 +170,7 @@ def main():
         probe.spin_for(5.0, lambda: 'steps' in diag)
         probe.node.destroy_subscription(sub)
     finally:
-        stop(up)
+        end_group(up)
 
     clock = []
     up = start([AMPSPHERE, 'up', '--clock', 'fast'])
@@ -215,10 +183,10 @@ def main():
             QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
         teleop = start([AMPSPHERE, 'teleop', '--mission', 'water_straight', '--clock', 'sim'])
         probe.spin_for(120, lambda: teleop.poll() is not None)
-        stop(teleop)
+        end_group(teleop)
         probe.node.destroy_subscription(sub)
     finally:
-        stop(up)
+        end_group(up)
     rtf = 0.0
     if len(clock) > 100:
         (w0, s0), (w1, s1) = clock[len(clock) // 10], clock[-1]

@@ -7,10 +7,10 @@ when the test failed.
 
 import os
 from pathlib import Path
-import signal
 import subprocess
 import time
 
+from ampsphere_bringup.procs import alive, descendants, end_group  # noqa: F401
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -27,22 +27,6 @@ def wait_for(condition, timeout, interval=0.02, message='condition'):
         if time.monotonic() > deadline:
             pytest.fail(f'timed out after {timeout} s waiting for {message}')
         time.sleep(interval)
-
-
-def _end_group(proc, grace=3.0):
-    if proc.poll() is not None:
-        return
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-        try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            return
-        try:
-            proc.wait(timeout=grace)
-            return
-        except subprocess.TimeoutExpired:
-            continue
-    proc.wait()
 
 
 class Processes:
@@ -64,7 +48,7 @@ class Processes:
 
     def reap(self):
         for proc in reversed(self.started):
-            _end_group(proc)
+            end_group(proc)
             for stream in (proc.stdout, proc.stderr, proc.stdin):
                 if stream:
                     stream.close()
@@ -77,31 +61,3 @@ def run_cli(*args, env=None, timeout=120, stdin_text=None):
     return subprocess.run([AMPSPHERE, *args], env=full_env, cwd=ROOT, capture_output=True,
                           text=True, timeout=timeout, input=stdin_text, check=False)
 
-
-def descendants(pid):
-    """Return the pids of every living descendant of ``pid`` (from /proc)."""
-    children = {}
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / 'stat').read_text()
-        except OSError:
-            continue
-        ppid = int(stat.rsplit(')', 1)[1].split()[1])
-        children.setdefault(ppid, []).append(int(entry.name))
-    found, todo = [], [pid]
-    while todo:
-        for child in children.get(todo.pop(), []):
-            found.append(child)
-            todo.append(child)
-    return found
-
-
-def alive(pid):
-    """Return True if ``pid`` runs (a zombie counts as gone)."""
-    try:
-        state = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != 'Z'

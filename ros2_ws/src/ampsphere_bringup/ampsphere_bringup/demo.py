@@ -17,12 +17,12 @@ import json
 import os
 from pathlib import Path
 import shutil
-import signal
 import subprocess
 import sys
 import time
 
 from .domain import claim_domain_id
+from .procs import end_group
 
 MODEL_RUNS = (
     ('fig12_model_16_fins', ['--medium', 'water', '--fins', '16', '--roll-voltage', '24']),
@@ -56,22 +56,6 @@ class Step:
             self.started = None
 
 
-def _stop(proc, timeout=20.0):
-    """SIGINT the process group we started; escalate if it does not end."""
-    if proc.poll() is not None:
-        return proc.returncode
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-        try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            break
-        try:
-            return proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            continue
-    return proc.wait()
-
-
 def run_graph_experiment(root, out, log, mission='water_straight'):
     """Bring up the graph in fast mode, fly ``mission``, record a bag; return the bag path."""
     cli = [str(root / 'ampsphere')]
@@ -98,7 +82,7 @@ def run_graph_experiment(root, out, log, mission='water_straight'):
             raise RuntimeError(f'teleop failed with exit code {teleop.returncode}')
     finally:
         for proc in reversed(procs):
-            _stop(proc)
+            end_group(proc, grace=20.0)
     return bag
 
 

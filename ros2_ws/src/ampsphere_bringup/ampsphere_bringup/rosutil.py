@@ -1,7 +1,8 @@
 """Small helpers shared by the command-line tools that join the ROS graph."""
 
-import importlib
 
+from ampsphere_bag.errors import BagError
+from ampsphere_bag.ros.util import import_message
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 
@@ -10,18 +11,11 @@ class ToolError(Exception):
 
 
 def import_message_type(type_name):
-    """Return the Python class of ``pkg/msg/Type`` (or ``pkg/Type``)."""
-    parts = type_name.split('/')
-    if len(parts) == 2:
-        parts = [parts[0], 'msg', parts[1]]
-    if len(parts) != 3 or not all(parts):
-        raise ToolError(f"'{type_name}' is not a message type (expected pkg/msg/Type)")
-    package, kind, name = parts
+    """Return the Python class of ``pkg/msg/Type`` (or ``pkg/Type``); ToolError if unknown."""
     try:
-        module = importlib.import_module(f'{package}.{kind}')
-        return getattr(module, name)
-    except (ImportError, AttributeError):
-        raise ToolError(f"unknown message type '{type_name}' (is its package built and sourced?)")
+        return import_message(type_name)
+    except BagError as exc:
+        raise ToolError(str(exc)) from None
 
 
 def qos_matching_publishers(node, topic, depth=10):
