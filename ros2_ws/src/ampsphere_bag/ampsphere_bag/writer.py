@@ -26,6 +26,7 @@ from typing import Callable, Dict, List, Optional, Sequence
 from mcap.writer import CompressionType
 from mcap.writer import LIBRARY_IDENTIFIER as MCAP_LIBRARY
 from mcap.writer import Writer as McapWriter
+from mcap_ros2._dynamic import serialize_dynamic
 
 from .bagmeta import build_metadata, dump_yaml, FileRecord, TopicRecord, write_metadata
 from .errors import BagError
@@ -56,7 +57,7 @@ def _check_compression(name: str) -> str:
 
 class _Topic:
     __slots__ = ('name', 'type', 'serialization_format', 'qos', 'qos_yaml', 'type_hash',
-                 'definition', 'count', 'channel_id')
+                 'definition', 'count', 'channel_id', 'encoder')
 
     def __init__(self, name, type_name, serialization_format, qos, type_hash, definition):
         self.name = name
@@ -68,6 +69,7 @@ class _Topic:
         self.definition = definition
         self.count = 0
         self.channel_id = 0
+        self.encoder = None
 
 
 class BagWriter:
@@ -228,6 +230,28 @@ class BagWriter:
         if self._pending_bytes >= self.chunk_size:
             self._flush_chunk()
         self.poll(now)
+
+    def write_object(self, topic: str, message, log_time_ns: int,
+                     publish_time_ns: Optional[int] = None, sequence: int = 0):
+        """Serialize ``message`` to CDR with the topic's definition, then ``write()`` it.
+
+        ``message`` is a mapping or an object with the type's field names (nested messages
+        likewise); a field it lacks takes the type's default. For writers without rclpy, such
+        as the headless model's bags; recorded messages are written as received.
+        """
+        record = self._topics.get(topic)
+        if record is None:
+            raise BagError(f'topic {topic} was not added; call add_topic first')
+        if record.serialization_format != 'cdr':
+            raise BagError(f'topic {topic}: cannot encode {record.serialization_format!r}')
+        if record.encoder is None:
+            encoders = serialize_dynamic(record.type, record.definition)
+            record.encoder = encoders[record.type]
+        try:
+            data = record.encoder(message)
+        except (TypeError, ValueError, AttributeError, KeyError, OverflowError) as exc:
+            raise BagError(f'topic {topic}: cannot encode a {record.type}: {exc}') from None
+        self.write(topic, data, log_time_ns, publish_time_ns, sequence)
 
     def poll(self, now_ns: Optional[int] = None):
         """Write the chunk if it is due, then ``metadata.yaml`` if due; call from a timer."""

@@ -138,3 +138,28 @@ def test_writer_rejects_bad_use(tmp_path, prefixes):
             writer.write('/x', b'', 1.5)
     with pytest.raises(BagError, match='already closed'):
         writer.write('/x', b'', 0)
+
+
+def test_write_object_encodes_like_rclpy(tmp_path, prefixes):
+    """If a message is given as a mapping, then its CDR bytes equal rclpy's serialization."""
+    msg = Imu()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 12, 345
+    msg.header.frame_id = 'ampsphere/base_link'
+    msg.angular_velocity.z = -0.25
+    msg.orientation_covariance[4] = 1e-12
+    as_dict = {'header': {'stamp': {'sec': 12, 'nanosec': 345},
+                          'frame_id': 'ampsphere/base_link'},
+               'orientation': {'w': 1.0}, 'angular_velocity': {'z': -0.25},
+               'orientation_covariance': [0.0, 0.0, 0.0, 0.0, 1e-12, 0.0, 0.0, 0.0, 0.0],
+               'angular_velocity_covariance': [0.0] * 9,
+               'linear_acceleration_covariance': [0.0] * 9}
+    with BagWriter(str(tmp_path / 'obj'), prefixes=prefixes) as writer:
+        writer.add_topic('/imu', 'sensor_msgs/msg/Imu')
+        writer.write_object('/imu', as_dict, T0)
+        with pytest.raises(BagError, match='cannot encode a sensor_msgs/msg/Imu'):
+            writer.write_object('/imu', {'angular_velocity': {'z': 'fast'}}, T0 + 1)
+        with pytest.raises(BagError, match='call add_topic first'):
+            writer.write_object('/nope', {}, T0)
+    with BagReader(str(tmp_path / 'obj')) as reader:
+        (message,) = list(reader.messages())
+    assert message.data == serialize_message(msg)
