@@ -2,15 +2,17 @@
 
 Fits, with ``scipy.optimize.least_squares`` from fixed starting values (deterministic):
 
-* ``roll_k_t``   - rolling motor constant (sets the no-load speed at 24 V),
+* ``roll_k_t``   - rolling motor constant (sets the no-load speed),
 * ``c_traction`` - shell-traction coefficient beyond eq. 26 (propels the bare shell),
 * ``c_d_scale``  - factor on the Morsi-Alexander sphere C_D of the immersed cap,
 * ``fin_height`` - radial height of the fins (their area),
 
-to the paper's experiments at full throttle (24 V on the rolling motor, zero initial
-state): Table 1 (0.6 m/s on ground, 0.4 m/s on water with 16 fins) and Fig. 12 (16 fins
-reach 0.4 m/s in about 5 s, the bare shell in about 12 s; the final speed with fins only
-slightly higher). ``--write`` stores the result in the shipped defaults.
+to the paper's experiments at full throttle from rest, driven as the graph's ESC drives the
+rolling motor: full duty reached over the ESC's slew time (0.5 s), the motor getting the
+duty times the battery's present terminal voltage (a full 24 V pack: 25.2 V open circuit),
+refreshed every 10 ms tick. Experiments: Table 1 (0.6 m/s on ground, 0.4 m/s on water
+with 16 fins) and Fig. 12 (16 fins reach 0.4 m/s in about 5 s, the bare shell in about
+12 s; the final speed with fins only slightly higher). ``--write`` stores the result in the shipped defaults.
 """
 
 import argparse
@@ -22,7 +24,7 @@ import sys
 import time
 
 from ampsphere_sim.model.params import DEFAULTS_PATH, dump_params, ModelParams
-from ampsphere_sim.model.simulator import simulate
+from ampsphere_sim.model.simulator import Simulator
 import numpy as np
 from scipy.optimize import least_squares
 
@@ -34,7 +36,8 @@ LOWER = (0.04, 0.0, 0.2, 0.02)
 UPPER = (0.12, 0.5, 1.5, 0.10)
 TARGETS = {'v_land': 0.60, 'v_water_fins': 0.42, 'fins_over_bare': 1.05,
            't_fins': 5.0, 't_bare': 12.0}
-VOLTAGE = 24.0  # [V] full throttle
+ESC_SLEW = 0.5  # [s] the ESC's default slew time from neutral to full duty (esc.yaml)
+ESC_PERIOD = 0.01  # [s] the ESC's output period in the graph (one tick)
 CONFIG_COPY = Path(__file__).resolve().parents[1] / 'config' / 'model.yaml'
 
 
@@ -59,14 +62,33 @@ def fig12_threshold(v_bare: float) -> float:
     return min(0.4, 0.98 * v_bare)
 
 
+def full_throttle(params: ModelParams, medium: str, duration: float,
+                  rate: float = 50.0) -> dict:
+    """Full rolling throttle from rest through an ESC on the battery; ``{t, speed}`` arrays.
+
+    Every ``ESC_PERIOD`` the motor gets duty x battery terminal voltage, the duty ramping
+    from 0 to 1 over ``ESC_SLEW`` (what the receiver's ESC does with a full-forward stick).
+    """
+    sim = Simulator(params, medium=medium)
+    every = max(1, int(round(1.0 / (rate * ESC_PERIOD))))
+    t, speed = [0.0], [sim.output()['speed']]
+    out = sim.output()
+    n = int(round(duration / ESC_PERIOD))
+    for k in range(1, n + 1):
+        duty = min(1.0, (k - 1) * ESC_PERIOD / ESC_SLEW)
+        sim.set_roll_voltage(duty * out['battery_voltage'])
+        out = sim.step(k * ESC_PERIOD - sim.t)
+        if k % every == 0:
+            t.append(out['t'])
+            speed.append(out['speed'])
+    return {'t': np.array(t), 'speed': np.array(speed)}
+
+
 def measure(params: ModelParams, durations=(15.0, 25.0, 40.0), rate: float = 50.0) -> dict:
     """Simulate the calibration experiments; return the measured figures."""
-    land = simulate(params, medium='land', duration=durations[0], rate=rate,
-                    roll_voltage=VOLTAGE)
-    fins = simulate(params, medium='water', duration=durations[1], rate=rate,
-                    roll_voltage=VOLTAGE)
-    bare = simulate(params.with_overrides({'n_fins': 0}), medium='water',
-                    duration=durations[2], rate=rate, roll_voltage=VOLTAGE)
+    land = full_throttle(params, 'land', durations[0], rate)
+    fins = full_throttle(params, 'water', durations[1], rate)
+    bare = full_throttle(params.with_overrides({'n_fins': 0}), 'water', durations[2], rate)
     v_bare = final_speed(bare['t'], bare['speed'])
     thr = fig12_threshold(v_bare)
     return {'v_land': final_speed(land['t'], land['speed']),

@@ -28,9 +28,9 @@ def test_rolling_and_spinning_curve_past_the_fin_contact_curvature():
     """If the robot rolls at 24 V and the spin motor gets 12 V, then the curve flags the fins.
 
     Rolling without pivoting on a main axis leaned by phi turns the heading at
-    -omega_shell sin(phi), so the fins reach the ground above kappa = sin(19.7 deg) / R =
-    1.92 1/m. Measured: peak 3.5 1/m (radius 0.29 m) at 0.46 m/s, lean 31.5 deg,
-    heading change -1.9 rad in 3 s.
+    -omega_shell sin(phi), so the fins reach the ground above kappa = sin(21.4 deg) / R =
+    2.09 1/m. Measured: peak 4.4 1/m (radius 0.23 m) at 0.38 m/s, lean 29.1 deg,
+    heading change -2.2 rad in 3 s.
     """
     sim = Simulator(medium='land')
     sim.set_roll_voltage(24.0)
@@ -45,7 +45,7 @@ def test_rolling_and_spinning_curve_past_the_fin_contact_curvature():
         kappa.append(abs(o['psi_dot']) / v if v > 0.05 else 0.0)
         touch = touch or o['fins_touch_ground']
     threshold = math.sin(sim.derived.touch_lean) / sim.params.radius
-    assert 1.8 < threshold < 2.0
+    assert 2.0 < threshold < 2.2
     assert max(kappa) > 1.5 * threshold
     assert touch
     assert sim.output()['psi'] - psi0 < -1.0

@@ -1,5 +1,5 @@
 # Default parameters of the ampsphere model: output of `python -m ampsphere_sim.calibrate --write`.
-# Fitted: roll_k_t, c_traction, c_d_scale, fin_height; objective 0.325002.
+# Fitted: roll_k_t, c_traction, c_d_scale, fin_height; objective 0.250257.
 model:
   radius: 0.175  # [m] shell radius R (diameter 350 mm)
   m_s: 1.6  # [kg] shell with its fins
@@ -22,11 +22,11 @@ model:
   r_f_scale: 1.0  # [-] factor on the frictional resistance of eq. 21-26 only
   r_f_paper: 0.04  # [N] paper's constant R_f (V_equ = 0.4 m/s)
   v_eps: 0.01  # [m/s] regularising slip speed of the 'paper' friction
-  c_traction: 0.19073106012676885  # [-] shell-traction coefficient beyond eq. 26 (calibrated)
-  c_d_scale: 0.6243991017153925  # [-] factor on the Morsi-Alexander sphere C_D (calibrated)
+  c_traction: 0.1412773894953109  # [-] shell-traction coefficient beyond eq. 26 (calibrated)
+  c_d_scale: 0.7117390654154923  # [-] factor on the Morsi-Alexander sphere C_D (calibrated)
   n_fins: 16  # [-] total fin count, even, split equally between hemispheres
   fin_shape: 'triangle'  # [-] 'triangle' (apex out) or 'rectangle'
-  fin_height: 0.027721179290457264  # [m] radial height of a fin above the shell
+  fin_height: 0.024283688262195548  # [m] radial height of a fin above the shell
   fin_base: 0.08  # [m] fin base length along the meridian
   fin_polar_angle: 0.6981317007977318  # [rad] polar angle of the fin centre from the main axis
   fin_stagger: 0.39269908169872414  # [rad] azimuth offset of the second hemisphere fins
@@ -39,7 +39,7 @@ model:
   v_creep: 0.05  # [m/s] creep speed regularising ground friction
   omega_creep: 0.05  # [rad/s] creep rate regularising rolling resistance
   pivot_creep: 0.005  # [rad/s] creep yaw rate regularising pivot friction (static-like below it)
-  roll_k_t: 0.059213380670183315  # [N m/A] roll motor torque / back-EMF constant (motor side)
+  roll_k_t: 0.050527326971441834  # [N m/A] roll motor torque / back-EMF constant (motor side)
   roll_gear: 50.0  # [-] roll gearbox ratio
   roll_r_w: 90.0  # [ohm] roll motor winding resistance
   roll_i_max: 1.0  # [A] roll ESC current limit
