@@ -90,7 +90,7 @@ def test_fig8a_rotator_mass_effect_of_this_model(fig8):
 
 
 def test_table1_speeds_at_full_throttle(experiments):
-    """If 24 V drives the rolling motor, then ground ~0.6 m/s and water (16 fins) ~0.4 m/s."""
+    """If full throttle (ESC on a full battery) drives the roll motor, then ~0.6 / ~0.4 m/s."""
     assert experiments['v_land'] == pytest.approx(0.6, rel=0.03)
     assert experiments['v_water_fins'] == pytest.approx(0.4, rel=0.10)
     assert 0.6 < experiments['v_water_fins'] / experiments['v_land'] < 0.8
