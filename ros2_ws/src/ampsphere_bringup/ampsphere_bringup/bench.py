@@ -52,4 +52,10 @@ def main(argv=None, prog='ampsphere bench'):
         print(f'{name:<{width}}  {fig.get("value", float("nan")):>12.4g} '
               f'{fig.get("unit", ""):<8} target {fig.get("target", "-")}')
     print(f'wrote {out}')
+    report_dir = root / 'out'
+    if args.out is None and (report_dir / 'report.html').exists() \
+            and (report_dir / 'bags').is_dir():
+        # A report from `make demo` is there: refresh its benchmark table from the new figures.
+        from .demo import report_main
+        report_main([], prog='ampsphere report')
     return 1 if failed else 0

@@ -1,147 +1,217 @@
 """``ampsphere demo``: the project's main job (what ``make demo`` runs).
 
-1. The paper's on-water experiment (Fig. 12) through the whole graph: ``ampsphere up --clock
-   fast`` (dynamics, receiver + ESCs, PIDs), the pilot's transmitter flying the
-   ``water_straight`` mission (full rolling-motor output), every topic recorded to a bag,
-   and the bag analysed (plots and summary.json).
-2. The same experiment on the headless model, with 16 fins and without fins, and the top speed
-   on land (Table 1), each as a CSV.
+Reproduces the paper's experiments and writes ``out/report.html``:
 
-Everything goes under ``out/demo/`` (bags in ``out/demo/bags/``). The graph runs on a
-ROS_DOMAIN_ID of its own, so it never meets another graph on this machine.
+* through the whole graph (``ampsphere up --clock fast``: dynamics, receiver + ESCs, PIDs),
+  the pilot's transmitter flying a scripted mission, every topic recorded to a bag: Fig. 12,
+  Fig. 10, Table 1 (top speeds, range) and the PID step responses;
+* on the headless model, as the paper ran its model alone, written as bags of the same
+  format: Fig. 7, Fig. 8 and the Table 1 endurance;
+* the benchmarks (``ampsphere bench``), whose table goes into the report.
+
+Bags go to ``out/bags/<run>/``, the report to ``out/report.html`` and its numbers to
+``out/report.json``. ``ampsphere report`` re-renders the report from the bags already there.
+The graph runs on a ROS_DOMAIN_ID of its own, so it never meets another graph on this machine.
 """
 
 import argparse
-import csv
+import datetime
 import json
 import os
 from pathlib import Path
-import shutil
 import subprocess
 import sys
 import time
 
 from .domain import claim_domain_id
-from .procs import end_group
-
-MODEL_RUNS = (
-    ('fig12_model_16_fins', ['--medium', 'water', '--fins', '16', '--roll-voltage', '24']),
-    ('fig12_model_no_fins', ['--medium', 'water', '--fins', '0', '--roll-voltage', '24']),
-    ('table1_model_land', ['--medium', 'land', '--fins', '16', '--roll-voltage', '24']),
-)
 
 
-def _time_to(rows, speed):
-    for row in rows:
-        if float(row['speed']) >= speed:
-            return float(row['t'])
-    return None
+class Progress:
+    """Progress display: ``[i/n] what`` and, when the step ends, its duration."""
 
-
-class Step:
-    """Progress display: ``[i/n] what`` and its duration."""
-
-    def __init__(self, total):
-        self.total, self.index, self.started = total, 0, None
+    def __init__(self, total, stream=sys.stdout):
+        self.total, self.index, self.started, self.stream = total, 0, None, stream
 
     def __call__(self, text):
         self.done()
         self.index += 1
         self.started = time.monotonic()
-        print(f'[{self.index}/{self.total}] {text}', flush=True)
+        self.stream.write(f'[{self.index}/{self.total}] {text}\n')
+        self.stream.flush()
 
-    def done(self):
+    def done(self, note=''):
         if self.started is not None:
-            print(f'      ({time.monotonic() - self.started:.1f} s)', flush=True)
+            self.stream.write(f'      {note}({time.monotonic() - self.started:.1f} s)\n')
+            self.stream.flush()
             self.started = None
 
 
-def run_graph_experiment(root, out, log, mission='water_straight'):
-    """Bring up the graph in fast mode, fly ``mission``, record a bag; return the bag path."""
-    cli = [str(root / 'ampsphere')]
-    bag = out / 'bags' / mission
-    if bag.exists():
-        shutil.rmtree(bag)
-    bag.parent.mkdir(parents=True, exist_ok=True)
-    procs = []
+def _select(labels):
+    from .paper.experiments import EXPERIMENTS
+    if not labels:
+        return list(EXPERIMENTS)
+    wanted = [w.strip().lower() for w in labels.split(',') if w.strip()]
+    known = {e.label.lower(): e for e in EXPERIMENTS}
+    unknown = [w for w in wanted if w not in known]
+    if unknown:
+        raise ValueError(f'unknown experiment(s) {", ".join(unknown)}; choose from '
+                         + ', '.join(e.label for e in EXPERIMENTS))
+    return [known[w] for w in wanted]
+
+
+def _describe(run):
+    from .paper.graph_runs import GraphRun
+    if isinstance(run, GraphRun):
+        extra = f', {" ".join(run.sets)}' if run.sets else ''
+        return f'graph on {run.medium}, mission {run.mission}{extra}'
+    return f'headless model on {run.medium}'
+
+
+def _git_commit(root):
     try:
-        up = subprocess.Popen(cli + ['up', '--clock', 'fast', '--medium', 'water'],
-                              stdout=log, stderr=log, start_new_session=True)
-        procs.append(up)
-        recorder = subprocess.Popen(cli + ['bag', 'record', '--all', '-o', str(bag)],
-                                    stdout=log, stderr=log, start_new_session=True)
-        procs.append(recorder)
-        deadline = time.monotonic() + 60
-        while not (bag / 'metadata.yaml').exists():
-            if time.monotonic() > deadline or recorder.poll() is not None:
-                raise RuntimeError('the recorder did not start (see out/demo/demo.log)')
-            time.sleep(0.1)
-        teleop = subprocess.run(cli + ['teleop', '--mission', mission, '--clock', 'sim'],
-                                stdout=log, stderr=log, timeout=600, check=False)
-        if teleop.returncode != 0:
-            raise RuntimeError(f'teleop failed with exit code {teleop.returncode}')
-    finally:
-        for proc in reversed(procs):
-            end_group(proc, grace=20.0)
-    return bag
+        out = subprocess.run(['git', '-C', str(root), 'rev-parse', '--short', 'HEAD'],
+                             capture_output=True, text=True, timeout=5, check=False)
+    except (OSError, subprocess.TimeoutExpired):
+        return ''
+    return out.stdout.strip()
+
+
+def run_experiments(experiments, root, out, progress, log):
+    """Run every run the experiments need into ``out/bags``; return {name: error}."""
+    from .paper.experiments import unique_runs
+    from .paper.graph_runs import GraphRun, GraphRunError, run_mission
+    from .paper.model_runs import run_to_bag
+    errors = {}
+    cli = str(root / 'ampsphere')
+    label = {}
+    for exp in experiments:
+        for run in exp.runs:
+            label.setdefault(run.name, exp.label)
+    for run in unique_runs(experiments):
+        progress(f'{label[run.name]}: {run.name} ({_describe(run)})')
+        bag = out / 'bags' / run.name
+        try:
+            if isinstance(run, GraphRun):
+                run_mission(cli, run, bag, log)
+            else:
+                run_to_bag(run, str(bag))
+        except (GraphRunError, OSError, ValueError) as exc:
+            errors[run.name] = str(exc)
+            progress.done(f'FAILED: {exc} ')
+            continue
+        progress.done()
+    return errors
+
+
+def build_report(experiments, out, *, bench=None, errors=None, meta=None, stream=sys.stdout):
+    """Analyse the bags in ``out/bags``; write report.html and report.json; return failures."""
+    from ampsphere_bag.errors import BagError
+
+    from .paper.report import render, report_json
+    from .paper.series import Run
+    errors = errors or {}
+    sections, failed = [], []
+    for exp in experiments:
+        broken = [r.name for r in exp.runs if r.name in errors]
+        if broken:
+            failed.append((exp.label, f'run {broken[0]} failed: {errors[broken[0]]}'))
+            continue
+        runs = {r.name: Run(str(out / 'bags' / r.name)) for r in exp.runs}
+        try:
+            section = exp.analyse(runs)
+        except (BagError, OSError, ValueError) as exc:
+            failed.append((exp.label, f'analysis failed: {exc}'))
+            continue
+        section.bags = [str(Path('bags') / r.name) for r in exp.runs]
+        sections.append(section)
+        verdicts = ', '.join(f'{c.quantity} {c.value:.4g} {"pass" if c.passed else "FAIL"}'
+                             for c in section.checks)
+        stream.write(f'      {exp.label}: {verdicts}\n')
+    (out / 'report.html').write_text(render(sections, bench=bench, failed=failed, meta=meta))
+    (out / 'report.json').write_text(report_json(sections, bench=bench, failed=failed,
+                                                 meta=meta))
+    return sections, failed
+
+
+def _load_bench(path):
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def _common_args(parser):
+    parser.add_argument('--out', default=None, help='output folder (default: out)')
+    parser.add_argument('--only', default='', metavar='LABELS',
+                        help='comma-separated experiments to run, e.g. "Fig. 12,PID" '
+                             '(default: all six)')
 
 
 def main(argv=None, prog='ampsphere demo'):
     parser = argparse.ArgumentParser(prog=prog, description=__doc__.split('\n')[0])
-    parser.add_argument('--out', default=None, help='output folder (default: out/demo)')
-    parser.add_argument('--duration', type=float, default=30.0,
-                        help='[s] length of each headless model run')
-    parser.add_argument('--skip-graph', action='store_true',
-                        help='only the headless model runs')
+    _common_args(parser)
+    parser.add_argument('--skip-bench', action='store_true',
+                        help='do not run the benchmarks; use out/bench.json if it exists')
     args = parser.parse_args(argv)
-    if not (args.duration > 0):
-        parser.error('--duration must be > 0')
+    try:
+        experiments = _select(args.only)
+    except ValueError as exc:
+        parser.error(str(exc))
     root = Path(os.environ.get('AMPSPHERE_ROOT', Path.cwd()))
-    out = Path(args.out) if args.out else root / 'out' / 'demo'
+    out = Path(args.out) if args.out else root / 'out'
     out.mkdir(parents=True, exist_ok=True)
     os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id())
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    from .paper.experiments import unique_runs
     started = time.monotonic()
-    step = Step(len(MODEL_RUNS) + (0 if args.skip_graph else 2))
-    summary = {}
-    if not args.skip_graph:
-        step('Fig. 12 through the graph: up --clock fast, teleop mission water_straight, '
-             'bag record')
-        with open(out / 'demo.log', 'w') as log:
-            try:
-                bag = run_graph_experiment(root, out, log)
-            except (RuntimeError, subprocess.TimeoutExpired) as exc:
-                step.done()
-                sys.stderr.write(f'{prog}: {exc}\n')
-                return 1
-        step(f'analyse the bag {bag.relative_to(root) if bag.is_relative_to(root) else bag}')
-        from ampsphere_bag.analyze import analyze
-        from ampsphere_bag.errors import BagError
-        try:
-            result = analyze(str(bag), str(out / 'water_straight'))
-        except BagError as exc:
-            sys.stderr.write(f'{prog}: {exc}\n')
-            return 1
-        summary['graph_water_straight'] = result
-        keys = ('top_speed', 'steady_speed', 'time_to_threshold_s', 'distance')
-        print('      ' + ', '.join(f'{k} {result.get(k)}' for k in keys if k in result))
-    for name, options in MODEL_RUNS:
-        step(f'{name}: headless model, {args.duration:g} s')
-        csv_path = out / f'{name}.csv'
-        cmd = [sys.executable, '-m', 'ampsphere_sim.headless', *options,
-               '--duration', str(args.duration), '--rate', '50', '--out', str(csv_path)]
-        proc = subprocess.run(cmd, check=False)
-        if proc.returncode != 0:
-            sys.stderr.write(f'{prog}: {name} failed (exit {proc.returncode})\n')
-            return proc.returncode
-        with open(csv_path, newline='') as handle:
-            rows = list(csv.DictReader(handle))
-        t04 = _time_to(rows, 0.4)
-        final = float(rows[-1]['speed'])
-        summary[name] = {'final_speed': final, 'time_to_0_4': t04}
-        t04_text = f'{t04:.2f} s' if t04 is not None else 'never'
-        print(f'      final speed {final:.3f} m/s, time to 0.4 m/s {t04_text}  -> {csv_path}')
-    step.done()
-    (out / 'summary.json').write_text(json.dumps(summary, indent=2, default=str) + '\n')
-    print(f'demo done in {time.monotonic() - started:.1f} s; results in {out}')
-    return 0
+    n_runs = len(unique_runs(experiments))
+    progress = Progress(n_runs + 1 + (0 if args.skip_bench else 1))
+    with open(out / 'demo.log', 'w') as log:
+        errors = run_experiments(experiments, root, out, progress, log)
+    bench_path = out / 'bench.json'
+    if not args.skip_bench:
+        progress('benchmarks: ampsphere bench (model, bag, graph; about 2 min)')
+        with open(out / 'bench.log', 'w') as log:
+            proc = subprocess.run([str(root / 'ampsphere'), 'bench', '--out', str(bench_path)],
+                                  stdout=log, stderr=log, check=False)
+        progress.done('' if proc.returncode == 0 else
+                      f'some benchmarks failed (exit {proc.returncode}, see {out / "bench.log"}) ')
+    progress(f'analyse the bags in {out / "bags"} and write {out / "report.html"}')
+    meta = {'generated': datetime.datetime.now().isoformat(timespec='seconds'),
+            'commit': _git_commit(root), 'runs': str(n_runs),
+            'experiment time': f'{time.monotonic() - started:.0f} s'}
+    sections, failed = build_report(experiments, out, bench=_load_bench(bench_path),
+                                    errors=errors, meta=meta)
+    progress.done()
+    checks = [c for s in sections for c in s.checks]
+    passed = sum(c.passed for c in checks)
+    print(f'demo done in {time.monotonic() - started:.1f} s: {passed}/{len(checks)} checks '
+          f'pass, {len(failed)} experiment(s) failed; report {out / "report.html"}')
+    for label, reason in failed:
+        sys.stderr.write(f'{prog}: {label}: {reason}\n')
+    return 1 if failed else 0
+
+
+def report_main(argv=None, prog='ampsphere report'):
+    """``ampsphere report``: re-render out/report.html from the bags and out/bench.json."""
+    parser = argparse.ArgumentParser(prog=prog, description=report_main.__doc__.split(': ')[1])
+    _common_args(parser)
+    args = parser.parse_args(argv)
+    try:
+        experiments = _select(args.only)
+    except ValueError as exc:
+        parser.error(str(exc))
+    root = Path(os.environ.get('AMPSPHERE_ROOT', Path.cwd()))
+    out = Path(args.out) if args.out else root / 'out'
+    if not (out / 'bags').is_dir():
+        sys.stderr.write(f'{prog}: no bags in {out / "bags"}; run `make demo` first\n')
+        return 1
+    meta = {'generated': datetime.datetime.now().isoformat(timespec='seconds'),
+            'commit': _git_commit(root), 'note': 're-rendered from the recorded bags'}
+    sections, failed = build_report(experiments, out, bench=_load_bench(out / 'bench.json'),
+                                    meta=meta)
+    print(f'wrote {out / "report.html"}')
+    for label, reason in failed:
+        sys.stderr.write(f'{prog}: {label}: {reason}\n')
+    return 1 if failed else 0

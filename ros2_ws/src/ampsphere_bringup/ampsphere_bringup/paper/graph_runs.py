@@ -1,0 +1,92 @@
+"""Fly a scripted mission through the whole graph and record every topic to a bag.
+
+``ampsphere up --clock fast`` (dynamics, receiver + ESCs, PIDs, lockstep on simulated time),
+``ampsphere bag record --all --use-sim-time`` and ``ampsphere teleop --mission`` on simulated
+time, each in a process group of its own that is ended (and reaped) whatever happens.
+"""
+
+from dataclasses import dataclass
+import shutil
+import subprocess
+import time
+from typing import Tuple
+
+from ampsphere_bringup.procs import end_group
+import yaml
+
+# The mission starts only once the recorder has written messages of these topics, so that a
+# bag holds the whole mission (in fast mode, simulated time runs while the graph waits).
+READY_TOPICS = ('/ampsphere/state', '/ampsphere/esc/roll', '/ampsphere/receiver/status')
+
+
+def _recording(bag, topics) -> bool:
+    """Whether the bag's metadata.yaml counts messages on every one of ``topics``."""
+    try:
+        with open(bag / 'metadata.yaml') as handle:
+            meta = yaml.safe_load(handle)
+        counts = {t['topic_metadata']['name']: t['message_count']
+                  for t in meta['rosbag2_bagfile_information']['topics_with_message_count']}
+    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        return False
+    return all(counts.get(name, 0) > 0 for name in topics)
+
+
+class GraphRunError(RuntimeError):
+    """A graph run could not be completed (the message says why and where the log is)."""
+
+
+@dataclass(frozen=True)
+class GraphRun:
+    """One mission through the graph.
+
+    :param sets: ``NODE.PARAM=VALUE`` overrides for ``ampsphere up --set``.
+    """
+
+    name: str
+    mission: str
+    medium: str
+    sets: Tuple[str, ...] = ()
+
+
+def run_mission(cli: str, run: GraphRun, bag, log, *, startup_timeout: float = 60.0,
+                mission_timeout: float = 600.0):
+    """Run ``run`` and record it to the bag directory ``bag`` (replaced); output to ``log``."""
+    if bag.exists():
+        shutil.rmtree(bag)
+    bag.parent.mkdir(parents=True, exist_ok=True)
+    up_cmd = [cli, 'up', '--clock', 'fast', '--medium', run.medium, '--exit-on-death']
+    for assignment in run.sets:
+        up_cmd += ['--set', assignment]
+    log.write(f'\n=== {run.name}: {" ".join(up_cmd[1:])}\n')
+    log.flush()
+    procs = []
+    try:
+        procs.append(subprocess.Popen(up_cmd, stdout=log, stderr=log, start_new_session=True))
+        recorder = subprocess.Popen([cli, 'bag', 'record', '--all', '--use-sim-time',
+                                     '-o', str(bag)], stdout=log, stderr=log,
+                                    start_new_session=True)
+        procs.append(recorder)
+        deadline = time.monotonic() + startup_timeout
+        while not _recording(bag, READY_TOPICS):
+            if time.monotonic() > deadline or recorder.poll() is not None:
+                raise GraphRunError(f'{run.name}: the recorder did not start recording '
+                                    f'{", ".join(READY_TOPICS)}')
+            if procs[0].poll() is not None:
+                raise GraphRunError(f'{run.name}: ampsphere up exited with status '
+                                    f'{procs[0].returncode}')
+            time.sleep(0.1)
+        try:
+            teleop = subprocess.run([cli, 'teleop', '--mission', run.mission, '--clock', 'sim'],
+                                    stdout=log, stderr=log, timeout=mission_timeout,
+                                    check=False)
+        except subprocess.TimeoutExpired:
+            raise GraphRunError(f'{run.name}: the mission did not end within '
+                                f'{mission_timeout:g} s') from None
+        if teleop.returncode != 0:
+            raise GraphRunError(f'{run.name}: teleop exited with status {teleop.returncode}')
+        if procs[0].poll() is not None:
+            raise GraphRunError(f'{run.name}: a node of the graph died during the mission')
+    finally:
+        for proc in reversed(procs):
+            end_group(proc, grace=20.0)
+    return bag

@@ -1,0 +1,76 @@
+"""Runs of the headless model written as bags in the graph's format (no rclpy).
+
+The paper ran its model alone for Fig. 7 and Fig. 8; these runs do the same and write
+``/ampsphere/state`` (ampsphere_msgs/msg/RobotState, header stamps and log times = simulated
+time) so that the bags read, play and analyse like a recorded graph run.
+"""
+
+from dataclasses import dataclass, field
+import os
+import shutil
+from typing import Dict, Optional
+
+from ampsphere_bag.writer import BagWriter
+from ampsphere_sim.model.params import default_params
+from ampsphere_sim.model.simulator import Simulator
+from ampsphere_sim.state_fields import robot_state_fields
+
+STATE_TOPIC = '/ampsphere/state'
+# What the dynamics node offers on its outputs (reliable, volatile, keep last 10).
+STATE_QOS = [{'history': 'keep_last', 'depth': 10, 'reliability': 'reliable',
+              'durability': 'volatile'}]
+
+
+@dataclass(frozen=True)
+class ModelRun:
+    """One run of the model with constant inputs (or an ESC duty on the battery).
+
+    :param roll_torque: [N m] constant tau_l on the shell, or None.
+    :param roll_duty: [-] constant ESC duty on the rolling motor (voltage = duty x battery
+        voltage, as an ESC applies), used when ``roll_torque`` is None.
+    :param duration: [s] simulated time; with ``until_empty`` the upper limit.
+    :param rate: [Hz] state samples written to the bag.
+    :param until_empty: stop when the battery's state of charge reaches 0.
+    """
+
+    name: str
+    medium: str = 'water'
+    overrides: Dict[str, object] = field(default_factory=dict)
+    roll_torque: Optional[float] = None
+    roll_duty: float = 0.0
+    duration: float = 20.0
+    rate: float = 100.0
+    until_empty: bool = False
+
+
+def run_to_bag(run: ModelRun, bag_path: str) -> dict:
+    """Simulate ``run`` and write its bag (replacing one there); return a short summary."""
+    params = default_params().with_overrides(dict(run.overrides))
+    sim = Simulator(params, medium=run.medium)
+    if os.path.exists(bag_path):
+        shutil.rmtree(bag_path)
+    os.makedirs(os.path.dirname(os.path.abspath(bag_path)), exist_ok=True)
+    if run.roll_torque is not None:
+        sim.set_roll_torque(run.roll_torque)
+    out = sim.output()
+    dt = 1.0 / run.rate
+    k = 0
+    with BagWriter(bag_path, compression='zstd') as writer:
+        writer.add_topic(STATE_TOPIC, 'ampsphere_msgs/msg/RobotState', STATE_QOS)
+        while True:
+            t_ns = int(round(out['t'] * 1e9))
+            message = robot_state_fields(out.values)
+            message['header'] = {'stamp': {'sec': t_ns // 1_000_000_000,
+                                           'nanosec': t_ns % 1_000_000_000},
+                                 'frame_id': 'ampsphere/odom'}
+            writer.write_object(STATE_TOPIC, message, t_ns, sequence=k)
+            if out['t'] >= run.duration - 1e-9:
+                break
+            if run.until_empty and out['battery_soc'] <= 0.0:
+                break
+            if run.roll_torque is None:
+                sim.set_roll_voltage(run.roll_duty * out['battery_voltage'])
+            k += 1
+            out = sim.step(min(k * dt, run.duration) - sim.t)
+    return {'t_end': out['t'], 'x': out['x'], 'speed': out['speed'],
+            'battery_soc': out['battery_soc']}
