@@ -1,5 +1,5 @@
 # ampsphere: two commands set everything up on a fresh machine and do the work.
-#   make demo   set up what is missing, then run the main job
+#   make demo   set up what is missing, then reproduce the paper's experiments: out/report.html
 #   make test   set up what is missing, then run lint and the whole test suite
 # Setup is idempotent: with nothing changed it is a no-op that takes well under a second.
 
@@ -16,7 +16,7 @@ IN_ENV     := source tools/env.sh &&
 .PHONY: help setup demo test lint bench clean distclean constraints
 
 help:
-	@echo 'make demo    set up what is missing, then run the main job (the node graph, a scenario)'
+	@echo "make demo    set up what is missing, then reproduce the paper's experiments (out/report.html)"
 	@echo 'make test    set up what is missing, then run lint and the whole test suite'
 	@echo 'make bench   set up what is missing, then run the benchmarks (out/bench.json)'
 	@echo 'make setup   only set up: venv, pinned wheels, wheel fixes, colcon build'

@@ -9,8 +9,8 @@ Reproduces the paper's experiments and writes ``out/report.html``:
   format: Fig. 7, Fig. 8 and the Table 1 endurance;
 * the benchmarks (``ampsphere bench``), whose table goes into the report.
 
-Bags go to ``out/bags/<run>/``, the report to ``out/report.html`` and its numbers to
-``out/report.json``. ``ampsphere report`` re-renders the report from the bags already there.
+Bags go to ``out/bags/<run>/``, the report to ``out/report.html`` (its figures also as PNG
+files in ``out/figures/``) and its numbers to ``out/report.json``. ``ampsphere report`` re-renders the report from the bags already there.
 The graph runs on a ROS_DOMAIN_ID of its own, so it never meets another graph on this machine.
 """
 
@@ -19,6 +19,7 @@ import datetime
 import json
 import os
 from pathlib import Path
+import re
 import subprocess
 import sys
 import time
@@ -127,6 +128,12 @@ def build_report(experiments, out, *, bench=None, errors=None, meta=None, stream
         verdicts = ', '.join(f'{c.quantity} {c.value:.4g} {"pass" if c.passed else "FAIL"}'
                              for c in section.checks)
         stream.write(f'      {exp.label}: {verdicts}\n')
+    figures = out / 'figures'
+    figures.mkdir(exist_ok=True)
+    for section in sections:
+        stem = re.sub(r'[^a-z0-9]+', '_', section.label.lower()).strip('_')
+        for k, (_, png) in enumerate(section.figures):
+            (figures / f'{stem}_{k + 1}.png').write_bytes(png)
     (out / 'report.html').write_text(render(sections, bench=bench, failed=failed, meta=meta))
     (out / 'report.json').write_text(report_json(sections, bench=bench, failed=failed,
                                                  meta=meta))
