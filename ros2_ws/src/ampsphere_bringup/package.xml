@@ -15,6 +15,10 @@
   <exec_depend>ampsphere_bag</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- launch/ampsphere.launch.py, for users with a full ROS install (not needed by ./ampsphere) -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
