@@ -177,9 +177,16 @@ class TeleopNode(Node):
         sys.stderr.write(help_text() + '\n')
         spinner = threading.Thread(target=executor.spin, daemon=True)
         spinner.start()
-        with cbreak(sys.stdin):
-            run_keyboard(pilot, make_key_reader(sys.stdin), self.now, self.publish_frame,
-                         should_stop=lambda: not rclpy.ok())
+        try:
+            with cbreak(sys.stdin):
+                run_keyboard(pilot, make_key_reader(sys.stdin), self.now, self.publish_frame,
+                             should_stop=lambda: not rclpy.ok())
+        finally:
+            # Stop the spinning thread before the node and the context go: a thread left
+            # inside the executor's wait at interpreter exit aborts the process (SIGABRT,
+            # "terminate called without an active exception").
+            executor.shutdown(timeout_sec=2.0)
+            spinner.join(timeout=2.0)
 
 
 def main(args=None):
