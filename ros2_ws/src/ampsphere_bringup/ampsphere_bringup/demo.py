@@ -10,8 +10,9 @@ Reproduces the paper's experiments and writes ``out/report.html``:
 * the benchmarks (``ampsphere bench``), whose table goes into the report.
 
 Bags go to ``out/bags/<run>/``, the report to ``out/report.html`` (its figures also as PNG
-files in ``out/figures/``) and its numbers to ``out/report.json``. ``ampsphere report`` re-renders the report from the bags already there.
-The graph runs on a ROS_DOMAIN_ID of its own, so it never meets another graph on this machine.
+files in ``out/figures/``) and its numbers to ``out/report.json``. ``ampsphere report``
+re-renders the report from the bags already there. The graph runs on a ROS_DOMAIN_ID of its
+own, so it never meets another graph on this machine.
 """
 
 import argparse

@@ -32,7 +32,8 @@ M_R = default_params().m_r  # [kg] nominal rotator mass
 class Check:
     """One number of the report against its reference.
 
-    ``value`` is in ``unit`` (booleans as 0 / 1); it passes when ``lo <= value <= hi``.
+    ``value`` is in ``unit`` (unit ``bool``: 0 / 1, shown no / yes); it passes when
+    ``lo <= value <= hi``.
     ``deviation`` names a known, documented deviation of the model (empty if none).
     """
 
@@ -354,12 +355,12 @@ def analyse_fig10(runs: Dict[str, Run]) -> Section:
         Check('Fig. 10', 'gentle curve: peak curvature', 'below the threshold',
               below['peak_curvature'], '1/m', 0.3, threshold,
               f'0.3 .. {threshold:.2f} (a real curve, under the threshold)'),
-        Check('Fig. 10', 'gentle curve: fins touch the ground', 'no', below['touch'], 'yes=1',
-              0.0, 0.0, '0'),
+        Check('Fig. 10', 'gentle curve: fins touch the ground', 'no', below['touch'], 'bool',
+              0.0, 0.0, 'no'),
         Check('Fig. 10', 'tight curve: peak curvature', 'above the threshold',
               above['peak_curvature'], '1/m', threshold, INF, f'> {threshold:.2f}'),
-        Check('Fig. 10', 'tight curve: fins touch the ground', 'yes', above['touch'], 'yes=1',
-              1.0, 1.0, '1'),
+        Check('Fig. 10', 'tight curve: fins touch the ground', 'yes', above['touch'], 'bool',
+              1.0, 1.0, 'yes'),
     ]
     metrics = {'curvature_threshold': threshold,
                'peak_curvature_below': below['peak_curvature'],

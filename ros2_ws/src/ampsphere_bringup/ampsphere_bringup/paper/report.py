@@ -75,7 +75,8 @@ def checks_table(checks: Iterable[Check], with_experiment: bool = True) -> str:
         'quantity', 'paper / reference', 'simulated', 'tolerance', 'verdict')
     rows = ['<table><tr>' + ''.join(f'<th>{h}</th>' for h in head) + '</tr>']
     for c in checks:
-        unit = '' if c.unit in ('-', '') else f' {c.unit}'
+        unit = '' if c.unit in ('-', '', 'bool') else f' {c.unit}'
+        shown = ('yes' if c.value else 'no') if c.unit == 'bool' else format_value(c.value)
         reference = _e(c.reference) + ('' if c.source == 'paper'
                                        else f' <span class="note">({_e(c.source)})</span>')
         verdict = _verdict(c.passed)
@@ -83,7 +84,7 @@ def checks_table(checks: Iterable[Check], with_experiment: bool = True) -> str:
             verdict += f'<br><span class="note">known deviation: {_e(c.deviation)}</span>'
         cells = ([f'<td>{_e(c.experiment)}</td>'] if with_experiment else []) + [
             f'<td>{_e(c.quantity)}</td>', f'<td>{reference}</td>',
-            f'<td class="num">{_e(format_value(c.value))}{_e(unit)}</td>',
+            f'<td class="num">{_e(shown)}{_e(unit)}</td>',
             f'<td>{_e(c.tolerance)}</td>', f'<td>{verdict}</td>']
         rows.append('<tr>' + ''.join(cells) + '</tr>')
     rows.append('</table>')
