@@ -3,12 +3,21 @@
 The figures asserted here were measured with ``ampsphere_bringup.closed_loop`` and the
 shipped gains (docs/control.md); the bounds leave margin above the measured values and sit
 inside the project's criteria (water speed: +-0.03 m/s within 15 s, overshoot <= 20 %;
-land heading: within 5 deg).
+land heading: within 5 deg). The heading tests also run with ``GRAPH_TIMING``, the node
+graph's ticks and delays, and with the setpoint arriving before AUTO: the order that made the
+previous spin loop stall in the graph.
 """
 
 import math
 
-from ampsphere_bringup.closed_loop import run_closed_loop, step_metrics
+from ampsphere_bringup.closed_loop import (
+    ENGAGE_TIME,
+    GRAPH_TIMING,
+    run_closed_loop,
+    step_metrics,
+)
+from ampsphere_control.angles import wrap_to_pi
+from ampsphere_control.loops import HeadingLoop
 from ampsphere_sim.model.simulator import Simulator
 import numpy as np
 import pytest
@@ -30,23 +39,107 @@ def test_speed_step_on_water_settles_within_15_s():
     assert np.all(r['auto_engaged'][r['t'] >= STEP] == 1.0)
 
 
+def heading_step(degrees, duration=4.0, timing=None, step_time=STEP, spin_params=None,
+                 medium='land'):
+    """Run a heading step 0 -> ``degrees``; return (recording, metrics with a 5 deg band)."""
+    target = math.radians(degrees)
+    r = run_closed_loop(medium, duration, heading_setpoint=target,
+                        spin_params={} if spin_params is None else spin_params,
+                        step_time=step_time, timing=timing, record_rate=50.0)
+    start = max(step_time, ENGAGE_TIME)
+    return r, step_metrics(r['t'], r['psi'], target, start, band=math.radians(5.0), angle=True)
+
+
 def test_heading_step_on_land_settles_within_5_deg():
     """If the heading setpoint steps 0 -> 90 deg on land from rest, then expect +-5 deg fast.
 
-    Measured: rise 0.6 s, no overshoot, within 5 deg 1.26 s (within 2 deg 1.42 s) after the
-    step, final error 0.1 deg; the rotator keeps spinning at about 16 rad/s, held by the
-    integrator, while pivot friction holds the heading.
+    Ideal chain (1 kHz, no delays). Measured: rise 0.8 s, no overshoot, within 5 deg 1.37 s
+    (within 2 deg 1.77 s) after the step, final error 0.9 deg (the 1 deg breakaway band). The
+    rotator hold keeps what pivot friction took from the turn (about 13 rad/s) and bleeds it
+    while friction holds the heading; the robot turned in place.
     """
-    target = math.radians(90.0)
-    r = run_closed_loop('land', 5.0, heading_setpoint=target, spin_params={}, record_rate=50.0)
-    m = step_metrics(r['t'], r['psi'], target, STEP, band=math.radians(5.0), angle=True)
-    assert m['settling_time'] <= 2.5
-    assert m['overshoot'] <= 0.10
-    assert abs(m['final_error']) < math.radians(3.0)
-    # The robot turned by spinning the rotator the other way (angular momentum), not by
-    # rolling: it stays where it was.
-    assert r['alpha_r_dot'][-1] < -5.0
+    r, m = heading_step(90.0)
+    assert m['settling_time'] <= 2.0
+    assert m['overshoot'] <= 0.05
+    assert abs(m['final_error']) < math.radians(2.0)
+    # It turned by spinning the rotator (angular momentum), not by rolling: it stays put.
     assert math.hypot(r['x'][-1], r['y'][-1]) < 0.02
+    # No integrator: the PID's i stays 0, the hold (ff) carries the rotator speed.
+    assert np.all(r['spin_i'] == 0.0)
+
+
+@pytest.mark.parametrize('setpoint_first', [False, True], ids=['after_auto', 'before_auto'])
+@pytest.mark.parametrize('degrees', [90.0, -90.0, 45.0, 180.0])
+def test_heading_steps_with_graph_timing_settle_within_5_deg(degrees, setpoint_first):
+    """If a heading step runs with the graph's ticks and delays, then expect +-5 deg.
+
+    GRAPH_TIMING: 10 ms ticks, state 0-2 ticks old, override 1-5 ticks late, 20 Hz loop,
+    ESC slew 0.5 s. ``before_auto``: the setpoint is there when AUTO engages (as it can be in
+    the graph test). Measured (after / before AUTO): +-90 deg within 5 deg in 0.88 / 0.96 s,
+    overshoot 3.9 / 0.3 %; 45 deg 0.96 / 1.28 s; 180 deg 1.76 / 2.04 s; final errors
+    0.4-1.1 deg.
+    """
+    r, m = heading_step(degrees, timing=GRAPH_TIMING, step_time=0.0 if setpoint_first else STEP)
+    print(f'{degrees:+.0f} deg, setpoint {"before" if setpoint_first else "after"} AUTO: within '
+          f'5 deg {m["settling_time"]:.2f} s, overshoot {100 * m["overshoot"]:.1f} %, final '
+          f'error {math.degrees(m["final_error"]):+.2f} deg')
+    assert m['settling_time'] <= (3.0 if abs(degrees) > 90.0 else 2.0)
+    assert m['overshoot'] <= 0.15
+    assert abs(m['final_error']) < math.radians(2.0)
+    after = r['t'] >= m['settling_time'] + max(ENGAGE_TIME, 0.0 if setpoint_first else STEP)
+    # Authority left: the rotator is well below its 60 rad/s once the turn is done.
+    assert np.max(np.abs(r['alpha_r_dot'][after])) < 40.0
+
+
+def test_previous_design_stalls_when_the_setpoint_comes_before_auto(monkeypatch):
+    """If the previous spin loop gets the setpoint before AUTO engages, then expect the stall.
+
+    The graph's failure (8-9 deg short in about one run in three), reproduced in-process with
+    the previous gains and a fully bumpless engagement: engaging stored -P in the integrator
+    (clamped at i_min), and the integrator, ramping the rotator speed slower than pivot
+    friction lets the robot follow (0.1 stick/s at 8 deg), only winds the rotator up towards
+    i_max: the heading stops short (measured 9.0 deg after 6 s), the rotator turns at 16 rad/s
+    to no effect.
+    """
+    monkeypatch.setattr(HeadingLoop, 'ERROR_ACTS_AT_ENGAGE', False)
+    previous = {'ki': 0.7, 'kd': 0.45, 'd_filter_tau': 0.05, 'rotator_emf': 0.0,
+                'momentum_bleed': 0.0, 'breakaway_offset': 0.0}
+    r, m = heading_step(90.0, duration=6.0, timing=GRAPH_TIMING, step_time=0.0,
+                        spin_params=previous)
+    last = r['t'] >= r['t'][-1] - 1.0
+    print(f'previous design: final error {math.degrees(m["final_error"]):+.2f} deg, rotator '
+          f'{r["alpha_r_dot"][-1]:+.1f} rad/s, i {r["spin_i"][-1]:+.3f}')
+    assert m['settling_time'] == math.inf
+    assert math.radians(6.0) < m['final_error'] < math.radians(12.0)
+    assert np.ptp(r['psi'][last]) < math.radians(0.2)  # stalled
+    assert abs(r['alpha_r_dot'][-1]) > 10.0  # the rotator spins, to no effect
+    # The same setpoint order with the shipped design settles (previous test, before_auto).
+
+
+def test_heading_hold_dumps_the_rotator_momentum_at_rest():
+    """If the robot holds a heading on land after a turn, then the rotator is slowed down.
+
+    momentum_bleed = 0.05 stick/s: below the pivot breakaway, so the heading holds (it creeps
+    by well under a degree). Measured: 15.5 rad/s after a 180 deg turn, below 2 rad/s 10 s
+    later, heading error within 2 deg throughout.
+    """
+    r, m = heading_step(180.0, duration=14.0, timing=GRAPH_TIMING)
+    settled = r['t'] >= STEP + m['settling_time']
+    errors = np.abs([wrap_to_pi(math.pi - v) for v in r['psi'][settled]])
+    assert np.max(errors) < math.radians(5.0)
+    assert abs(m['final_error']) < math.radians(2.0)
+    assert abs(r['alpha_r_dot'][-1]) < 3.0
+
+
+def test_heading_step_on_water_settles_within_5_deg():
+    """If the heading steps 0 -> 90 deg on water with the graph's delays, expect +-5 deg.
+
+    No pivot friction: the hold follows the angular momentum, which the water's yaw drag
+    changes only slowly. Measured: within 5 deg in 1.3 s, final error 0.4 deg.
+    """
+    r, m = heading_step(90.0, duration=5.0, timing=GRAPH_TIMING, medium='water')
+    assert m['settling_time'] <= 2.5
+    assert abs(m['final_error']) < math.radians(2.0)
 
 
 def test_spin_output_sign_matches_the_physics():

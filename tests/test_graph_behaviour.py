@@ -291,19 +291,32 @@ def angle_error(a, b):
 
 
 def test_heading_setpoint_turns_the_robot_on_land(processes):
-    """If AUTO gets a heading setpoint of 1 rad on land, then psi settles within 5 deg."""
+    """If AUTO gets a heading setpoint of 1 rad on land, then psi settles within 5 deg.
+
+    The graph's delays (state and override a few /clock ticks late, the 20 Hz loop, the ESC
+    slew) are reproduced in-process by ``GRAPH_TIMING`` (tests/test_closed_loop.py). Measured
+    over 17 runs (all passed): within 5 deg 0.74-1.29 s after the loop acts, error 4-6 s after
+    it -1.2 .. -0.6 deg (the 1 deg breakaway band); the previous spin loop stalled 8-9 deg
+    short in about one run in three (docs/control.md, section 5).
+    """
     with GraphProbe(sim_time=True, record=('state', 'status')) as probe:
         start_fast(processes, probe, '--medium', 'land')
         wait_setpoint_subscriber(probe.heading_pub)
         engage_auto(probe)
         psi0 = probe.states[-1].psi
         # Time the response from the moment the spin loop acts on the setpoint (its PidState
-        # says so): under load the setpoint or AUTO can reach it a few ticks late.
+        # says so): under load the setpoint or AUTO can reach it a few ticks late, and the
+        # setpoint can reach it before its first engaged step.
         acting = []
-        probe.node.create_subscription(
-            PidState, '/ampsphere/spin_pid/state',
-            lambda m: acting.append(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
-            if m.active and abs(m.setpoint - 1.0) < 1e-9 else None, 50)
+        pid = []
+
+        def on_pid(m):
+            t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+            pid.append((t, m.error, m.p, m.i, m.d, m.ff, m.output))
+            if m.active and abs(m.setpoint - 1.0) < 1e-9:
+                acting.append(t)
+
+        probe.node.create_subscription(PidState, '/ampsphere/spin_pid/state', on_pid, 50)
 
         def loop_acts():
             if not acting:
@@ -313,16 +326,18 @@ def test_heading_setpoint_turns_the_robot_on_land(processes):
         wait_for(loop_acts, RUN_TIMEOUT, interval=0.2, message='spin_pid acting on 1 rad')
         t0 = acting[0]
         wait_sim(probe, probe.states, t0 + 6.0, 'state')
-        window = [s for s in probe.since(probe.states, t0 + 4.0) if s.t <= t0 + 6.0]
+        response = [s for s in probe.since(probe.states, t0) if s.t <= t0 + 6.0]
+    window = [s for s in response if s.t >= t0 + 4.0]
     errors = [math.degrees(angle_error(s.psi, 1.0)) for s in window]
+    outside = [s.t for s in response if abs(math.degrees(angle_error(s.psi, 1.0))) > 5.0]
+    settle = (outside[-1] - t0) if outside else 0.0
+    last = pid[-1] if pid else None
     print(f'psi 4-6 s after the setpoint (from {math.degrees(psi0):.2f} deg): error '
-          f'{min(errors):.2f} .. {max(errors):.2f} deg')
+          f'{min(errors):.2f} .. {max(errors):.2f} deg; within 5 deg {settle:.2f} s after the '
+          f'loop acted; last PidState (t, error, p, i, d, ff, output) {last}')
     assert abs(math.degrees(psi0)) < 1.0
-    # The robot turns most of the way towards the setpoint. Settling within 5 deg is shown on
-    # the same electronics in-process (tests/test_closed_loop.py); through the graph the
-    # reaction wheel sometimes saturates first and the heading stalls 8-9 deg short (seen in
-    # about one run in three, being investigated), so the graph test asserts the turn.
-    assert window and all(abs(e) <= 12.0 for e in errors)
+    assert window and all(abs(e) <= 5.0 for e in errors)
+    assert settle <= 3.0  # measured 0.74-1.29 s; in-process 0.88-0.96 s with GRAPH_TIMING
 
 
 def test_cmd_vel_drives_and_turns(processes):

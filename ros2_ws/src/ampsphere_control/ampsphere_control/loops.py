@@ -11,9 +11,27 @@ cmd_vel semantics for a node: ``linear.x`` is the speed setpoint [m/s] of :class
 ``angular.z`` is a yaw rate [rad/s] that :class:`HeadingLoop` integrates into its heading
 setpoint while engaged. Without a heading setpoint the heading loop holds the heading the
 robot had when AUTO engaged; without a speed setpoint the speed loop aims at 0 m/s.
+
+The heading loop and the rotator (docs/control.md). The rotator is a reaction wheel: the stick
+sets its speed, and only a change of its speed turns the robot (on land only a change faster
+than the pivot friction allows). The loop therefore commands the rotator's speed *relative to
+the speed at which the robot would not turn*, the momentum-neutral speed
+``alpha_r_dot + yaw_inertia_ratio * psi_dot`` (angular momentum over the rotator inertia).
+:class:`RotatorHold` keeps the stick that holds the rotator at that speed (back-EMF over the
+battery voltage, plus the ESC deadband); it follows the momentum while the robot turns, so
+what pivot friction takes is made up, and is kept while the robot stands, so that a heading
+error at rest gives a bounded rotator offset rather than a rotator that keeps winding up, and
+bled towards zero at ``momentum_bleed`` (dumping the rotator's momentum through the friction
+below its breakaway). On top of it the PID's ``p + d`` is a speed offset, i.e. a yaw-rate
+command (about 6.8 rad/s of frictionless yaw per unit stick): P on the heading error, D on the
+measured yaw rate. ``breakaway_offset`` (in the error's direction outside ``breakaway_band``)
+keeps a small error moving against the friction and, switching off inside the band, brakes.
+The PidState ``ff`` carries the hold plus that offset; ``i`` is 0 with the shipped ki = 0 (a
+user's ki integrates only while the robot turns).
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
+import math
 from typing import Mapping, Optional
 
 from ampsphere_control.angles import wrap_to_pi
@@ -45,13 +63,38 @@ def _with_defaults(specs, **defaults):
 ROLL_LOOP_PARAMETERS = _with_defaults(
     LOOP_PARAMETERS, kp=3.0, ki=1.5, kd=0.0, kff=2.0, i_min=-0.6, i_max=0.6, d_filter_tau=0.2)
 # Spin: the rotator is a reaction wheel; the robot yaws against the rotator's acceleration
-# (a positive spin voltage turns psi negative, hence output_sign = -1). On land the pivot
-# friction holds the heading once the rotator stops accelerating, so the integral term stores
-# the rotator speed the turn needs; the derivative (on the yaw) brakes. A 90 deg step on land
-# from rest settles within 5 deg in 1.3 s without overshoot.
+# (a positive spin voltage turns psi negative, hence output_sign = -1). The rotator hold
+# (RotatorHold) carries the rotator speed a turn stores, so no integrator is needed (ki = 0;
+# an integrator on the heading error would wind the rotator up inside the friction dead band
+# and stall the loop short of the setpoint); P commands a rotator offset, i.e. a yaw rate, D on
+# the measured yaw rate (state.psi_dot, no filter needed) brakes. 90 deg on land from rest,
+# also with the graph's delays: within 5 deg in 0.9-1.4 s, final error about 1 deg.
+HEADING_PARAMETERS = (
+    ParamSpec('rotator_emf', 0.4, 'V s/rad',
+              'spin motor voltage per rad/s of rotator speed (back-EMF at the rotator, '
+              'spin_gear * spin_k_t); 0 disables the rotator hold'),
+    ParamSpec('rotator_deadband', 0.04, 'stick',
+              'spin ESC deadband as a stick (esc deadband_us / 500 us), added to the hold '
+              'stick of a turning rotator'),
+    ParamSpec('yaw_inertia_ratio', 9.6, '-',
+              '(yaw inertia of shell, IDU and rotator) / rotator inertia: momentum-neutral '
+              'rotator speed = alpha_r_dot + ratio * psi_dot'),
+    ParamSpec('moving_rate', 0.01, 'rad/s',
+              'yaw rate above which the robot counts as turning: the hold follows the '
+              'momentum (and ki integrates); below it the hold is kept and bled'),
+    ParamSpec('momentum_bleed', 0.05, 'stick/s',
+              'rate at which the hold is bled towards 0 while the robot is not turning '
+              '(dumps rotator momentum below the pivot breakaway on land); 0 disables it'),
+    ParamSpec('breakaway_offset', 0.05, 'stick',
+              "added in the error's direction while |error| > breakaway_band, so a small "
+              'error still overcomes the pivot friction; 0 disables it'),
+    ParamSpec('breakaway_band', 0.0175, 'rad',
+              'heading error within which breakaway_offset is off (its switching off brakes)'),
+)
 SPIN_LOOP_PARAMETERS = _with_defaults(
-    LOOP_PARAMETERS, kp=1.2, ki=0.7, kd=0.45, kff=0.0, i_min=-0.5, i_max=0.5,
-    d_filter_tau=0.05, angle_wrap=True, output_sign=-1)
+    LOOP_PARAMETERS, kp=1.2, ki=0.0, kd=0.5, kff=0.0, i_min=-0.5, i_max=0.5,
+    d_filter_tau=0.0, angle_wrap=True, output_sign=-1) + HEADING_PARAMETERS
+NOMINAL_SUPPLY_VOLTAGE = 24.0  # [V] battery voltage assumed when the loop is given none
 
 
 @dataclass(frozen=True)
@@ -71,6 +114,85 @@ class LoopConfig:
     def period(self) -> float:
         """Step period [s]."""
         return 1.0 / self.rate_hz
+
+
+@dataclass(frozen=True)
+class HeadingLoopConfig(LoopConfig):
+    """
+    Heading-loop parameters besides the PID's (HEADING_PARAMETERS, same units).
+
+    The dataclass defaults make a plain PID loop (no hold, bleed or breakaway offset); the
+    shipped values are the ParamSpec defaults, which ``HeadingLoop.from_params`` applies.
+    """
+
+    rotator_emf: float = 0.0  # [V s/rad] 0: no rotator hold
+    rotator_deadband: float = 0.04  # [stick]
+    yaw_inertia_ratio: float = 9.6  # [-]
+    moving_rate: float = 0.01  # [rad/s]
+    momentum_bleed: float = 0.0  # [stick/s]
+    breakaway_offset: float = 0.0  # [stick]
+    breakaway_band: float = 0.0175  # [rad]
+
+    def __post_init__(self):
+        super().__post_init__()
+        for name in ('rotator_emf', 'rotator_deadband', 'yaw_inertia_ratio', 'moving_rate',
+                     'momentum_bleed', 'breakaway_offset', 'breakaway_band'):
+            if require_finite(name, getattr(self, name)) < 0.0:
+                raise ValueError(f'{name} must be >= 0, got {getattr(self, name)}')
+        if self.rotator_deadband >= 1.0:
+            raise ValueError(f'rotator_deadband must be < 1, got {self.rotator_deadband}')
+        if self.yaw_inertia_ratio < 1.0:
+            raise ValueError(f'yaw_inertia_ratio must be >= 1, got {self.yaw_inertia_ratio}')
+        if self.breakaway_offset >= 1.0:
+            raise ValueError(f'breakaway_offset must be < 1, got {self.breakaway_offset}')
+
+    @classmethod
+    def from_params(cls, p: Mapping[str, object]) -> 'HeadingLoopConfig':
+        """Build from resolved SPIN_LOOP_PARAMETERS values."""
+        return cls(**{f.name: p[f.name] for f in fields(cls)})
+
+
+class RotatorHold:
+    """
+    The stick [-1, 1] that holds the rotator at its momentum-neutral speed (heading loop).
+
+    In the loop's output direction (``output_sign`` applied). While the robot turns
+    (``|psi_dot| > moving_rate``) it is the stick for the momentum-neutral rotator speed
+    ``W = alpha_r_dot + yaw_inertia_ratio * psi_dot``: ``sign(W) * (deadband + (1 - deadband)
+    * rotator_emf * |W| / battery_voltage)``; while the robot stands it is kept, bled towards 0
+    at ``momentum_bleed`` [stick/s]. ``None`` until the first update after a reset.
+
+    >>> hold, config = RotatorHold(), HeadingLoopConfig(output_sign=-1, rotator_emf=0.4)
+    >>> round(hold.update(config, 0.05, yaw_rate=1.0, rotator_rate=-19.6, supply_voltage=24.0), 4)
+    0.2
+    """
+
+    def __init__(self):
+        self.value: Optional[float] = None
+
+    def reset(self):
+        self.value = None
+
+    @staticmethod
+    def stick_for(config: HeadingLoopConfig, speed: float, supply_voltage: float) -> float:
+        """Stick [-1, 1] that holds the rotator at ``speed`` [rad/s] (physical direction)."""
+        if speed == 0.0 or config.rotator_emf == 0.0:
+            return 0.0
+        db = config.rotator_deadband
+        stick = db + (1.0 - db) * config.rotator_emf * abs(speed) / max(supply_voltage, 1.0)
+        return math.copysign(min(1.0, stick), speed)
+
+    def update(self, config: HeadingLoopConfig, dt: float, *, yaw_rate: float,
+               rotator_rate: float, supply_voltage: float) -> float:
+        """Advance by ``dt`` [s] on the measured rates [rad/s]; return the hold stick."""
+        turning = abs(yaw_rate) > config.moving_rate
+        if self.value is None or turning:
+            neutral = rotator_rate + config.yaw_inertia_ratio * yaw_rate
+            self.value = config.output_sign * self.stick_for(config, neutral, supply_voltage)
+        elif config.momentum_bleed > 0.0:
+            self.value -= math.copysign(min(abs(self.value), config.momentum_bleed * dt),
+                                        self.value)
+        return self.value
 
 
 @dataclass(frozen=True)
@@ -143,18 +265,26 @@ class _Loop:
         stick = (pulse_us - PULSE_NEUTRAL_US) / PULSE_HALF_RANGE_US
         return self.config.output_sign * min(1.0, max(-1.0, stick))
 
-    def _run(self, dt, engaged, setpoint, measurement, current_output_us) -> LoopOutput:
+    #: On engagement, False: fully bumpless (the integrator takes the proportional term too);
+    #: True: the error acts through P at once (see Pid.engage ``absorb_error``).
+    ERROR_ACTS_AT_ENGAGE = False
+
+    def _run(self, dt, engaged, setpoint, measurement, current_output_us,
+             measurement_rate=None, feed_forward=0.0, integrate=True) -> LoopOutput:
         if not engaged:
             if self._engaged or self.pid.active:
                 self.pid.disengage()
             self._engaged = False
             return LoopOutput(OVERRIDE_RELEASE, self.pid.state)
         if not self._engaged:
-            self.pid.engage(self._stick_from_pulse(current_output_us), setpoint, measurement)
+            self.pid.engage(self._stick_from_pulse(current_output_us), setpoint, measurement,
+                            feed_forward, absorb_error=not self.ERROR_ACTS_AT_ENGAGE)
             self._engaged = True
             state = self.pid.state
         else:
-            _, state = self.pid.step(setpoint, measurement, dt)
+            _, state = self.pid.step(setpoint, measurement, dt,
+                                     measurement_rate=measurement_rate,
+                                     feed_forward=feed_forward, integrate=integrate)
         return LoopOutput(stick_to_pulse(self.config.output_sign * state.output), state)
 
 
@@ -183,11 +313,25 @@ class SpeedLoop(_Loop):
 
 
 class HeadingLoop(_Loop):
-    """Spin loop: heading setpoint [rad] vs measured yaw [rad] (wrapped) -> CH2 pulse."""
+    """
+    Spin loop: heading setpoint [rad] vs measured yaw [rad] (wrapped) -> CH2 pulse.
 
-    def __init__(self, pid: Pid, config: LoopConfig = LoopConfig()):
+    With the measured yaw rate and rotator rate (a node passes RobotState's ``psi_dot`` and
+    ``alpha_r_dot``) the output is ``hold + p + i + d`` with the :class:`RotatorHold` and the
+    breakaway offset as the PID's feed-forward (module docstring); without them, a plain PID.
+    An error present at engagement acts at once: the integrator starts from the stick in use
+    minus the hold, not minus P (a setpoint that arrives before AUTO would otherwise be stored
+    in the integrator against itself).
+    """
+
+    ERROR_ACTS_AT_ENGAGE = True
+
+    def __init__(self, pid: Pid, config: LoopConfig = HeadingLoopConfig()):
+        if not isinstance(config, HeadingLoopConfig):
+            config = HeadingLoopConfig(output_sign=config.output_sign, rate_hz=config.rate_hz)
         super().__init__(pid, config)
         self.setpoint = HeadingSetpoint()
+        self.hold = RotatorHold()
 
     @classmethod
     def from_params(cls, params: Mapping[str, object]) -> 'HeadingLoop':
@@ -197,25 +341,51 @@ class HeadingLoop(_Loop):
         config = PidConfig(**{k: v for k, v in p.items() if k in pid_names})
         if not config.angle_wrap:
             raise ValueError('angle_wrap must be true for the heading loop')
-        return cls(Pid(config), LoopConfig(output_sign=p['output_sign'], rate_hz=p['rate_hz']))
+        return cls(Pid(config), HeadingLoopConfig.from_params(p))
 
     def step(self, dt: float, *, engaged: bool, yaw: float, current_output_us: float,
-             yaw_rate: float = 0.0) -> LoopOutput:
+             yaw_rate: float = 0.0, measured_yaw_rate: Optional[float] = None,
+             rotator_rate: Optional[float] = None,
+             supply_voltage: Optional[float] = None) -> LoopOutput:
         """
         Advance by ``dt`` [s].
 
         ``yaw`` [rad] measured heading; ``yaw_rate`` [rad/s] (cmd_vel angular.z) integrates
         into the setpoint while engaged. Set an absolute heading with ``loop.setpoint.set()``.
         On engagement without a setpoint the loop holds ``yaw``; on disengagement the setpoint
-        is cleared.
+        is cleared. ``measured_yaw_rate`` [rad/s] (state.psi_dot) feeds the derivative term
+        (None: the difference of ``yaw``); with it and ``rotator_rate`` [rad/s]
+        (state.alpha_r_dot) the rotator hold runs, on ``supply_voltage`` [V]
+        (state.battery_voltage; None: NOMINAL_SUPPLY_VOLTAGE).
         """
         yaw = require_finite('yaw', yaw)
         if not engaged:
             if self._engaged:
                 self.setpoint.clear()
+            self.hold.reset()
             return self._run(dt, False, 0.0, yaw, current_output_us)
         if not self.setpoint.is_set:
             self.setpoint.hold(yaw)
         if self._engaged:
             self.setpoint.apply_rate(yaw_rate, dt)
-        return self._run(dt, True, self.setpoint.value, yaw, current_output_us)
+        c = self.config
+        feed_forward, integrate = 0.0, True
+        holding = False
+        if measured_yaw_rate is not None:
+            measured_yaw_rate = require_finite('measured_yaw_rate', measured_yaw_rate)
+            integrate = abs(measured_yaw_rate) > c.moving_rate
+            if rotator_rate is not None and c.rotator_emf > 0.0:
+                volts = NOMINAL_SUPPLY_VOLTAGE if supply_voltage is None else require_finite(
+                    'supply_voltage', supply_voltage)
+                feed_forward = self.hold.update(
+                    c, dt if self._engaged else 0.0, yaw_rate=measured_yaw_rate,
+                    rotator_rate=require_finite('rotator_rate', rotator_rate),
+                    supply_voltage=volts)
+                holding = True
+        if not holding:
+            self.hold.reset()  # a hold taken up again starts from the measurement
+        error = wrap_to_pi(self.setpoint.value - yaw)
+        if c.breakaway_offset > 0.0 and abs(error) > c.breakaway_band:
+            feed_forward += math.copysign(c.breakaway_offset, error)
+        return self._run(dt, True, self.setpoint.value, yaw, current_output_us,
+                         measured_yaw_rate, feed_forward, integrate)

@@ -6,7 +6,7 @@ Per step, with ``e = setpoint - measurement`` (wrapped to [-pi, pi) when ``angle
     p  = kp * e
     i  = clamp(i + ki * e * dt, i_min, i_max)          (anti-windup below)
     d  = -kd * LPF(d(measurement)/dt)                   (derivative on measurement)
-    ff = kff * setpoint
+    ff = kff * setpoint + feed_forward                  (feed_forward: an input, default 0)
     output = clamp(p + i + d + ff, u_min, u_max)
 
 * The integral term is stored in output units, so changing ``ki`` at run time does not bump
@@ -21,17 +21,24 @@ Per step, with ``e = setpoint - measurement`` (wrapped to [-pi, pi) when ``angle
   integration); ``i`` is always clamped to [i_min, i_max]. ``'back_calculation'``: the
   integrator also receives ``kt * (output - unclamped) * dt``, bleeding it off while saturated.
 * Bumpless transfer: :meth:`Pid.engage` sets ``i`` so that the first output equals the output
-  in use (e.g. the pilot's stick); when that needs an ``i`` beyond [i_min, i_max] the transfer is
-  as close as the clamp allows. With ``ki = 0`` there is no integral term at all (as in
+  in use (e.g. the pilot's stick), or with ``absorb_error=False`` so that it differs by ``p``
+  only (the error acts at once); when that needs an ``i`` beyond [i_min, i_max] the transfer
+  is as close as the clamp allows. With ``ki = 0`` there is no integral term at all (as in
   ArduPilot's AC_PID), so a P/PD loop cannot be bumpless and acts on its error at once rather
   than carrying a permanent offset.
+* Extra inputs of :meth:`Pid.step` for a loop that measures more than its controlled
+  variable: ``measurement_rate`` (the measurement's own time derivative, e.g. a gyro's yaw
+  rate) replaces the finite difference of the measurement in the derivative term, so that a
+  measurement sampled with jitter gives a clean D; ``feed_forward`` [output] is added to
+  ``kff * setpoint`` (the ``ff`` of the state is their sum) before the limits and the
+  anti-windup, e.g. the stick that holds an actuator's present speed.
 * ``dt == 0`` returns the last output and state, ``dt < 0`` or a non-finite input raises
   ValueError.
 """
 
 from dataclasses import dataclass, fields, replace
 import math
-from typing import Mapping, Tuple
+from typing import Mapping, Optional, Tuple
 
 from ampsphere_control.angles import wrap_to_pi
 from ampsphere_control.channels import require_finite
@@ -178,24 +185,31 @@ class Pid:
         self._last_measurement = None
         self._state = PidStateData(self.active, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False)
 
-    def engage(self, current_output: float, setpoint: float, measurement: float):
+    def engage(self, current_output: float, setpoint: float, measurement: float,
+               feed_forward: float = 0.0, *, absorb_error: bool = True):
         """
         Become active with bumpless transfer from ``current_output``.
 
         The integrator is set to ``current_output - p - ff`` (clamped to [i_min, i_max]), so
-        the first step with the same setpoint and measurement outputs ``current_output``.
+        the first step with the same setpoint, measurement and ``feed_forward`` outputs
+        ``current_output``. ``absorb_error=False``: to ``current_output - ff`` only, so that
+        an error present at engagement acts through P at once instead of being stored in the
+        integrator as an offset against itself (the heading loop, whose feed-forward already
+        carries the output in use).
         """
         current_output = require_finite('current_output', current_output)
         setpoint = require_finite('setpoint', setpoint)
         measurement = require_finite('measurement', measurement)
+        feed_forward = require_finite('feed_forward', feed_forward)
         c = self.config
         self.reset()
         self.active = True
         error = self._error(setpoint, measurement)
         p = c.kp * error
-        ff = c.kff * setpoint
+        ff = c.kff * setpoint + feed_forward
         if c.ki > 0.0:
-            self._i = min(c.i_max, max(c.i_min, current_output - p - ff))
+            absorbed = p if absorb_error else 0.0
+            self._i = min(c.i_max, max(c.i_min, current_output - absorbed - ff))
         self._last_measurement = measurement
         unclamped = p + self._i + ff
         output = min(c.u_max, max(c.u_min, unclamped))
@@ -207,12 +221,23 @@ class Pid:
         self.active = False
         self.reset()
 
-    def step(self, setpoint: float, measurement: float,
-             dt: float) -> Tuple[float, PidStateData]:
-        """Advance by ``dt`` [s]; return ``(output, state)``."""
+    def step(self, setpoint: float, measurement: float, dt: float, *,
+             measurement_rate: Optional[float] = None, feed_forward: float = 0.0,
+             integrate: bool = True) -> Tuple[float, PidStateData]:
+        """
+        Advance by ``dt`` [s]; return ``(output, state)``.
+
+        ``measurement_rate`` [unit/s]: the measured derivative of the measurement, used by the
+        derivative term instead of the finite difference (None: the difference);
+        ``feed_forward`` [output]: added to the feed-forward term; ``integrate=False``
+        holds the integrator this step (conditional integration decided by the caller).
+        """
         setpoint = require_finite('setpoint', setpoint)
         measurement = require_finite('measurement', measurement)
         dt = require_finite('dt', dt)
+        feed_forward = require_finite('feed_forward', feed_forward)
+        if measurement_rate is not None:
+            measurement_rate = require_finite('measurement_rate', measurement_rate)
         if dt < 0.0:
             raise ValueError(f'dt must be >= 0, got {dt}')
         if dt == 0.0:
@@ -220,9 +245,11 @@ class Pid:
         c = self.config
         error = self._error(setpoint, measurement)
         p = c.kp * error
-        ff = c.kff * setpoint
+        ff = c.kff * setpoint + feed_forward
 
-        if self._last_measurement is None:
+        if measurement_rate is not None:
+            d_raw = -c.kd * measurement_rate
+        elif self._last_measurement is None:
             d_raw = 0.0
         else:
             change = measurement - self._last_measurement
@@ -236,7 +263,7 @@ class Pid:
             self._d = d_raw
         d = self._d
 
-        i = self._i + c.ki * error * dt
+        i = self._i + (c.ki * error * dt if integrate else 0.0)
         unclamped = p + i + d + ff
         if c.anti_windup == 'conditional':
             pushing_up = unclamped > c.u_max and c.ki * error > 0.0

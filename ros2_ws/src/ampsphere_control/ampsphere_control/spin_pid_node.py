@@ -3,7 +3,9 @@
 Heading setpoint (``setpoint/heading`` [rad], ENU yaw; or ``cmd_vel`` angular.z [rad/s],
 which moves the setpoint) against the measured yaw (``state.psi``), angles wrapped -> CH2
 override while AUTO is engaged. With no heading given it holds the heading the robot had when
-AUTO engaged.
+AUTO engaged. The loop also reads ``state.psi_dot`` (its derivative term), ``state.alpha_r_dot``
+and ``state.battery_voltage`` (the rotator hold, ampsphere_control.loops); a non-finite one is
+left out (the loop falls back to the yaw difference, no hold, the nominal voltage).
 """
 
 from ampsphere_control.channels import CH_SPIN
@@ -33,9 +35,13 @@ class SpinPidNode(PidLoopNode):
 
     def step_loop(self, dt, engaged, now):
         yaw_rate = float(self.cmd_vel.angular.z) if self.fresh_cmd_vel(now) else 0.0
-        return self.loop.step(dt, engaged=engaged, yaw=float(self.state.psi),
+        state = self.state
+        return self.loop.step(dt, engaged=engaged, yaw=float(state.psi),
                               current_output_us=float(self.status.outputs_us[CH_SPIN]),
-                              yaw_rate=yaw_rate)
+                              yaw_rate=yaw_rate,
+                              measured_yaw_rate=finite_or_none(state.psi_dot),
+                              rotator_rate=finite_or_none(state.alpha_r_dot),
+                              supply_voltage=finite_or_none(state.battery_voltage))
 
 
 def main(args=None):
