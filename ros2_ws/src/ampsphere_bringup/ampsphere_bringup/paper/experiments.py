@@ -390,7 +390,7 @@ TABLE1_RUNS = (GraphRun('table1_land_top_speed', 'table1_full_roll_land', 'land'
                GraphRun('table1_range_control', 'range_drive', 'land',
                         (f'dynamics.initial_x={CONTROL_START_X}',)),
                ModelRun('table1_endurance', medium='water', roll_duty=ENDURANCE_DUTY,
-                        duration=3 * 3600.0, rate=0.5, until_empty=True))
+                        duration=3 * 3600.0, rate=0.5, until_empty=True, max_step=4e-3))
 
 
 def _loss_distance(run: Run, field_name: str, lost, after: float = -INF

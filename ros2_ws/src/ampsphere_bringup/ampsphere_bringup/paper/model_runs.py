@@ -31,6 +31,8 @@ class ModelRun:
     :param duration: [s] simulated time; with ``until_empty`` the upper limit.
     :param rate: [Hz] state samples written to the bag.
     :param until_empty: stop when the battery's state of charge reaches 0.
+    :param max_step: [s] largest RK4 step (the model's default 1 ms; the long endurance run
+        uses 4 ms, which gives the same endurance and position to 2e-5 m, 5x faster).
     """
 
     name: str
@@ -41,12 +43,13 @@ class ModelRun:
     duration: float = 20.0
     rate: float = 100.0
     until_empty: bool = False
+    max_step: float = 1e-3
 
 
 def run_to_bag(run: ModelRun, bag_path: str) -> dict:
     """Simulate ``run`` and write its bag (replacing one there); return a short summary."""
     params = default_params().with_overrides(dict(run.overrides))
-    sim = Simulator(params, medium=run.medium)
+    sim = Simulator(params, medium=run.medium, max_step=run.max_step)
     if os.path.exists(bag_path):
         shutil.rmtree(bag_path)
     os.makedirs(os.path.dirname(os.path.abspath(bag_path)), exist_ok=True)
