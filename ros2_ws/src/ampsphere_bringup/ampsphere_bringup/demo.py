@@ -156,18 +156,23 @@ def _common_args(parser):
                              '(default: all six)')
 
 
-def main(argv=None, prog='ampsphere demo'):
-    parser = argparse.ArgumentParser(prog=prog, description=__doc__.split('\n')[0])
-    _common_args(parser)
-    parser.add_argument('--skip-bench', action='store_true',
-                        help='do not run the benchmarks; use out/bench.json if it exists')
+def _parse(parser, argv):
+    """Parse ``argv``; return (args, experiments, project root, output folder)."""
     args = parser.parse_args(argv)
     try:
         experiments = _select(args.only)
     except ValueError as exc:
         parser.error(str(exc))
     root = Path(os.environ.get('AMPSPHERE_ROOT', Path.cwd()))
-    out = Path(args.out) if args.out else root / 'out'
+    return args, experiments, root, Path(args.out) if args.out else root / 'out'
+
+
+def main(argv=None, prog='ampsphere demo'):
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__.split('\n')[0])
+    _common_args(parser)
+    parser.add_argument('--skip-bench', action='store_true',
+                        help='do not run the benchmarks; use out/bench.json if it exists')
+    args, experiments, root, out = _parse(parser, argv)
     out.mkdir(parents=True, exist_ok=True)
     os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id())
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -205,13 +210,7 @@ def report_main(argv=None, prog='ampsphere report'):
     """``ampsphere report``: re-render out/report.html from the bags and out/bench.json."""
     parser = argparse.ArgumentParser(prog=prog, description=report_main.__doc__.split(': ')[1])
     _common_args(parser)
-    args = parser.parse_args(argv)
-    try:
-        experiments = _select(args.only)
-    except ValueError as exc:
-        parser.error(str(exc))
-    root = Path(os.environ.get('AMPSPHERE_ROOT', Path.cwd()))
-    out = Path(args.out) if args.out else root / 'out'
+    args, experiments, root, out = _parse(parser, argv)
     if not (out / 'bags').is_dir():
         sys.stderr.write(f'{prog}: no bags in {out / "bags"}; run `make demo` first\n')
         return 1
