@@ -6,11 +6,18 @@ Figures, each beside the baseline measured in the same run on the same machine:
   answers it arriving at a subscriber (the dynamics node is one such subscriber), in real time;
   baseline ``rclpy_roundtrip_*``: the same two hops through a plain rclpy echo node.
 * ``physics_deadline_miss_percent``: steps of the 1 kHz real-time physics loop that finished
-  after their deadline (from the dynamics node's diagnostics).
+  after their deadline (from the dynamics node's diagnostics) with the whole graph running;
+  baseline ``physics_deadline_miss_percent_dynamics_alone``: the dynamics node by itself.
 * ``graph_cpu_percent``: CPU of every node process of ``ampsphere up``, real time, one core =
   100 %.
 * ``graph_rtf_fast``: simulated seconds per wall second in fast lockstep mode while the
-  transmitter flies a mission.
+  transmitter flies a mission (its length over the wall time from its start to its end, from
+  teleop's log; the probe adds no /clock subscription of its own to the load);
+  ``graph_cpu_ms_per_tick_fast.NODE``:
+  CPU of each process per 10 ms of simulated time, and ``lockstep_waited_s_fast.NAME``: wall
+  time the physics waited for each participant -- what limits the speed.
+* ``..._one_process``: the same with ``ampsphere up --one-process`` (every node in one
+  process on one executor).
 
 Prints one JSON object. Runs on a ROS_DOMAIN_ID of its own with LOCALHOST discovery.
 """
@@ -18,6 +25,7 @@ Prints one JSON object. Runs on a ROS_DOMAIN_ID of its own with LOCALHOST discov
 import json
 import os
 from pathlib import Path
+import re
 import statistics
 import subprocess
 import sys
@@ -140,81 +148,190 @@ def echo_baseline(probe):
         end_group(echo)
 
 
-def main():
-    os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id())
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    from ampsphere_msgs.msg import EscState, RcFrame
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rosgraph_msgs.msg import Clock
-    probe = Probe()
-    figures = {}
-    base = echo_baseline(probe)
+def proc_name(pid):
+    """Return the executable (node) name of a process of the graph, or None."""
+    try:
+        args = Path(f'/proc/{pid}/cmdline').read_text().split('\0')
+    except OSError:
+        return None
+    for arg in args:
+        if '/lib/ampsphere_' in arg:
+            return arg.rsplit('/', 1)[-1]
+        if arg == 'ampsphere_bringup.host':
+            return 'graph'
+    return None
 
-    up = start([AMPSPHERE, 'up'])
+
+class Diagnostics:
+    """The dynamics node's physics-loop diagnostics as they arrive: (wall time, values)."""
+
+    def __init__(self, probe):
+        from diagnostic_msgs.msg import DiagnosticArray
+        self.samples = []
+        self.probe = probe
+        self.sub = probe.node.create_subscription(DiagnosticArray, '/diagnostics', self.on_msg,
+                                                  10)
+
+    def on_msg(self, msg):
+        for status in msg.status:
+            if status.name.endswith('physics loop'):
+                stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+                self.samples.append((time.monotonic(), stamp,
+                                     {kv.key: kv.value for kv in status.values}))
+
+    def sim_s(self):
+        """Return the simulated time [s] of the latest sample (0 before the first)."""
+        return self.samples[-1][1] if self.samples else 0.0
+
+    @property
+    def latest(self):
+        return self.samples[-1][2] if self.samples else {}
+
+    def close(self):
+        self.probe.node.destroy_subscription(self.sub)
+
+
+def realtime_phase(probe, *up_args, latency=True):
+    """Run ``up`` in real time: (latencies [ms], graph CPU [%], physics-loop diagnostics)."""
+    from ampsphere_msgs.msg import EscState, RcFrame
+    up = start([AMPSPHERE, 'up', *up_args])
+    lat, cpu = [], 0.0
     try:
         wait_graph_up(up)
         probe.spin_for(3.0)
+        diag = Diagnostics(probe)
         pids = descendants(up.pid)
         cpu0, wall0 = cpu_seconds(pids), time.monotonic()
-        lat = probe.latency('/ampsphere/rc/frame', RcFrame, '/ampsphere/esc/roll', EscState,
-                            frame_maker(), lambda m: m.input_us)
+        if latency:
+            lat = probe.latency('/ampsphere/rc/frame', RcFrame, '/ampsphere/esc/roll', EscState,
+                                frame_maker(), lambda m: m.input_us)
+        else:
+            probe.spin_for(10.0)
         cpu = 100.0 * (cpu_seconds(pids) - cpu0) / (time.monotonic() - wall0)
-        diag = {}
-
-        def on_diag(msg):
-            for status in msg.status:
-                if status.name.endswith('physics loop'):
-                    diag.update({kv.key: kv.value for kv in status.values})
-
-        sub = probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
-        probe.spin_for(5.0, lambda: 'steps' in diag)
-        probe.node.destroy_subscription(sub)
+        count = len(diag.samples)
+        probe.spin_for(5.0, lambda: len(diag.samples) > count)
+        diag.close()
     finally:
         end_group(up)
+    return lat, cpu, diag.latest
 
-    clock = []
-    up = start([AMPSPHERE, 'up', '--clock', 'fast'])
+
+LOG_TIME = re.compile(r'\[(\d+\.\d+)\]')
+
+
+def fast_phase(probe, *up_args):
+    """Fly water_straight on ``up --clock fast``: (RTF, CPU ms by node per 10 ms, waits).
+
+    The speed is the mission's: its simulated length over the wall time between teleop's
+    "started" and "done" log lines (each stamped with the wall clock), so that neither the
+    graph's start nor the probe's own /clock reading count.
+    """
+    up = start([AMPSPHERE, 'up', '--clock', 'fast', *up_args])
+    cpu, marks = {}, {}
     try:
         wait_graph_up(up)
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-        sub = probe.node.create_subscription(
-            Clock, '/clock', lambda m: clock.append((time.monotonic(),
-                                                     m.clock.sec + 1e-9 * m.clock.nanosec)),
-            QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+        diag = Diagnostics(probe)
         teleop = start([AMPSPHERE, 'teleop', '--mission', 'water_straight', '--clock', 'sim'])
-        probe.spin_for(120, lambda: teleop.poll() is not None)
+
+        def read_log():
+            for line in teleop.stderr:
+                stamp = LOG_TIME.search(line)
+                if stamp and "' started" in line:
+                    marks['started'] = float(stamp.group(1))
+                elif stamp and "' done after " in line:
+                    marks['done'] = float(stamp.group(1))
+                    marks['mission_s'] = float(line.split("' done after ")[1].split()[0])
+
+        threading.Thread(target=read_log, daemon=True).start()
+        # CPU by process from the second simulated second of the mission on.
+        probe.spin_for(60, lambda: 'started' in marks or teleop.poll() is not None)
+        probe.spin_for(10, lambda: len(diag.samples) >= 2 or teleop.poll() is not None)
+        names = {pid: proc_name(pid)
+                 for pid in descendants(up.pid) + descendants(teleop.pid) + [teleop.pid]}
+        names = {pid: name for pid, name in names.items() if name}
+        cpu0 = {pid: cpu_seconds([pid]) for pid in names}
+        last = dict(cpu0)
+        sim0 = sim1 = diag.sim_s()
+        end = time.monotonic() + 120
+        while teleop.poll() is None and time.monotonic() < end:
+            probe.spin_for(0.25)
+            for pid in names:  # a process that has ended (teleop) keeps its last reading
+                last[pid] = max(last[pid], cpu_seconds([pid]))
+            sim1 = diag.sim_s()
+        for pid, name in names.items():
+            cpu[name] = cpu.get(name, 0.0) + last[pid] - cpu0[pid]
         end_group(teleop)
-        probe.node.destroy_subscription(sub)
+        diag.close()
     finally:
         end_group(up)
     rtf = 0.0
-    if len(clock) > 100:
-        (w0, s0), (w1, s1) = clock[len(clock) // 10], clock[-1]
-        rtf = (s1 - s0) / (w1 - w0)
+    if {'started', 'done', 'mission_s'} <= set(marks) and marks['done'] > marks['started']:
+        rtf = marks['mission_s'] / (marks['done'] - marks['started'])
+    ticks = max(sim1 - sim0, 1e-3) / 0.01
+    waited = {k.split('.', 1)[1]: float(v) for k, v in diag.latest.items()
+              if k.startswith('lockstep_waited_s.')}
+    return rtf, {name: 1e3 * seconds / ticks for name, seconds in cpu.items()}, waited
 
-    steps = int(diag.get('steps', 0))
-    misses = int(diag.get('deadline_misses', 0))
-    figures.update({
-        'teleop_latency_p50_ms': {'value': round(statistics.median(lat), 3), 'unit': 'ms',
-                                  'target': 'p99 < 2'},
-        'teleop_latency_p99_ms': {'value': round(percentile(lat, 99), 3), 'unit': 'ms',
-                                  'target': '< 2'},
-        'rclpy_roundtrip_p50_ms': {'value': round(statistics.median(base), 3), 'unit': 'ms',
-                                   'target': 'baseline'},
-        'rclpy_roundtrip_p99_ms': {'value': round(percentile(base, 99), 3), 'unit': 'ms',
-                                   'target': 'baseline'},
+
+def main():
+    os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id())
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    probe = Probe()
+    base = echo_baseline(probe)
+    lat, cpu, diag = realtime_phase(probe)
+    lat_one, cpu_one, diag_one = realtime_phase(probe, '--one-process')
+    alone = ROOT / 'out' / 'bench_dynamics_alone.yaml'
+    alone.parent.mkdir(parents=True, exist_ok=True)
+    alone.write_text('namespace: /ampsphere\nnodes:\n  dynamics:\n    package: ampsphere_sim\n'
+                     '    executable: dynamics\n'
+                     '    parameters: [ampsphere_sim/config/dynamics.yaml]\n')
+    _, _, diag_alone = realtime_phase(probe, '--graph', str(alone), latency=False)
+    rtf, per_node, waited = fast_phase(probe)
+    rtf_one, per_node_one, waited_one = fast_phase(probe, '--one-process')
+    sys.stderr.write(f'fast: {rtf:.2f}x {per_node} {waited}; one process: {rtf_one:.2f}x '
+                     f'{per_node_one} {waited_one}\n')
+
+    def miss(d):
+        steps = int(d.get('steps', 0))
+        return round(100.0 * int(d.get('deadline_misses', 0)) / steps, 4) if steps else -1.0
+
+    def ms(value, target):
+        return {'value': round(value, 3), 'unit': 'ms', 'target': target}
+
+    figures = {
+        'teleop_latency_p50_ms': ms(statistics.median(lat), 'p99 < 2'),
+        'teleop_latency_p99_ms': ms(percentile(lat, 99), '< 2'),
+        'teleop_latency_p50_ms_one_process': ms(statistics.median(lat_one), 'p99 < 2'),
+        'teleop_latency_p99_ms_one_process': ms(percentile(lat_one, 99), '< 2'),
+        'rclpy_roundtrip_p50_ms': ms(statistics.median(base), 'baseline'),
+        'rclpy_roundtrip_p99_ms': ms(percentile(base, 99), 'baseline'),
         'teleop_latency_p99_vs_rclpy': {
             'value': round(percentile(lat, 99) / max(percentile(base, 99), 1e-9), 2),
             'unit': 'x', 'target': 'near 1'},
-        'physics_deadline_miss_percent': {
-            'value': round(100.0 * misses / steps, 4) if steps else -1.0, 'unit': '%',
-            'target': '< 0.1'},
+        'physics_deadline_miss_percent': {'value': miss(diag), 'unit': '%', 'target': '< 0.1'},
+        'physics_deadline_miss_percent_one_process': {'value': miss(diag_one), 'unit': '%',
+                                                      'target': '< 0.1'},
+        'physics_deadline_miss_percent_dynamics_alone': {'value': miss(diag_alone),
+                                                         'unit': '%', 'target': 'baseline'},
         'physics_step_cost_p99_us': {'value': float(diag.get('step_cost_p99_us', -1)),
                                      'unit': 'us', 'target': '< 1000'},
+        'physics_start_delay_max_us': {'value': float(diag.get('start_delay_max_us', -1)),
+                                       'unit': 'us', 'target': 'report'},
         'graph_cpu_percent': {'value': round(cpu, 1), 'unit': '% of a core',
                               'target': 'report'},
+        'graph_cpu_percent_one_process': {'value': round(cpu_one, 1), 'unit': '% of a core',
+                                          'target': 'report'},
         'graph_rtf_fast': {'value': round(rtf, 2), 'unit': 'x', 'target': '>= 10'},
-    })
+        'graph_rtf_fast_one_process': {'value': round(rtf_one, 2), 'unit': 'x',
+                                       'target': '>= 10'},
+    }
+    for suffix, nodes, waits in (('', per_node, waited), ('_one_process', per_node_one,
+                                                          waited_one)):
+        for name, value in sorted(nodes.items()):
+            figures[f'graph_cpu_ms_per_tick_fast{suffix}.{name}'] = ms(value, 'report')
+        for name, value in sorted(waits.items()):
+            figures[f'lockstep_waited_s_fast{suffix}.{name}'] = {
+                'value': round(value, 3), 'unit': 's', 'target': 'report'}
     print(json.dumps(figures))
     probe.rclpy.try_shutdown()
     return 0

@@ -1,12 +1,15 @@
 """`./ampsphere up`: the supervisor as a user runs it, with real rclpy node processes."""
 
+import json
 import os
 import signal
 import subprocess
+import threading
 import time
 
 from graphtools import alive, AMPSPHERE, descendants, ROOT, run_cli, wait_for
 import pytest
+import yaml
 
 
 @pytest.fixture
@@ -73,3 +76,85 @@ def test_up_bad_options_are_one_line_errors(tmp_path):
         assert proc.returncode == 2, (args, proc.stderr)
         assert 'Traceback' not in proc.stderr
         assert proc.stderr.strip().count('\n') == 0, proc.stderr
+
+
+def test_one_process_dry_run_is_one_host_command():
+    """If up --one-process --dry-run, then one 'graph' command hosts every node of the graph."""
+    proc = run_cli('up', '--one-process', '--clock', 'fast', '--dry-run')
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('graph: ')
+    hosted = json.loads(lines[0].split(' -m ampsphere_bringup.host ', 1)[1])
+    assert [n[:3] for n in hosted] == [
+        ['dynamics', 'ampsphere_sim', 'dynamics'], ['receiver', 'ampsphere_control', 'receiver'],
+        ['roll_pid', 'ampsphere_control', 'roll_pid'],
+        ['spin_pid', 'ampsphere_control', 'spin_pid']]
+    dynamics_args = hosted[0][3]
+    assert 'clock_mode:=fast' in dynamics_args and 'use_sim_time:=true' in hosted[1][3]
+
+
+def test_one_process_refuses_command_nodes(talker_graph):
+    """If the graph has a command node, then --one-process is a one-line error (exit 2)."""
+    proc = run_cli('up', '--one-process', '--graph', str(talker_graph))
+    assert proc.returncode == 2, proc.stderr
+    assert 'package nodes only' in proc.stderr and 'Traceback' not in proc.stderr
+
+
+def test_host_arguments_keep_each_node_to_itself(tmp_path):
+    """If two nodes share a parameter name, then each hosted node gets its own value."""
+    from ampsphere_bringup.host import host_arguments
+    a = tmp_path / 'a.yaml'
+    a.write_text('/**:\n  ros__parameters:\n    rate_hz: 20.0\n    kp: 1.0\n')
+    b = tmp_path / 'b.yaml'
+    b.write_text('/**:\n  ros__parameters:\n    rate_hz: 50.0\n')
+    params = tmp_path / 'host.yaml'
+    args = host_arguments([
+        ['roll_pid', 'ampsphere_control', 'roll_pid',
+         ['--ros-args', '-r', '__node:=roll_pid', '-r', '__ns:=/robot', '--params-file', str(a),
+          '-p', 'kp:=2.5', '-p', 'use_sim_time:=true']],
+        ['spin_pid', 'ampsphere_control', 'spin_pid',
+         ['--ros-args', '-r', '__node:=spin_pid', '-r', '__ns:=/robot', '--params-file', str(b),
+          '-r', 'state:=/other/state']]], str(params))
+    assert args == ['--ros-args', '-r', 'roll_pid:__ns:=/robot',
+                    '-r', 'spin_pid:state:=/other/state', '-r', 'spin_pid:__ns:=/robot',
+                    '--params-file', str(params)]
+    sections = yaml.safe_load(params.read_text())
+    assert sections == {
+        '/robot/roll_pid': {'ros__parameters': {'rate_hz': 20.0, 'kp': 2.5,
+                                                'use_sim_time': True}},
+        '/robot/spin_pid': {'ros__parameters': {'rate_hz': 50.0}}}
+
+
+@pytest.mark.graph
+def test_one_process_graph_runs_and_stops(processes):
+    """If up --one-process runs the shipped graph, then it answers frames and stops on SIGINT.
+
+    One process hosts all four nodes: the receiver turns full-forward frames into roll ESC
+    voltage, the dynamics publishes the state, and SIGINT leaves no process behind.
+    """
+    from helpers.graph_probe import channels, GraphProbe
+    with GraphProbe(sim_time=True, record=('state', 'esc')) as probe:
+        up = processes.start([AMPSPHERE, 'up', '--one-process', '--clock', 'fast'],
+                             stdout=subprocess.DEVNULL)
+        lines = []
+
+        def graph_up():
+            line = up.stderr.readline()
+            lines.append(line)
+            return 'graph up: 4 nodes in one process' in line or up.poll() is not None
+
+        wait_for(graph_up, timeout=120, message='graph up')
+        threading.Thread(target=lambda: lines.extend(up.stderr), daemon=True).start()
+        pids = [up.pid] + descendants(up.pid)
+        wait_for(lambda: probe.clock_s is not None and probe.subscribers(probe.frame_pub) > 0,
+                 120, message='/clock and the receiver')
+        probe.transmit(channels(roll=1.0))
+        wait_for(lambda: any(e.voltage > 20.0 for e in list(probe.escs['roll'])), 120,
+                 message='roll voltage')
+        wait_for(lambda: probe.states and probe.states[-1].speed > 0.01, 120,
+                 message='the robot moving')
+        assert len([p for p in descendants(up.pid) if alive(p)]) == 1  # one node process
+        up.send_signal(signal.SIGINT)
+        assert up.wait(timeout=60) == 0, ''.join(lines)
+    wait_for(lambda: not [pid for pid in pids if alive(pid)], 30, message='every process gone')
+    assert 'died' not in ''.join(lines), ''.join(lines)

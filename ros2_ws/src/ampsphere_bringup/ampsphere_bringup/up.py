@@ -1,12 +1,14 @@
 """``ampsphere up``: start the ampsphere node graph (what ``ros2 launch`` would do).
 
-One process per node, from one YAML description (``config/graph.yaml``). Defaults: real-time
-clock, power on, simulation running, no transmitter (start ``ampsphere teleop`` separately),
-the caller's ROS_DOMAIN_ID. SIGINT / SIGTERM stop every node cleanly; a node that dies is
-reported; no process is left behind.
+One process per node, from one YAML description (``config/graph.yaml``); with
+``--one-process`` every node in one process instead (:mod:`ampsphere_bringup.host`). Defaults:
+real-time clock, power on, simulation running, no transmitter (start ``ampsphere teleop``
+separately), the caller's ROS_DOMAIN_ID. SIGINT / SIGTERM stop every node cleanly; a node
+that dies is reported; no process is left behind.
 """
 
 import argparse
+import json
 import os
 import sys
 
@@ -21,6 +23,7 @@ from .supervisor import Supervisor
 
 DYNAMICS_NODE = 'dynamics'
 RECEIVER_NODE = 'receiver'
+HOST_NAME = 'graph'  # the one process of --one-process
 
 
 def default_graph_path():
@@ -69,6 +72,9 @@ def build_parser(prog):
                         help='start with the wireless power switch off')
     parser.add_argument('--set', action='append', default=[], metavar='NODE.PARAM=VALUE',
                         help='override one node parameter (repeatable)')
+    parser.add_argument('--one-process', action='store_true',
+                        help='every node in one process, on one executor (default: one '
+                             'process per node)')
     parser.add_argument('--exit-on-death', action='store_true',
                         help='stop the whole graph when one node dies')
     parser.add_argument('--dry-run', action='store_true',
@@ -77,7 +83,10 @@ def build_parser(prog):
 
 
 def plan(args):
-    """Return [(name, argv)] for the enabled nodes, given the parsed options."""
+    """Return [(name, argv)] for the enabled nodes, given the parsed options.
+
+    With ``args.one_process``: one entry, ``graph``, the host process of all of them.
+    """
     if args.speed < 0 or args.speed != args.speed:
         raise GraphError('--speed must be >= 0')
     if args.speed and args.clock != 'fast':
@@ -93,7 +102,7 @@ def plan(args):
     unknown = set(sets) - {n.name for n in graph.nodes}
     if unknown:
         raise GraphError(f'--set names unknown node(s): {", ".join(sorted(unknown))}')
-    commands = []
+    commands, hosted = [], []
     for spec in graph.nodes:
         if not spec.enabled:
             continue
@@ -113,6 +122,14 @@ def plan(args):
         extra.update(sets.get(spec.name, {}))
         argv = node_command(spec, namespace, resolve_executable, resolve_share, extra)
         commands.append((spec.name, argv))
+        hosted.append([spec.name, spec.package, spec.executable, argv[1:]])
+    if getattr(args, 'one_process', False):
+        custom = [spec.name for spec in graph.nodes if spec.enabled and spec.command]
+        if custom:
+            raise GraphError(f'--one-process runs package nodes only, not the command of '
+                             f'{", ".join(custom)}')
+        return [(HOST_NAME, [sys.executable, '-m', 'ampsphere_bringup.host',
+                             json.dumps(hosted)])]
     return commands
 
 
@@ -131,7 +148,9 @@ def main(argv=None, prog='ampsphere up'):
     supervisor.install_signal_handlers()
     for name, cmd in commands:
         supervisor.start(name, cmd)
-    supervisor.log(f'graph up: {len(commands)} nodes, ROS_DOMAIN_ID='
+    nodes = (f'{len(json.loads(commands[0][1][-1]))} nodes in one process' if args.one_process
+             else f'{len(commands)} nodes')
+    supervisor.log(f'graph up: {nodes}, ROS_DOMAIN_ID='
                    f'{os.environ.get("ROS_DOMAIN_ID", "0")}, clock {args.clock}; '
                    'Ctrl-C to stop')
     return supervisor.run(exit_on_death=args.exit_on_death)

@@ -1,4 +1,5 @@
-# The ampsphere node graph, started by `ampsphere up` (one process per node).
+# The ampsphere node graph, started by `ampsphere up` (one process per node; with
+# `--one-process` all of them in one, on one executor: package nodes only).
 # Every node's topics are relative, so they live under the robot namespace.
 namespace: /ampsphere
 nodes:

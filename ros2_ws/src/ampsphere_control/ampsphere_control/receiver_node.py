@@ -3,9 +3,10 @@
 Thin node over the pure cores (Receiver, Esc, PanServo). Subscribes to ``rc/frame`` (best
 effort: a lost radio frame is lost), ``rc/override`` and ``state`` (robot position for range,
 battery voltage for the ESCs' supply); publishes ``esc/roll``, ``esc/spin`` (on every accepted
-frame and at ``esc_rate_hz``), ``camera/pan``, ``receiver/status`` (at ``status_rate_hz``) and
-``/diagnostics``; serves ``power`` (std_srvs/SetBool, the wireless power switch of paper
-Section 2.3: off cuts both ESCs).
+frame and at ``esc_rate_hz``; under use_sim_time on every /clock tick), ``camera/pan`` (on
+every change of the servo angle, else at ``status_rate_hz``), ``receiver/status`` (at
+``status_rate_hz``) and ``/diagnostics``; serves ``power`` (std_srvs/SetBool, the wireless
+power switch of paper Section 2.3: off cuts both ESCs).
 """
 
 import math
@@ -21,12 +22,11 @@ from ampsphere_control.rc.receiver import (
     ReceiverConfig,
 )
 from ampsphere_control.rc.servo import PanServo, SERVO_PARAMETERS, ServoConfig
-from ampsphere_control.ros.clock import NodeClock
+from ampsphere_control.ros.clock import NodeClock, realtime_scheduling, run_node
 from ampsphere_control.ros.params import (
     declare_specs,
     frame_prefix,
     on_set_validator,
-    run_node,
     values,
 )
 from ampsphere_control.ros.qos import OUTPUT, RADIO, SENSOR
@@ -44,6 +44,11 @@ NODE_PARAMETERS = (
     ParamSpec('power_on', True, '-', 'initial state of the wireless power switch'),
     ParamSpec('nominal_supply_voltage', 24.0, 'V',
               'ESC supply before the first robot state reports the battery voltage'),
+    ParamSpec('realtime_priority', 10, '-',
+              'SCHED_FIFO priority (1-99), if the system allows it (root or CAP_SYS_NICE; else '
+              'normal scheduling, logged), of the whole receiver process in real time, so that '
+              'it answers a frame at once on a busy machine, and of its middleware threads only '
+              'under use_sim_time; 0 = normal scheduling; read at start'),
 )
 ALL_PARAMETERS = RECEIVER_PARAMETERS + ESC_PARAMETERS + SERVO_PARAMETERS + NODE_PARAMETERS
 
@@ -54,6 +59,8 @@ def _validate_node_params(p):
             raise ValueError(f'{name} must be > 0 [Hz], got {p[name]}')
     if not (math.isfinite(p['nominal_supply_voltage']) and p['nominal_supply_voltage'] >= 0):
         raise ValueError('nominal_supply_voltage must be >= 0 [V]')
+    if not 0 <= p['realtime_priority'] <= 99:
+        raise ValueError(f"realtime_priority must be 0-99, got {p['realtime_priority']}")
 
 
 class ReceiverNode(Node):
@@ -93,9 +100,19 @@ class ReceiverNode(Node):
                                                      self.diagnostics_callback)
         on_set_validator(self, ALL_PARAMETERS, self.apply_parameters)
         self.frame_prefix = frame_prefix(self)
+        self._esc_msgs = {}
+        for name in self.escs:
+            self._esc_msgs[name] = EscState()
+            self._esc_msgs[name].header.frame_id = self.frame_prefix + f'{name}_esc'
+        self._pan_msg = Float64()
+        self._next_pan = -math.inf
+        scheduling = ''
+        if p['realtime_priority'] > 0:
+            scheduling = '; ' + realtime_scheduling(int(p['realtime_priority']),
+                                                    middleware_only=self.clock.sim)
         self.get_logger().info(
             f'receiver bound to transmitter {self.receiver.bound_transmitter_id:#x}; '
-            f'failsafe after {self.receiver.config.failsafe_timeout:g} s')
+            f'failsafe after {self.receiver.config.failsafe_timeout:g} s{scheduling}')
 
     # ---- parameters -----------------------------------------------------------------------
 
@@ -121,6 +138,7 @@ class ReceiverNode(Node):
             self.get_logger().warning('time jumped back (simulation reset?): receiver reset')
             self.receiver.reset()
             self._last_esc_step = None
+            self._next_status = self._next_pan = 0.0
         self._last_now = now
         return now
 
@@ -171,15 +189,16 @@ class ReceiverNode(Node):
         now = self.now()
         self.update_outputs(now)
         if now >= self._next_status:
-            self._next_status = now + self._status_period
+            # On the period's grid (a 20 ms tick still gives 20 Hz, not 16.7), unless behind.
+            self._next_status = max(self._next_status + self._status_period, now)
             self.publish_status(now)
 
     def update_outputs(self, now):
         """Step both ESCs and the servo to ``now`` and publish their state."""
         dt = 0.0 if self._last_esc_step is None else max(0.0, now - self._last_esc_step)
         self._last_esc_step = now
-        outputs = self.receiver.outputs_us(now)
-        failsafe = self.receiver.status(now).failsafe
+        data = self.receiver.status(now)  # one snapshot: outputs and failsafe
+        outputs, failsafe = data.outputs_us, data.failsafe
         if failsafe != self._was_failsafe:
             self._was_failsafe = failsafe
             # One call site per severity: rclpy raises ValueError when a call site's severity
@@ -193,9 +212,8 @@ class ReceiverNode(Node):
             out = self.escs[name].step(outputs[channel], self.supply_voltage,
                                        dt if dt > 0.0 else 1e-9, power_on=self.power_on,
                                        failsafe=failsafe)
-            msg = EscState()
+            msg = self._esc_msgs[name]  # built once; each publication refreshes the values
             msg.header.stamp = stamp
-            msg.header.frame_id = self.frame_prefix + f'{name}_esc'
             msg.input_us = int(out.input_us)
             msg.duty = float(out.duty)
             msg.voltage = float(out.voltage)
@@ -203,8 +221,13 @@ class ReceiverNode(Node):
             msg.armed = bool(out.armed)
             msg.fault = int(out.fault)
             self.esc_pubs[name].publish(msg)
-        angle = self.servo.step(outputs[CH_PAN], dt)
-        self.pan_pub.publish(Float64(data=float(angle)))
+        angle = float(self.servo.step(outputs[CH_PAN], dt))
+        if angle != self._pan_msg.data or now >= self._next_pan:
+            # The servo angle on every change, else at the status rate: a held camera costs
+            # its readers (the dynamics) no callback per tick.
+            self._pan_msg.data = angle
+            self._next_pan = now + self._status_period
+            self.pan_pub.publish(self._pan_msg)
 
     def publish_status(self, now):
         data = self.receiver.status(now)

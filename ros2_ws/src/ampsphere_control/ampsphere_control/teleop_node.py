@@ -20,7 +20,7 @@ import time
 
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 from ampsphere_control.params import ParamSpec
-from ampsphere_control.ros.clock import NodeClock
+from ampsphere_control.ros.clock import make_executor, NodeClock
 from ampsphere_control.ros.params import declare_specs, values
 from ampsphere_control.ros.qos import COMMAND, RADIO
 from ampsphere_control.teleop.keyboard import help_text, KEYBOARD_PARAMETERS, KeyboardPilot
@@ -41,7 +41,7 @@ from ampsphere_msgs.msg import RcFrame, ReceiverStatus
 from geometry_msgs.msg import Twist
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import Float64
 
@@ -195,7 +195,9 @@ def main(args=None):
     logger = rclpy.logging.get_logger('teleop')
     try:
         node = TeleopNode()
-        executor = SingleThreadedExecutor()
+        # A mission spins here (the cheap EventsExecutor); the keyboard spins in a thread,
+        # where only the SingleThreadedExecutor's SIGINT handling ends the spin.
+        executor = make_executor(sim=node.mission is not None)
         executor.add_node(node)
         if node.mission is not None:
             node.start_mission()

@@ -12,7 +12,8 @@ rolling motor: full duty reached over the ESC's slew time (0.5 s), the motor get
 duty times the battery's present terminal voltage (a full 24 V pack: 25.2 V open circuit),
 refreshed every 10 ms tick. Experiments: Table 1 (0.6 m/s on ground, 0.4 m/s on water
 with 16 fins) and Fig. 12 (16 fins reach 0.4 m/s in about 5 s, the bare shell in about
-12 s; the final speed with fins only slightly higher). ``--write`` stores the result in the shipped defaults.
+12 s; the final speed with fins only slightly higher). ``--write`` stores the result in the
+shipped defaults.
 """
 
 import argparse

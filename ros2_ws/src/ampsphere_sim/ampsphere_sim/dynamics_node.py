@@ -27,6 +27,7 @@ Services (modelled on simulation_interfaces): ``reset_simulation``, ``pause_simu
 (ampsphere_msgs/StepSimulation: advance N physics steps while paused).
 """
 
+from collections import deque
 import ctypes
 import gc
 import math
@@ -40,6 +41,7 @@ from ampsphere_sim.lockstep import Lockstep
 from ampsphere_sim.loop_timing import LoopTiming
 from ampsphere_sim.model import load_params, ParameterError, Simulator
 from ampsphere_sim.model.params import parameter_doc, parameter_names
+from ampsphere_sim.state_fields import robot_state_fields
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
@@ -61,20 +63,49 @@ OUTPUT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                        durability=DurabilityPolicy.VOLATILE)
+# Fast lockstep waits for every tick's ESC states: none may be lost (the receiver's are
+# reliable).
+LOCKSTEP_INPUT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.VOLATILE)
+# [s] wall: while the lockstep waits this long, /clock goes out again (a best-effort tick lost
+# on a busy machine would otherwise stall it until lockstep_timeout) and participants whose
+# publishers have all left (a mission that ended) are no longer waited for.
+LOCKSTEP_NUDGE = 0.02
+
+# AMPSPHERE_DEBUG_MISSES=1: log every deadline miss of the real-time loop (its delay and cost).
+DEBUG_MISSES = os.environ.get('AMPSPHERE_DEBUG_MISSES', '') not in ('', '0')
 
 # name, default, unit, description
 NODE_PARAMETERS = (
     ('medium', 'water', '-', "where the robot is: 'water' or 'land' (changeable at run time)"),
     ('physics_dt', 0.001, 's', 'physics step (RK4); the real-time loop runs at 1 / physics_dt'),
-    ('publish_rate_hz', 100.0, 'Hz', 'rate of state, odom, imu and joint_states'),
+    ('publish_rate_hz', 100.0, 'Hz', 'rate of state (and the most any output is published at)'),
+    ('odom_rate_hz', 100.0, 'Hz', 'rate of odom'),
+    ('imu_rate_hz', 100.0, 'Hz', 'rate of imu'),
+    ('joint_states_rate_hz', 100.0, 'Hz', 'rate of joint_states'),
+    ('fast_sensor_rate_hz', 20.0, 'Hz',
+     'fast mode: odom, imu and joint_states at most at this rate of simulated time, which '
+     'saves the fast graph a publication each per tick (0 = their own rates)'),
     ('battery_rate_hz', 5.0, 'Hz', 'rate of battery'),
     ('diagnostics_rate_hz', 1.0, 'Hz', 'rate of /diagnostics'),
     ('clock_mode', 'realtime', '-', "'realtime' (wall clock) or 'fast' (publishes /clock)"),
     ('speed', 0.0, 'x', 'fast mode: simulated / wall time; 0 = as fast as possible, lockstep'),
     ('clock_period', 0.01, 's', 'fast mode: simulated time between /clock ticks'),
+    ('lockstep_pipeline', True, '-',
+     'fast lockstep: step from t with the ESC states of t - clock_period (one tick older), '
+     'so that the physics and the receiver work at once (on two cores); false: with those '
+     'of t, the receiver answering each tick before the physics may go on'),
     ('lockstep_timeout', 0.5, 's',
      'fast lockstep: wall time to wait for a silent participant before going on without it'),
     ('esc_timeout', 0.5, 's', 'an ESC voltage older than this (node time) is taken as 0 V'),
+    ('realtime_priority', 20, '-',
+     'SCHED_FIFO priority (1-99), if the system allows it (root or CAP_SYS_NICE; else normal '
+     'scheduling, logged): in real time of the physics thread (the middleware threads one '
+     'below), in fast mode of the middleware threads only; 0 = normal scheduling'),
+    ('cpu_affinity', '', '-',
+     "real time: CPUs of the physics thread, e.g. '1' or '0,1' ('' = any)"),
+    ('callback_guard', 0.0002, 's',
+     'real time: callbacks are served up to this long before each step starts'),
     ('startup_timeout', 20.0, 's',
      'fast lockstep: wall time to hold /clock at its start until the receiver answers'),
     ('start_paused', False, '-', 'start with the simulation paused'),
@@ -83,7 +114,11 @@ NODE_PARAMETERS = (
     ('initial_yaw', 0.0, 'rad', 'start heading (ENU yaw of the rolling direction)'),
     ('model_params_file', '', '-', "model parameter YAML ('' = the shipped calibrated one)"),
 )
-READ_ONLY = {'physics_dt', 'clock_mode', 'clock_period', 'model_params_file'}
+READ_ONLY = {'physics_dt', 'clock_mode', 'clock_period', 'model_params_file',
+             'lockstep_pipeline', 'realtime_priority', 'cpu_affinity', 'publish_rate_hz',
+             'odom_rate_hz',
+             'imu_rate_hz', 'joint_states_rate_hz', 'fast_sensor_rate_hz', 'battery_rate_hz',
+             'diagnostics_rate_hz'}
 
 
 def _fine_timer_slack():
@@ -94,17 +129,30 @@ def _fine_timer_slack():
         pass
 
 
-def make_executor(fast):
-    """Return the executor that serves the node's callbacks.
+def parse_cpus(text):
+    """Return the CPU numbers of a ``cpu_affinity`` value.
 
-    Fast mode calls ``spin_once`` between ticks; rclpy's EventsExecutor (experimental in
-    Jazzy) does that in about 0.06 ms against about 0.4 ms for the SingleThreadedExecutor,
-    which sets how fast the graph runs. In real time the callbacks run in a thread beside the
-    physics loop, where the SingleThreadedExecutor disturbs the loop least (measured: 0.4 %
-    against 4.5 % deadline misses). ``AMPSPHERE_EXECUTOR=single|events`` overrides the choice.
+    >>> parse_cpus(''), parse_cpus('1'), parse_cpus(' 0, 1 ')
+    ([], [1], [0, 1])
     """
-    choice = os.environ.get('AMPSPHERE_EXECUTOR', 'events' if fast else 'single')
-    if choice == 'single':
+    try:
+        cpus = [int(c) for c in str(text).split(',') if c.strip()]
+    except ValueError:
+        raise ValueError(f"cpu_affinity must be CPU numbers like '1' or '0,1', got {text!r}")
+    if any(c < 0 for c in cpus):
+        raise ValueError(f'cpu_affinity: CPU numbers are >= 0, got {text!r}')
+    return cpus
+
+
+def make_executor():
+    """Return the executor that serves the node's callbacks (between physics steps).
+
+    rclpy's EventsExecutor (experimental in Jazzy) serves a callback in about 0.03 ms against
+    about 0.3 ms for the SingleThreadedExecutor, and ends a ``spin_once`` timeout within about
+    0.05 ms of it (0.1-0.3 ms): it sets how fast the fast graph runs and how close to its
+    start each real-time step can begin. ``AMPSPHERE_EXECUTOR=single|events`` overrides it.
+    """
+    if os.environ.get('AMPSPHERE_EXECUTOR', 'events') == 'single':
         return SingleThreadedExecutor()
     from rclpy.experimental.events_executor import EventsExecutor
     return EventsExecutor()
@@ -153,7 +201,8 @@ class DynamicsNode(Node):
         super().__init__('dynamics')
         for name, default, unit, text in NODE_PARAMETERS:
             self.declare_parameter(name, default, ParameterDescriptor(
-                description=f'[{unit}] {text}', read_only=name in READ_ONLY))
+                description=f'[{unit}] {text}', read_only=name in READ_ONLY,
+                dynamic_typing=name == 'cpu_affinity'))  # '1' or 1 from the command line
         self.declare_parameter('frame_prefix', '', ParameterDescriptor(
             description='[-] prefix of frame ids, e.g. the robot namespace (set by bring-up)'))
         p = {name: self.get_parameter(name).value for name, *_ in NODE_PARAMETERS}
@@ -172,11 +221,12 @@ class DynamicsNode(Node):
         prefix = str(self.get_parameter('frame_prefix').value).strip('/')
         self.prefix = prefix + '/' if prefix else ''
 
-        self.lock = threading.Lock()
         self.sim = Simulator(self.params, medium=p['medium'], max_step=p['physics_dt'])
         self._reset_state()
         self.inputs = {'roll': (0.0, -math.inf), 'spin': (0.0, -math.inf)}
         self.esc_faults = {'roll': 0, 'spin': 0}
+        # Fast mode: the recent ESC states by stamp, so that a step takes those of its tick.
+        self.esc_history = {'roll': deque(maxlen=8), 'spin': deque(maxlen=8)}
         self.lockstep = Lockstep(round(p['clock_period'] * 1e9))
         for name in ('esc/roll', 'esc/spin'):
             self.lockstep.add(name, every_tick=True)
@@ -201,10 +251,11 @@ class DynamicsNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', OUTPUT_QOS)
         self.clock_pub = (self.create_publisher(Clock, '/clock', CLOCK_QOS) if self.fast
                           else None)
+        esc_qos = LOCKSTEP_INPUT_QOS if self.fast and not p['speed'] else INPUT_QOS
         self.create_subscription(EscState, 'esc/roll', lambda m: self.esc_callback('roll', m),
-                                 INPUT_QOS)
+                                 esc_qos)
         self.create_subscription(EscState, 'esc/spin', lambda m: self.esc_callback('spin', m),
-                                 INPUT_QOS)
+                                 esc_qos)
         self.create_subscription(Float64, 'camera/pan', self.pan_callback, INPUT_QOS)
         if self.fast:  # lockstep participants besides the ESCs
             self.create_subscription(RcFrame, 'rc/frame',
@@ -218,10 +269,12 @@ class DynamicsNode(Node):
         self.create_service(Trigger, 'resume_simulation', self.resume_callback)
         self.create_service(StepSimulation, 'step_simulation', self.step_callback)
         self.add_on_set_parameters_callback(self.parameters_callback)
-        self.battery_every = max(1, round(p['publish_rate_hz'] / p['battery_rate_hz']))
-        self.diag_every = max(1, round(p['publish_rate_hz'] / p['diagnostics_rate_hz']))
+        self.every = self._publication_slots(p, self.fast)
         self.publish_count = 0
         self._make_messages()
+        # Load the model's compiled kernels now, not in the first real-time step (20 ms).
+        Simulator(self.params, medium=p['medium'], max_step=p['physics_dt']).step(
+            p['physics_dt'])
         self.get_logger().info(
             f"physics on {p['medium']}, {self.params.n_fins} fins, clock {p['clock_mode']}"
             + (f", speed {p['speed']:g}x" if self.fast and p['speed'] else
@@ -235,10 +288,13 @@ class DynamicsNode(Node):
             raise ValueError(f"medium must be 'water' or 'land', got {p['medium']!r}")
         if p['clock_mode'] not in ('realtime', 'fast'):
             raise ValueError(f"clock_mode must be 'realtime' or 'fast', got {p['clock_mode']!r}")
-        for name in ('physics_dt', 'publish_rate_hz', 'battery_rate_hz', 'diagnostics_rate_hz',
+        for name in ('physics_dt', 'publish_rate_hz', 'odom_rate_hz', 'imu_rate_hz',
+                     'joint_states_rate_hz', 'battery_rate_hz', 'diagnostics_rate_hz',
                      'clock_period', 'lockstep_timeout', 'esc_timeout', 'startup_timeout'):
             if not (math.isfinite(p[name]) and p[name] > 0.0):
                 raise ValueError(f'{name} must be > 0, got {p[name]}')
+        if not (math.isfinite(p['fast_sensor_rate_hz']) and p['fast_sensor_rate_hz'] >= 0.0):
+            raise ValueError(f"fast_sensor_rate_hz must be >= 0, got {p['fast_sensor_rate_hz']}")
         if not (math.isfinite(p['speed']) and p['speed'] >= 0.0):
             raise ValueError(f"speed must be >= 0, got {p['speed']}")
         if p['physics_dt'] > 0.01:
@@ -246,9 +302,57 @@ class DynamicsNode(Node):
         ratio = p['clock_period'] / p['physics_dt']
         if abs(ratio - round(ratio)) > 1e-6:
             raise ValueError('clock_period must be a whole number of physics_dt')
+        substeps = DynamicsNode._fast_slots(p)[0]
+        if round(ratio) % substeps:
+            raise ValueError('clock_period must be a whole number of physics_dt per state '
+                             'period (1 / publish_rate_hz)')
         for name in ('initial_x', 'initial_y', 'initial_yaw'):
             if not math.isfinite(p[name]):
                 raise ValueError(f'{name} must be finite')
+        if not 0 <= p['realtime_priority'] <= 99:
+            raise ValueError(f"realtime_priority must be 0-99, got {p['realtime_priority']}")
+        parse_cpus(p['cpu_affinity'])
+        if not (math.isfinite(p['callback_guard'])
+                and 0.0 <= p['callback_guard'] < p['physics_dt']):
+            raise ValueError('callback_guard must be >= 0 and < physics_dt')
+
+    @staticmethod
+    def _fast_slots(p):
+        """Return (physics steps per /clock tick, publish the outputs every n-th tick).
+
+        The outputs go out at publish_rate_hz of simulated time whatever the tick: a tick of
+        two state periods is stepped in two halves, the state published after each.
+
+        >>> DynamicsNode._fast_slots({'clock_period': 0.02, 'publish_rate_hz': 100.0})
+        (2, 1)
+        >>> DynamicsNode._fast_slots({'clock_period': 0.01, 'publish_rate_hz': 50.0})
+        (1, 2)
+        """
+        per_tick = p['clock_period'] * p['publish_rate_hz']
+        if per_tick >= 1.0:
+            return max(1, round(per_tick)), 1
+        return 1, max(1, round(1.0 / per_tick))
+
+    @staticmethod
+    def _publication_slots(p, fast):
+        """Return {output: publish on every n-th of the publish_rate_hz slots}.
+
+        >>> p = {'publish_rate_hz': 100.0, 'odom_rate_hz': 100.0, 'imu_rate_hz': 50.0,
+        ...      'joint_states_rate_hz': 100.0, 'fast_sensor_rate_hz': 20.0,
+        ...      'battery_rate_hz': 5.0, 'diagnostics_rate_hz': 1.0}
+        >>> DynamicsNode._publication_slots(p, fast=False)['imu']
+        2
+        >>> sorted(DynamicsNode._publication_slots(p, fast=True).items())
+        [('battery', 20), ('diagnostics', 100), ('imu', 5), ('joint_states', 5), ('odom', 5)]
+        """
+        base = p['publish_rate_hz']
+        every = {}
+        for name in ('odom', 'imu', 'joint_states', 'battery', 'diagnostics'):
+            rate = p[f'{name}_rate_hz']
+            if fast and p['fast_sensor_rate_hz'] > 0 and name in ('odom', 'imu', 'joint_states'):
+                rate = min(rate, p['fast_sensor_rate_hz'])
+            every[name] = max(1, round(base / rate))
+        return every
 
     def parameters_callback(self, params):
         changes = {prm.name: prm.value for prm in params}
@@ -276,10 +380,12 @@ class DynamicsNode(Node):
                                       throttle_duration_sec=2.0)
             return
         t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        self.inputs[name] = (voltage, self.node_time())
-        self.esc_faults[name] = int(msg.fault)
         if self.fast:
+            self.esc_history[name].append((t_ns, voltage, int(msg.fault)))
             self.lockstep.seen(f'esc/{name}', t_ns)
+        else:
+            self.inputs[name] = (voltage, self.node_time())
+            self.esc_faults[name] = int(msg.fault)
 
     def participant_callback(self, name, msg):
         self.lockstep.seen(name, msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
@@ -294,7 +400,21 @@ class DynamicsNode(Node):
         """Return node time [s]: simulated in fast mode, monotonic wall time in real time."""
         return self.sim_time_ns * 1e-9 if self.fast else time.monotonic()
 
-    def _apply_inputs(self):
+    def _apply_inputs(self, until_ns=None):
+        """Hand the ESC voltages to the model; in fast mode those stamped at ``until_ns``.
+
+        Fast mode picks, for each ESC, the latest state stamped at or before ``until_ns``
+        (default: now), whatever has arrived since: the step's inputs do not depend on how
+        far ahead the receiver is.
+        """
+        if self.fast:
+            until_ns = self.sim_time_ns if until_ns is None else until_ns
+            for name, history in self.esc_history.items():
+                for t_ns, voltage, fault in reversed(history):
+                    if t_ns <= until_ns:
+                        self.inputs[name] = (voltage, t_ns * 1e-9)
+                        self.esc_faults[name] = fault
+                        break
         now = self.node_time()
         timeout = self.p['esc_timeout']
         for name, setter in (('roll', self.sim.set_roll_voltage),
@@ -320,12 +440,10 @@ class DynamicsNode(Node):
         except ParameterError as exc:
             response.success, response.message = False, str(exc)
             return response
-        with self.lock:
-            self.params = params
-            self.sim = Simulator(params, medium=self.p['medium'],
-                                 max_step=self.p['physics_dt'])
-            self._reset_state()
-            self.last_output = self.sim.output()
+        self.params = params
+        self.sim = Simulator(params, medium=self.p['medium'], max_step=self.p['physics_dt'])
+        self._reset_state()
+        self.last_output = self.sim.output()
         self.get_logger().info('simulation reset')
         response.success, response.message = True, 'reset'
         return response
@@ -349,11 +467,10 @@ class DynamicsNode(Node):
         if steps > 10_000_000:
             response.success, response.message = False, 'at most 10000000 steps at once'
             return response
-        with self.lock:
-            self._apply_inputs()
-            for _ in range(steps):
-                self.last_output = self.sim.step(self.p['physics_dt'])
-                self.sim_time_ns += round(self.p['physics_dt'] * 1e9)
+        self._apply_inputs()
+        for _ in range(steps):
+            self.last_output = self.sim.step(self.p['physics_dt'])
+            self.sim_time_ns += round(self.p['physics_dt'] * 1e9)
         self.publish_outputs(self.last_output)
         response.success, response.message = True, f'stepped {steps}'
         return response
@@ -379,26 +496,22 @@ class DynamicsNode(Node):
             self.run_realtime(executor)
 
     def run_realtime(self, executor):
-        """Step every physics_dt against the wall clock.
+        """Step every physics_dt against the wall clock, serving callbacks in between.
 
-        The executor serves callbacks in a second thread (they only store inputs); this thread
-        sleeps to each step's start, steps and publishes. ``self.lock`` keeps a service that
-        replaces the simulator (reset) out of a step.
+        One thread does both, cooperatively: between two steps the executor serves callbacks
+        (they only store inputs) until ``callback_guard`` before the next step's start, then
+        the thread sleeps to the start, steps and publishes. With a callbacks thread beside
+        the loop the two fought over the GIL (a waiting step lost up to a callback's length,
+        0.3 ms with the SingleThreadedExecutor, and more when the other thread was preempted):
+        12 % deadline misses with the whole graph running. The thread runs under SCHED_FIFO
+        when ``realtime_priority`` > 0 and the system allows it, and on ``cpu_affinity``.
         """
         dt = self.p['physics_dt']
+        guard = self.p['callback_guard']
         steps_per_pub = max(1, round(1.0 / (self.p['publish_rate_hz'] * dt)))
         _fine_timer_slack()
-        running = [True]
-
-        def serve():
-            try:
-                while running[0] and rclpy.ok():
-                    executor.spin_once(timeout_sec=0.05)
-            except ExternalShutdownException:
-                pass  # SIGINT shut the context down: the physics loop ends too
-
-        spinner = threading.Thread(target=serve, name='callbacks', daemon=True)
-        spinner.start()
+        self._apply_scheduling()
+        self.publish_outputs(self.last_output)  # the start state; first publications are slow
         gc.collect()
         gc.freeze()  # what exists now is never collected: full collections stay short
         self.wall_start = time.monotonic()
@@ -406,36 +519,98 @@ class DynamicsNode(Node):
         k = 0
         while rclpy.ok():
             if self.paused:
-                time.sleep(0.01)
+                executor.spin_once(timeout_sec=0.01)
                 next_start = time.monotonic()
                 continue
+            while True:  # callbacks until shortly before the step
+                remaining = next_start - guard - time.monotonic()
+                if remaining <= 0.0:
+                    break
+                executor.spin_once(timeout_sec=remaining)
             delay = next_start - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
             began = time.monotonic()
-            with self.lock:
-                self._apply_inputs()
-                out = self.sim.step(dt)
-                self.last_output = out
+            self._apply_inputs()
+            out = self.sim.step(dt)
+            self.last_output = out
             k += 1
-            if k % steps_per_pub == 0:
-                self.publish_outputs(out)
+            published = k % steps_per_pub == 0
+            if published:
+                self.publish_outputs(out, housekeeping=False)
             finished = time.monotonic()
-            self.timing.record(next_start + dt, began, finished)
+            if self.timing.record(next_start + dt, began, finished, next_start) and DEBUG_MISSES:
+                self.get_logger().info(
+                    f'deadline miss: step {k} began {1e6 * (began - next_start):.0f} us late, '
+                    f'took {1e6 * (finished - began):.0f} us')
+            if published:  # battery and diagnostics: after the step, not within its deadline
+                self.publish_housekeeping(out.values, self._state.header.stamp)
             next_start += dt
             if finished - next_start > 0.1:  # hopelessly behind (suspended?): resync
                 self.timing.resyncs += 1
                 next_start = finished
-        running[0] = False
-        spinner.join(timeout=2.0)
         gc.unfreeze()  # let shutdown finalise everything in order again
 
+    def _apply_scheduling(self, physics_thread=True):
+        """Put the physics thread on SCHED_FIFO and the chosen CPUs, as far as allowed.
+
+        The process's other threads (the middleware's: receive, events, discovery) go on
+        SCHED_FIFO one priority below: a publication from the physics thread takes locks they
+        also take (acknowledgements of the reliable outputs), and a holder preempted by an
+        ordinary process stalled a step by 1-2 ms (0.3 % misses with the graph running).
+        ``physics_thread=False`` (fast mode, where this thread runs flat out and stays an
+        ordinary one): only the middleware threads, which hand every message over to the
+        executor (0.05 ms a hop, several ms on a busy machine).
+        """
+        notes = []
+        priority = int(self.p['realtime_priority'])
+        if priority > 0:
+            try:
+                if physics_thread:
+                    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+                others = 0
+                for tid in os.listdir('/proc/self/task'):
+                    if int(tid) != threading.get_native_id():
+                        try:
+                            os.sched_setscheduler(int(tid), os.SCHED_FIFO,
+                                                  os.sched_param(max(1, priority - 1)))
+                            others += 1
+                        except ProcessLookupError:
+                            pass  # a thread that has ended meanwhile
+                notes.append((f'SCHED_FIFO {priority}, ' if physics_thread else 'normal, ')
+                             + f'{others} middleware threads SCHED_FIFO {max(1, priority - 1)}')
+            except (OSError, AttributeError) as exc:
+                notes.append(f'normal scheduling (SCHED_FIFO refused: {exc})')
+        if not physics_thread:
+            if notes:
+                self.get_logger().info('simulation thread: ' + ', '.join(notes))
+            return
+        cpus = parse_cpus(self.p['cpu_affinity'])
+        if cpus:
+            try:
+                os.sched_setaffinity(0, cpus)
+                notes.append(f'CPUs {cpus}')
+            except (OSError, ValueError) as exc:
+                notes.append(f'any CPU (affinity refused: {exc})')
+        if notes:
+            self.get_logger().info('physics thread: ' + ', '.join(notes))
+
     def run_fast(self, executor):
-        """Own simulated time: tick /clock, wait for the controllers (lockstep) or pace."""
+        """Own simulated time: tick /clock, wait for the controllers (lockstep) or pace.
+
+        Each tick publishes the outputs and /clock at t, then (lockstep) serves callbacks until
+        the ESC states the step needs have arrived -- those of t, or with
+        ``lockstep_pipeline`` those of t - clock_period, which the receiver answered while the
+        physics stepped -- and the pilot and autopilot have caught up; then it steps to the
+        next tick with exactly those ESC states.
+        """
         period = self.p['clock_period']
         period_ns = round(period * 1e9)
-        pubs_every = max(1, round(1.0 / (self.p['publish_rate_hz'] * period)))
+        lag_ns = period_ns if self.p['lockstep_pipeline'] else 0
+        substeps, pubs_every = self._fast_slots(self.p)
+        sub_period, sub_ns = period / substeps, period_ns // substeps
         tick = 0
+        self._apply_scheduling(physics_thread=False)
         if self.p['speed'] == 0.0:
             self._await_receiver(executor)
         self.wall_start = time.monotonic()
@@ -445,15 +620,15 @@ class DynamicsNode(Node):
                 self.publish_outputs(self.last_output)
             self.clock_pub.publish(self.clock_msg(self.sim_time_ns))
             speed = self.p['speed']
+            needed = self.sim_time_ns
             if speed > 0.0:
                 target = self.wall_start + (self.sim_time_ns - sim_at_start) * 1e-9 / speed
                 self.spin_until(executor, target)
             else:
-                t = self.sim_time_ns
-                if not self.spin_until(executor, time.monotonic() + self.p['lockstep_timeout'],
-                                       lambda: self.lockstep.ready(t)):
+                needed = max(0, self.sim_time_ns - lag_ns)
+                if not self.wait_lockstep(executor, needed):
                     self.lockstep_fallbacks += 1
-                    gone = self.lockstep.drop_lagging(t)
+                    gone = self.lockstep.drop_lagging(needed)
                     self.get_logger().info(
                         f'lockstep: {", ".join(gone)} silent for {self.p["lockstep_timeout"]:g} '
                         's; going on without it until it publishes again')
@@ -461,12 +636,51 @@ class DynamicsNode(Node):
             while self.paused and rclpy.ok():
                 executor.spin_once(timeout_sec=0.05)
                 self.wall_start, sim_at_start = time.monotonic(), self.sim_time_ns
-            self._apply_inputs()
+                needed = self.sim_time_ns
+            self._apply_inputs(needed)
             began = time.monotonic()
-            self.last_output = self.sim.step(period)
-            self.sim_time_ns += period_ns
+            for k in range(substeps):
+                if k:  # a tick longer than the state's period: the states in between too
+                    self.publish_outputs(self.last_output)
+                self.last_output = self.sim.step(sub_period)
+                self.sim_time_ns += sub_ns
             self.timing.record(math.inf, began, time.monotonic())
             tick += 1
+
+    def wait_lockstep(self, executor, needed):
+        """Serve callbacks until every participant has caught up with ``needed`` [ns].
+
+        Return False after ``lockstep_timeout`` of wall time. Every LOCKSTEP_NUDGE of waiting
+        the current tick is published again (the nodes' clocks take a repeated tick as a
+        no-op) and a lagging participant without publishers is dropped at once.
+        """
+        lockstep = self.lockstep
+        if lockstep.ready(needed):
+            return True
+        start = time.monotonic()
+        waiting_for = [p.name for p in lockstep.lagging(needed)]
+        deadline = start + self.p['lockstep_timeout']
+        nudge = start + LOCKSTEP_NUDGE
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=max(0.0, min(deadline, nudge) - time.monotonic()))
+            lagging = lockstep.lagging(needed)
+            if not lagging:  # the wait is charged to the last ones it waited for
+                lockstep.charge(waiting_for, time.monotonic() - start)
+                return True
+            waiting_for = [p.name for p in lagging]
+            now = time.monotonic()
+            if now >= deadline:
+                lockstep.charge(waiting_for, now - start)
+                return False
+            if now >= nudge:
+                nudge = now + LOCKSTEP_NUDGE
+                self.clock_pub.publish(self.clock_msg(self.sim_time_ns))
+                for participant in lockstep.lagging(needed):
+                    if self.count_publishers(participant.name) == 0:
+                        participant.gone = True
+                        self.get_logger().info(f'lockstep: {participant.name} has no publisher '
+                                               'left; going on without it until one publishes')
+        return False
 
     def _await_receiver(self, executor):
         """Lockstep start: hold simulated time until the receiver answers a /clock tick.
@@ -520,30 +734,50 @@ class DynamicsNode(Node):
             return stamp(self.sim_time_ns)
         return stamp(time.time_ns())
 
-    def publish_outputs(self, out):
+    def publish_outputs(self, out, housekeeping=True):
+        """Publish state, and odom, imu, joint_states in their slots (``publish_rate_hz``).
+
+        ``housekeeping``: battery and /diagnostics too, when due; the real-time loop publishes
+        them after the step instead (:meth:`publish_housekeeping`), outside its deadline.
+        """
         v = out.values
         t_msg = self.now_stamp()
+        self.publish_count += 1
+        n = self.publish_count
+        every = self.every
         state = self._state
         state.header.stamp = t_msg
-        for name in ('x', 'y', 'z', 'phi', 'theta', 'psi', 'alpha_s', 'alpha_r'):
-            setattr(state, name, v[name])
-            setattr(state, name + '_dot', v[name + '_dot'])
-        state.speed = v['speed']
-        state.medium = RobotState.MEDIUM_WATER if v['medium'] == 'water' else \
-            RobotState.MEDIUM_LAND
-        state.immersion_depth = v['immersion_depth']
-        state.roll_motor_current = v['roll_motor_current']
-        state.spin_motor_current = v['spin_motor_current']
-        state.roll_torque = v['roll_torque']
-        state.spin_torque = v['spin_torque']
-        state.battery_voltage = v['battery_voltage']
-        state.camera_pan = v['camera_pan']
-        state.fins_touch_ground = bool(v['fins_touch_ground'])
+        for name, value in robot_state_fields(v).items():  # what the model's bags write too
+            setattr(state, name, value)
         self.state_pub.publish(state)
+        publish_odom = n % every['odom'] == 0
+        publish_imu = n % every['imu'] == 0
+        if publish_odom or publish_imu:
+            quat = quaternion_zyx(v['psi'], v['theta'], v['phi'])
+            rates = body_rates(v)
+        if publish_odom:
+            self._publish_odom(v, t_msg, quat, rates)
+        if publish_imu:
+            self._publish_imu(v, t_msg, quat, rates)
+        if n % every['joint_states'] == 0:
+            joints = self._joints
+            joints.header.stamp = t_msg
+            joints.position = [v['alpha_s'], v['alpha_r'], v['camera_pan']]
+            joints.velocity = [v['alpha_s_dot'], v['alpha_r_dot'], 0.0]
+            joints.effort = [v['roll_torque'], v['spin_torque'], 0.0]
+            self.joint_pub.publish(joints)
+        if housekeeping:
+            self.publish_housekeeping(v, t_msg)
 
-        quat = quaternion_zyx(v['psi'], v['theta'], v['phi'])
+    def publish_housekeeping(self, v, t_msg):
+        """Publish battery and /diagnostics if due in the current publication slot."""
+        if self.publish_count % self.every['battery'] == 0:
+            self.publish_battery(v, t_msg)
+        if self.publish_count % self.every['diagnostics'] == 0:
+            self.publish_diagnostics(v, t_msg)
+
+    def _publish_odom(self, v, t_msg, quat, rates):
         body_v = world_to_body(v, (v['x_dot'], v['y_dot'], v['z_dot']))
-        rates = body_rates(v)
         odom = self._odom
         odom.header.stamp = t_msg
         pose = odom.pose.pose
@@ -555,6 +789,7 @@ class DynamicsNode(Node):
         tw.angular.x, tw.angular.y, tw.angular.z = rates
         self.odom_pub.publish(odom)
 
+    def _publish_imu(self, v, t_msg, quat, rates):
         imu = self._imu
         imu.header.stamp = t_msg
         (imu.orientation.x, imu.orientation.y, imu.orientation.z, imu.orientation.w) = quat
@@ -571,19 +806,6 @@ class DynamicsNode(Node):
         (imu.linear_acceleration.x, imu.linear_acceleration.y,
          imu.linear_acceleration.z) = world_to_body(v, acc)
         self.imu_pub.publish(imu)
-
-        joints = self._joints
-        joints.header.stamp = t_msg
-        joints.position = [v['alpha_s'], v['alpha_r'], v['camera_pan']]
-        joints.velocity = [v['alpha_s_dot'], v['alpha_r_dot'], 0.0]
-        joints.effort = [v['roll_torque'], v['spin_torque'], 0.0]
-        self.joint_pub.publish(joints)
-
-        self.publish_count += 1
-        if self.publish_count % self.battery_every == 0:
-            self.publish_battery(v, t_msg)
-        if self.publish_count % self.diag_every == 0:
-            self.publish_diagnostics(v, t_msg)
 
     def publish_battery(self, v, t_msg):
         msg = BatteryState()
@@ -619,16 +841,21 @@ class DynamicsNode(Node):
         loop.level = DiagnosticStatus.OK if miss < 1e-3 else DiagnosticStatus.WARN
         loop.message = f'{self.timing.steps} steps, {100 * miss:.3f} % deadline misses'
         wall = time.monotonic() - self.wall_start
+        cost, delay = self.timing.percentiles(50, 99)
         loop.values = [
             KeyValue(key='clock_mode', value=self.p['clock_mode']),
             KeyValue(key='steps', value=str(self.timing.steps)),
             KeyValue(key='deadline_misses', value=str(self.timing.misses)),
-            KeyValue(key='step_cost_p50_us', value=f'{1e6 * self.timing.cost_percentile(50):.1f}'),
-            KeyValue(key='step_cost_p99_us', value=f'{1e6 * self.timing.cost_percentile(99):.1f}'),
+            KeyValue(key='step_cost_p50_us', value=f'{1e6 * cost[50]:.1f}'),
+            KeyValue(key='step_cost_p99_us', value=f'{1e6 * cost[99]:.1f}'),
+            KeyValue(key='start_delay_p99_us', value=f'{1e6 * delay[99]:.1f}'),
+            KeyValue(key='start_delay_max_us', value=f'{1e6 * self.timing.worst_delay:.1f}'),
+            KeyValue(key='late_start_misses', value=str(self.timing.late_starts)),
             KeyValue(key='real_time_factor',
                      value=f'{(v["t"] / wall) if wall > 0 else 0.0:.2f}'),
             KeyValue(key='lockstep_fallbacks', value=str(self.lockstep_fallbacks)),
-        ]
+        ] + [KeyValue(key=f'lockstep_waited_s.{name}', value=f'{seconds:.3f}')
+             for name, seconds in sorted(self.lockstep.waited.items())]
         arr.status = [battery, loop]
         self.diag_pub.publish(arr)
 
@@ -639,7 +866,7 @@ def main(args=None):
     logger = rclpy.logging.get_logger('dynamics')
     try:
         node = DynamicsNode()
-        executor = make_executor(node.fast)
+        executor = make_executor()
         executor.add_node(node)
         node.run(executor)
     except (ValueError, ParameterException) as exc:

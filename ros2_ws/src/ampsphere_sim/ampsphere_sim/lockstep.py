@@ -19,16 +19,18 @@ class Participant:
         self.last_ns = None
         self.intervals = deque(maxlen=16)
         self.gone = False
+        self._period_ns = None  # the median of intervals, kept current by seen()
 
     def seen(self, stamp_ns):
         if self.last_ns is not None and stamp_ns > self.last_ns:
             self.intervals.append(stamp_ns - self.last_ns)
+            self._period_ns = statistics.median(self.intervals)
         if self.last_ns is None or stamp_ns > self.last_ns:
             self.last_ns = stamp_ns
         self.gone = False
 
     def period_ns(self):
-        return statistics.median(self.intervals) if self.intervals else None
+        return self._period_ns
 
     def caught_up(self, t_ns, tick_ns):
         """Return True if this participant has published what was due by ``t_ns``.
@@ -55,6 +57,7 @@ class Lockstep:
     def __init__(self, tick_ns):
         self.tick_ns = tick_ns
         self.participants = {}
+        self.waited = {}  # {participant name: wall time [s] the simulation waited for it}
 
     def add(self, name, every_tick=False):
         self.participants[name] = Participant(name, every_tick)
@@ -67,10 +70,24 @@ class Lockstep:
         return [p for p in self.participants.values() if p.last_ns is not None and not p.gone]
 
     def ready(self, t_ns):
-        return all(p.caught_up(t_ns, self.tick_ns) for p in self.participants.values())
+        for p in self.participants.values():
+            if not p.caught_up(t_ns, self.tick_ns):
+                return False
+        return True
 
     def lagging(self, t_ns):
         return [p for p in self.participants.values() if not p.caught_up(t_ns, self.tick_ns)]
+
+    def charge(self, names, seconds):
+        """Add ``seconds`` of waiting to each of ``names`` (those the simulation waited for).
+
+        >>> ls = Lockstep(10)
+        >>> ls.charge(['esc/roll'], 0.25); ls.charge(['esc/roll', 'rc/frame'], 0.5)
+        >>> sorted(ls.waited.items())
+        [('esc/roll', 0.75), ('rc/frame', 0.5)]
+        """
+        for name in names:
+            self.waited[name] = self.waited.get(name, 0.0) + seconds
 
     def drop_lagging(self, t_ns):
         """Mark every participant still behind at ``t_ns`` as gone; return their names."""

@@ -5,15 +5,23 @@
   ros__parameters:
     medium: water            # [-] 'water' or 'land' (changeable at run time)
     physics_dt: 0.001        # [s] physics step (RK4); real-time loop at 1 / physics_dt = 1 kHz
-    publish_rate_hz: 100.0   # [Hz] state, odom, imu, joint_states
+    publish_rate_hz: 100.0   # [Hz] state (and the most any output is published at)
+    odom_rate_hz: 100.0      # [Hz] odom
+    imu_rate_hz: 100.0       # [Hz] imu
+    joint_states_rate_hz: 100.0  # [Hz] joint_states
+    fast_sensor_rate_hz: 20.0    # [Hz] fast mode: odom, imu, joint_states at most this (sim time)
     battery_rate_hz: 5.0     # [Hz] battery
     diagnostics_rate_hz: 1.0 # [Hz] /diagnostics
     clock_mode: realtime     # [-] 'realtime' (wall clock) or 'fast' (publishes /clock)
     speed: 0.0               # [x] fast mode: sim / wall time; 0 = as fast as possible, lockstep
-    clock_period: 0.01       # [s] fast mode: simulated time between /clock ticks
+    clock_period: 0.01       # [s] fast mode: sim time between /clock ticks (0.02: faster)
+    lockstep_pipeline: true  # [-] fast lockstep: step with the previous tick's ESC states
     lockstep_timeout: 0.5    # [s] fast lockstep: wall wait for a tick's ESC states
     esc_timeout: 0.5         # [s] an ESC voltage older than this is taken as 0 V
     startup_timeout: 20.0    # [s] fast lockstep: hold /clock at start until the receiver answers
+    realtime_priority: 20    # [-] real time: SCHED_FIFO priority of the physics thread if allowed
+    cpu_affinity: ''         # [-] real time: CPUs of the physics thread, e.g. '1' ('' = any)
+    callback_guard: 0.0002   # [s] real time: callbacks served up to this long before each step
     start_paused: false      # [-] start with the simulation paused
     initial_x: 0.0           # [m] start position, east
     initial_y: 0.0           # [m] start position, north

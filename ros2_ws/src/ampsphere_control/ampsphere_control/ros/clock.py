@@ -1,22 +1,42 @@
-"""Time for the thin nodes: the ROS clock, or under use_sim_time the graph's /clock ticks.
+"""Time and executors for the thin nodes.
 
 rclpy wakes a timer on simulated time only when its period has passed on the wall clock as
 well, so a graph running many times faster than real time would see its timers fire late and
-rarely. Under use_sim_time a :class:`NodeClock` therefore subscribes to ``/clock`` itself
-and runs every periodic task that is due on each tick, at exactly the simulated times; stamps
-and ``now()`` are the tick's time. In real time it hands periodic tasks to ordinary timers.
+rarely. Under use_sim_time a :class:`NodeClock` therefore runs every periodic task that is due
+on each ``/clock`` tick, at exactly the simulated times; stamps and ``now()`` are the tick's
+time. In real time it hands periodic tasks to ordinary timers.
 
-(A clock-jump callback on rclpy's own /clock subscription would save one callback per tick,
-but in about one fast-mode start in five it never fired, leaving a node without time; the
-subscription of its own is reliable and fails loudly.)
+The ticks come from one ``/clock`` subscription per node: NodeClock replaces the node's
+TimeSource subscription (rclpy's, there under use_sim_time anyway) by its own, which updates
+rclpy's clock and then runs the due tasks -- one callback a tick, not two (each callback is
+most of a node's cost per tick in fast mode). Its own keeps 10 ticks where rclpy's keeps 1:
+a node that falls a tick behind (the receiver while the pipelined physics steps on) still
+sees every tick, in order. (A clock-jump callback was tried for the same saving and in
+about one fast-mode start in five never fired.) Where rclpy's subscription is not there
+(another rclpy), NodeClock subscribes beside it.
+
+:func:`make_executor` picks the executor: rclpy's EventsExecutor (experimental in Jazzy)
+serves a callback in about 0.03 ms against 0.3 ms for the SingleThreadedExecutor, which sets
+both the fast graph's speed and the real-time teleop latency; :func:`run_node` runs a node on
+it.
 """
 
+import os
+import threading
+
 from builtin_interfaces.msg import Time
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+# Best effort (any /clock publisher matches: the dynamics node, a bag player) with depth 10.
 CLOCK_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
                        durability=DurabilityPolicy.VOLATILE)
+
+
+CATCH_UP = 4  # a periodic task runs at most this many times more on one tick to catch up
 
 
 class _Task:
@@ -37,8 +57,25 @@ class NodeClock:
         self.sim = bool(node.get_parameter('use_sim_time').value)
         self.latest_ns = None
         self.tasks = []
-        if self.sim:
+        if self.sim and not self._chain_to_time_source():
             node.create_subscription(Clock, '/clock', self.clock_callback, CLOCK_QOS)
+
+    def _chain_to_time_source(self):
+        """Replace rclpy's /clock subscription by one that also ticks; False if not there."""
+        time_source = getattr(self.node, '_time_source', None)
+        old = getattr(time_source, '_clock_sub', None)
+        update_ros_time = getattr(time_source, 'clock_callback', None)
+        if old is None or not callable(update_ros_time):
+            return False
+
+        def on_clock(msg):
+            update_ros_time(msg)
+            self.clock_callback(msg)
+
+        self.node.destroy_subscription(old)
+        time_source._clock_sub = self.node.create_subscription(Clock, '/clock', on_clock,
+                                                               CLOCK_QOS)
+        return True
 
     @property
     def started(self):
@@ -100,8 +137,86 @@ class NodeClock:
             if task.next_ns is None:
                 # Align to whole periods, so every node's tasks fall on the same ticks.
                 task.next_ns = -(-t // task.period_ns) * task.period_ns
-            if t >= task.next_ns:
+            if t >= task.next_ns and t - task.next_ns > CATCH_UP * task.period_ns:
+                task.next_ns = t  # far behind (a jump ahead): once, then on from here
+            while t >= task.next_ns and not task.cancelled:
+                # A task of a shorter period than the tick runs as often as it was due (a
+                # 70 Hz transmitter on 20 ms ticks sends 70 frames a second, in pairs).
                 task.callback()
                 task.next_ns += task.period_ns
-                if task.next_ns <= t:
-                    task.next_ns = t + task.period_ns
+                if task.period_ns == 1:
+                    task.next_ns = t + 1  # every tick: once per tick
+
+
+def realtime_scheduling(priority, middleware_only=False):
+    """Put the threads of this process on SCHED_FIFO ``priority``, if the system allows it.
+
+    For a node whose answer is on a latency path (the receiver: frame in, ESC states out):
+    its executor thread and the middleware's threads then preempt ordinary processes at once.
+    ``middleware_only``: all but the calling thread -- under simulated time, where the node's
+    own thread runs flat out and must stay an ordinary one, the middleware's threads that
+    hand each message over (about 0.05 ms a hop, but several ms on a busy machine) still wake
+    at once. Needs root or CAP_SYS_NICE; return a one-line note of what was done.
+    """
+    if priority <= 0:
+        return 'normal scheduling'
+    me = threading.get_native_id()
+    done = 0
+    try:
+        for tid in os.listdir('/proc/self/task'):
+            if middleware_only and int(tid) == me:
+                continue
+            try:
+                os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
+                done += 1
+            except ProcessLookupError:
+                pass  # the thread has ended meanwhile
+    except (OSError, AttributeError) as exc:
+        return f'normal scheduling (SCHED_FIFO refused: {exc})'
+    return f'SCHED_FIFO {priority} ({done} {"middleware " if middleware_only else ""}threads)'
+
+
+def make_executor(sim=True):
+    """Return a new executor for a node: the EventsExecutor, unless told otherwise.
+
+    ``AMPSPHERE_EXECUTOR=single|events`` chooses; ``sim=False`` (a keyboard pilot spinning in
+    a thread, where only rclpy's own SIGINT handling ends the spin) takes the single one.
+    """
+    choice = os.environ.get('AMPSPHERE_EXECUTOR', 'events' if sim else 'single')
+    if choice == 'single':
+        return SingleThreadedExecutor()
+    from rclpy.experimental.events_executor import EventsExecutor
+    return EventsExecutor()
+
+
+def run_node(node_class, args=None):
+    """Create ``node_class()`` and spin it on :func:`make_executor`; bad parameters exit 2.
+
+    A user's bad parameter is one fatal line and exit code 2 (only the construction maps
+    ValueError to it: an exception from a callback while spinning is a crash, with its
+    traceback).
+    """
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = node_class()
+        except (ValueError, ParameterException) as exc:
+            rclpy.logging.get_logger(node_class.__name__).fatal(str(exc).splitlines()[0])
+            return 2
+        executor = make_executor()
+        executor.add_node(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.5)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception:  # noqa: B902
+        # A callback that was running when SIGINT shut the context down fails to publish;
+        # that is the end of a clean shutdown, not an error.
+        if rclpy.ok():
+            raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

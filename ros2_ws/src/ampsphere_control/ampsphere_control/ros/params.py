@@ -7,9 +7,6 @@ one-line reason.
 """
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 
 
 def declare_specs(node, specs):
@@ -58,31 +55,3 @@ def frame_prefix(node):
     prefix = str(node.get_parameter('frame_prefix').value).strip('/')
     return prefix + '/' if prefix else ''
 
-
-def run_node(node_class, args=None):
-    """Create and spin ``node_class()``; a user's bad parameter is one fatal line, exit 2.
-
-    Only the construction (reading and validating the parameters) maps ValueError to that
-    line: an exception from a callback while spinning is a crash, with its traceback.
-    """
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = node_class()
-        except (ValueError, ParameterException) as exc:
-            rclpy.logging.get_logger(node_class.__name__).fatal(str(exc).splitlines()[0])
-            return 2
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:  # noqa: B902
-        # A callback that was running when SIGINT shut the context down fails to publish;
-        # that is the end of a clean shutdown, not an error.
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
