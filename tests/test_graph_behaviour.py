@@ -442,6 +442,10 @@ def test_sigint_to_up_stops_the_real_graph(processes):
     log = graph.log()
     assert 'died' not in log, log
     assert not unexpected_tracebacks(graph.lines), ''.join(graph.lines)
+    # A clean stop says nothing alarming: no callback interrupted (FATAL "Exception in
+    # callback"), no thread left in a wait at exit (SIGABRT "terminate called ...").
+    noise = [line for line in graph.lines if 'FATAL' in line or 'terminate called' in line]
+    assert not noise, ''.join(noise)
 
 
 def unexpected_tracebacks(lines):

@@ -22,6 +22,7 @@ it.
 """
 
 import os
+import signal
 import threading
 
 from builtin_interfaces.msg import Time
@@ -29,6 +30,7 @@ import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 # Best effort (any /clock publisher matches: the dynamics node, a bag player) with depth 10.
@@ -194,9 +196,14 @@ def run_node(node_class, args=None):
 
     A user's bad parameter is one fatal line and exit code 2 (only the construction maps
     ValueError to it: an exception from a callback while spinning is a crash, with its
-    traceback).
+    traceback). SIGINT and SIGTERM end the spin between callbacks: rclpy's own handler would
+    raise KeyboardInterrupt inside whatever callback runs, which the EventsExecutor reports
+    as a FATAL "Exception in callback" on every Ctrl-C.
     """
-    rclpy.init(args=args)
+    stop = threading.Event()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    previous = {sig: signal.signal(sig, lambda *_: stop.set())
+                for sig in (signal.SIGINT, signal.SIGTERM)}
     node = None
     try:
         try:
@@ -206,16 +213,13 @@ def run_node(node_class, args=None):
             return 2
         executor = make_executor()
         executor.add_node(node)
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.5)
+        while rclpy.ok() and not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except Exception:  # noqa: B902
-        # A callback that was running when SIGINT shut the context down fails to publish;
-        # that is the end of a clean shutdown, not an error.
-        if rclpy.ok():
-            raise
     finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
