@@ -29,6 +29,7 @@ import sys
 import tempfile
 import time
 
+from ampsphere_bag.bagmeta import load_metadata
 from ampsphere_bringup.domain import claim_domain_id
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -59,12 +60,9 @@ def end(proc, sig=signal.SIGINT, timeout=20):
 
 
 def metadata_count(bag):
-    import yaml
-    try:
-        with open(os.path.join(bag, 'metadata.yaml'), encoding='utf-8') as stream:
-            return yaml.safe_load(stream)['rosbag2_bagfile_information']['message_count']
-    except (OSError, TypeError, KeyError, yaml.YAMLError):
-        return -1
+    info, _ = load_metadata(bag)
+    count = (info or {}).get('message_count')
+    return count if isinstance(count, int) else -1
 
 
 def wait_settled(bag, want, timeout=15.0):

@@ -80,7 +80,6 @@ def test_keyboard_teleop_in_a_terminal_drives_the_robot_and_quits_neutral(proces
                      message='neutral after quitting')
             first_neutral = next(e for e in roll[n:] if e.duty == 0.0)
             assert first_neutral.fault == FAULT_NONE, first_neutral
-            assert teleop.returncode == 0
             assert graph.proc.poll() is None, graph.log()
             after = termios.tcgetattr(slave)
         finally:

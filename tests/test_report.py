@@ -35,8 +35,11 @@ PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 
 def test_the_six_experiments_are_defined_with_distinct_runs():
     assert tuple(e.label for e in EXPERIMENTS) == LABELS
-    names = [r.name for r in unique_runs()]
-    assert len(names) == len(set(names))
+    # A run shared by experiments (same name) is run once, so it must be the same run.
+    by_name = {}
+    for run in (r for e in EXPERIMENTS for r in e.runs):
+        assert by_name.setdefault(run.name, run) == run, run.name
+    assert [r.name for r in unique_runs()] == list(by_name)
     # Table 1 reuses the Fig. 12 run with fins for the top speed on water.
     table1 = next(e for e in EXPERIMENTS if e.label == 'Table 1')
     assert 'fig12_16_fins' in [r.name for r in table1.runs]

@@ -113,12 +113,14 @@ def build_report(experiments, out, *, bench=None, errors=None, meta=None, stream
     from .paper.series import Run
     errors = errors or {}
     sections, failed = [], []
+    opened = {}  # one Run per bag: Table 1 reads the Fig. 12 run again
     for exp in experiments:
         broken = [r.name for r in exp.runs if r.name in errors]
         if broken:
             failed.append((exp.label, f'run {broken[0]} failed: {errors[broken[0]]}'))
             continue
-        runs = {r.name: Run(str(out / 'bags' / r.name)) for r in exp.runs}
+        runs = {r.name: opened.setdefault(r.name, Run(str(out / 'bags' / r.name)))
+                for r in exp.runs}
         try:
             section = exp.analyse(runs)
         except (BagError, OSError, ValueError) as exc:

@@ -11,8 +11,8 @@ import subprocess
 import time
 from typing import Tuple
 
+from ampsphere_bag.bagmeta import load_metadata, topics_from_metadata
 from ampsphere_bringup.procs import end_group
-import yaml
 
 # The mission starts only once the recorder has written messages of these topics, so that a
 # bag holds the whole mission (in fast mode, simulated time runs while the graph waits).
@@ -21,14 +21,9 @@ READY_TOPICS = ('/ampsphere/state', '/ampsphere/esc/roll', '/ampsphere/receiver/
 
 def _recording(bag, topics) -> bool:
     """Whether the bag's metadata.yaml counts messages on every one of ``topics``."""
-    try:
-        with open(bag / 'metadata.yaml') as handle:
-            meta = yaml.safe_load(handle)
-        counts = {t['topic_metadata']['name']: t['message_count']
-                  for t in meta['rosbag2_bagfile_information']['topics_with_message_count']}
-    except (OSError, yaml.YAMLError, KeyError, TypeError):
-        return False
-    return all(counts.get(name, 0) > 0 for name in topics)
+    info, _ = load_metadata(str(bag))
+    counts = topics_from_metadata(info)
+    return all((counts.get(name, {}).get('message_count') or 0) > 0 for name in topics)
 
 
 class GraphRunError(RuntimeError):
