@@ -1,12 +1,13 @@
 """``ampsphere_control receiver``: the RF receiver, its two ESCs and the camera pan servo.
 
 Thin node over the pure cores (Receiver, Esc, PanServo). Subscribes to ``rc/frame`` (best
-effort: a lost radio frame is lost), ``rc/override`` and ``state`` (robot position for range,
-battery voltage for the ESCs' supply); publishes ``esc/roll``, ``esc/spin`` (on every accepted
-frame and at ``esc_rate_hz``; under use_sim_time on every /clock tick), ``camera/pan`` (on
-every change of the servo angle, else at ``status_rate_hz``), ``receiver/status`` (at
-``status_rate_hz``) and ``/diagnostics``; serves ``power`` (std_srvs/SetBool, the wireless
-power switch of paper Section 2.3: off cuts both ESCs).
+effort: a lost radio frame is lost) and ``rc/override``; reads the newest ``state`` (robot
+position for range, battery voltage for the ESCs' supply) at each ESC update and frame;
+publishes ``esc/roll``, ``esc/spin`` (on every accepted frame and at ``esc_rate_hz``; under
+use_sim_time on every /clock tick), ``camera/pan`` (on every change of the servo angle, else
+at ``status_rate_hz``), ``receiver/status`` (at ``status_rate_hz``) and ``/diagnostics``;
+serves ``power`` (std_srvs/SetBool, the wireless power switch of paper Section 2.3: off cuts
+both ESCs).
 """
 
 import math
@@ -23,13 +24,14 @@ from ampsphere_control.rc.receiver import (
 )
 from ampsphere_control.rc.servo import PanServo, SERVO_PARAMETERS, ServoConfig
 from ampsphere_control.ros.clock import NodeClock, realtime_scheduling, run_node
+from ampsphere_control.ros.latest import LatestMessage
 from ampsphere_control.ros.params import (
     declare_specs,
     frame_prefix,
     on_set_validator,
     values,
 )
-from ampsphere_control.ros.qos import OUTPUT, RADIO, SENSOR
+from ampsphere_control.ros.qos import LATEST, OUTPUT, RADIO
 from ampsphere_msgs.msg import EscState, RcFrame, RcOverride, ReceiverStatus, RobotState
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -89,7 +91,9 @@ class ReceiverNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', OUTPUT)
         self.create_subscription(RcFrame, 'rc/frame', self.frame_callback, RADIO)
         self.create_subscription(RcOverride, 'rc/override', self.override_callback, RADIO)
-        self.create_subscription(RobotState, 'state', self.state_callback, SENSOR)
+        # The robot's position and battery voltage, read at each ESC update.
+        self._state = LatestMessage(self, RobotState, 'state', LATEST)
+        self._state_count = 0
         self.create_service(SetBool, 'power', self.power_callback)
         self.clock = NodeClock(self)
         # Under simulated time the ESC states go out on every /clock tick: the dynamics node
@@ -150,6 +154,7 @@ class ReceiverNode(Node):
             # 'stale' at the first tick (a spurious failsafe event). The radio is still booting.
             return
         now = self.now()
+        self.read_state()  # the range check uses the newest position
         result = self.receiver.receive_frame(now, msg.transmitter_id, msg.sequence,
                                              msg.channels_us)
         if result is FrameResult.ACCEPTED:
@@ -169,7 +174,16 @@ class ReceiverNode(Node):
         if result not in (OverrideResult.ACCEPTED, OverrideResult.IGNORED_NOT_AUTO):
             self.get_logger().warning(f'RcOverride {result.value}', throttle_duration_sec=2.0)
 
-    def state_callback(self, msg):
+    def destroy_node(self):
+        self._state.destroy()
+        super().destroy_node()
+
+    def read_state(self):
+        """Take the newest robot state: position (range) and battery voltage (ESC supply)."""
+        msg = self._state.take()
+        if msg is None or self._state.count == self._state_count:
+            return
+        self._state_count = self._state.count
         if math.isfinite(msg.x) and math.isfinite(msg.y):
             self.receiver.update_robot_position(msg.x, msg.y)
         if math.isfinite(msg.battery_voltage) and msg.battery_voltage >= 0.0:
@@ -195,6 +209,7 @@ class ReceiverNode(Node):
 
     def update_outputs(self, now):
         """Step both ESCs and the servo to ``now`` and publish their state."""
+        self.read_state()
         dt = 0.0 if self._last_esc_step is None else max(0.0, now - self._last_esc_step)
         self._last_esc_step = now
         data = self.receiver.status(now)  # one snapshot: outputs and failsafe

@@ -21,8 +21,9 @@ import time
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 from ampsphere_control.params import ParamSpec
 from ampsphere_control.ros.clock import make_executor, NodeClock
+from ampsphere_control.ros.latest import LatestMessage
 from ampsphere_control.ros.params import declare_specs, values
-from ampsphere_control.ros.qos import COMMAND, RADIO
+from ampsphere_control.ros.qos import COMMAND, LATEST, RADIO
 from ampsphere_control.teleop.keyboard import help_text, KEYBOARD_PARAMETERS, KeyboardPilot
 from ampsphere_control.teleop.mission import (
     apply_sample,
@@ -79,7 +80,7 @@ class TeleopNode(Node):
         self.cmd_vel_pub = self.create_publisher(Twist, 'cmd_vel', COMMAND)
         self.clock = NodeClock(self)
         self.mission = None
-        self._receiver_linked = False
+        self._status = None
         if self.p['mission']:
             path = resolve_mission_path(self.p['mission'], missions_dir())
             if not os.path.isfile(path):
@@ -87,20 +88,27 @@ class TeleopNode(Node):
                                  + ', '.join(sorted(f[:-5] for f in os.listdir(missions_dir())
                                                     if f.endswith('.yaml'))))
             self.mission = Mission.load(path)
-            self.create_subscription(ReceiverStatus, 'receiver/status', self.status_callback,
-                                     RADIO)
+            # Read while waiting for the receiver to report the link, then never again.
+            self._status = LatestMessage(self, ReceiverStatus, 'receiver/status', LATEST)
+        self._frame_msg = RcFrame()  # built once; each frame refreshes its values
+        self._frame_msg.header.frame_id = 'transmitter'
         self.done = threading.Event()
 
-    def status_callback(self, msg):
-        self._receiver_linked = bool(msg.link_ok)
+    def destroy_node(self):
+        if self._status is not None:
+            self._status.destroy()
+        super().destroy_node()
+
+    def receiver_linked(self):
+        status = self._status.take() if self._status is not None else None
+        return status is not None and bool(status.link_ok)
 
     def now(self):
         return self.clock.now()
 
     def publish_frame(self, frame):
-        msg = RcFrame()
+        msg = self._frame_msg
         msg.header.stamp = self.clock.stamp()
-        msg.header.frame_id = 'transmitter'
         msg.transmitter_id = frame.transmitter_id
         msg.sequence = frame.sequence
         msg.channels_us = list(frame.channels_us)
@@ -127,7 +135,7 @@ class TeleopNode(Node):
             # A matched subscriber does not mean the receiver hears us yet (discovery is not
             # symmetric, and a best-effort frame to a reader not yet matched is lost): send the
             # mission's opening sticks until the receiver reports the link, then start.
-            ready = self.frame_pub.get_subscription_count() > 0 and self._receiver_linked
+            ready = self.frame_pub.get_subscription_count() > 0 and self.receiver_linked()
             if not ready and time.monotonic() - self._wait_start < self.p['wait_for_receiver']:
                 apply_sample(self.tx, self.mission.at(0.0))
                 self.publish_frame(self.tx.frame(now))

@@ -13,8 +13,9 @@ from ampsphere_control.channels import NUM_CHANNELS, OVERRIDE_NO_CHANGE
 from ampsphere_control.params import ParamSpec
 from ampsphere_control.pid import PID_PARAMETERS
 from ampsphere_control.ros.clock import NodeClock
+from ampsphere_control.ros.latest import LatestMessage
 from ampsphere_control.ros.params import declare_specs, on_set_validator, values
-from ampsphere_control.ros.qos import COMMAND, OUTPUT, SENSOR
+from ampsphere_control.ros.qos import COMMAND, LATEST, OUTPUT
 from ampsphere_msgs.msg import PidState, RcOverride, ReceiverStatus, RobotState
 from geometry_msgs.msg import Twist
 from rclpy.node import Node
@@ -44,16 +45,15 @@ class PidLoopNode(Node):
         p = values(self, self.specs)
         self.loop = self.LOOP_CLASS.from_params(p)
         self.cmd_vel_timeout = self._check_timeout(p['cmd_vel_timeout'])
-        self.status = None
-        self.state = None
         self.cmd_vel = None
         self.cmd_vel_time = None
         self._last_step = None
         self.override_pub = self.create_publisher(RcOverride, 'rc/override', OUTPUT)
         self.state_pub = self.create_publisher(PidState, '~/state', OUTPUT)
-        self.create_subscription(ReceiverStatus, 'receiver/status', self.status_callback,
-                                 SENSOR)
-        self.create_subscription(RobotState, 'state', self.state_callback, SENSOR)
+        # Read at the loop's rate, not on each of the state's 100 messages a second.
+        self._status = LatestMessage(self, ReceiverStatus, 'receiver/status', LATEST)
+        self._state = LatestMessage(self, RobotState, 'state', LATEST)
+        self.status = self.state = None  # the newest of each, as of the last loop step
         self.create_subscription(Twist, 'cmd_vel', self.cmd_vel_callback, COMMAND)
         self.clock = NodeClock(self)
         self.timer = self.clock.create_periodic(self.loop.config.period, self.timer_callback)
@@ -80,11 +80,10 @@ class PidLoopNode(Node):
     def now(self):
         return self.clock.now()
 
-    def status_callback(self, msg):
-        self.status = msg
-
-    def state_callback(self, msg):
-        self.state = msg
+    def destroy_node(self):
+        self._status.destroy()
+        self._state.destroy()
+        super().destroy_node()
 
     def cmd_vel_callback(self, msg):
         values_ = (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y,
@@ -107,6 +106,7 @@ class PidLoopNode(Node):
         now = self.now()
         dt = 0.0 if self._last_step is None else max(0.0, now - self._last_step)
         self._last_step = now
+        self.status, self.state = self._status.take(), self._state.take()
         if self.status is None or self.state is None:
             return
         engaged = bool(self.status.auto_engaged and not self.status.failsafe)

@@ -21,3 +21,7 @@ COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                      durability=DurabilityPolicy.VOLATILE)
 # Outputs the graph publishes: reliable, so both reliable and best-effort readers match.
 OUTPUT = COMMAND
+# Read on demand (LatestMessage): only the newest sample is kept (matches any publisher).
+LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                    reliability=ReliabilityPolicy.BEST_EFFORT,
+                    durability=DurabilityPolicy.VOLATILE)
