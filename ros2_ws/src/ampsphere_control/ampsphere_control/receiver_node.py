@@ -52,6 +52,7 @@ NODE_PARAMETERS = (
               'it answers a frame at once on a busy machine, and of its middleware threads only '
               'under use_sim_time; 0 = normal scheduling; read at start'),
 )
+STATE_PERIOD = 0.05  # [s] node time: the robot state (position, battery) is read this often
 ALL_PARAMETERS = RECEIVER_PARAMETERS + ESC_PARAMETERS + SERVO_PARAMETERS + NODE_PARAMETERS
 
 
@@ -94,6 +95,7 @@ class ReceiverNode(Node):
         # The robot's position and battery voltage, read at each ESC update.
         self._state = LatestMessage(self, RobotState, 'state', LATEST)
         self._state_count = 0
+        self._next_state_read = -math.inf
         self.create_service(SetBool, 'power', self.power_callback)
         self.clock = NodeClock(self)
         # Under simulated time the ESC states go out on every /clock tick: the dynamics node
@@ -143,6 +145,7 @@ class ReceiverNode(Node):
             self.receiver.reset()
             self._last_esc_step = None
             self._next_status = self._next_pan = 0.0
+            self._next_state_read = -math.inf
         self._last_now = now
         return now
 
@@ -154,7 +157,7 @@ class ReceiverNode(Node):
             # 'stale' at the first tick (a spurious failsafe event). The radio is still booting.
             return
         now = self.now()
-        self.read_state()  # the range check uses the newest position
+        self.read_state(now)  # the range check uses a recent position
         result = self.receiver.receive_frame(now, msg.transmitter_id, msg.sequence,
                                              msg.channels_us)
         if result is FrameResult.ACCEPTED:
@@ -178,8 +181,15 @@ class ReceiverNode(Node):
         self._state.destroy()
         super().destroy_node()
 
-    def read_state(self):
-        """Take the newest robot state: position (range) and battery voltage (ESC supply)."""
+    def read_state(self, now):
+        """Take the newest robot state: position (range) and battery voltage (ESC supply).
+
+        At most every STATE_PERIOD of node time: converting a RobotState costs about as much
+        as the rest of an ESC update, and the robot moves 3 cm in 50 ms.
+        """
+        if now < self._next_state_read:
+            return
+        self._next_state_read = now + STATE_PERIOD
         msg = self._state.take()
         if msg is None or self._state.count == self._state_count:
             return
@@ -209,7 +219,7 @@ class ReceiverNode(Node):
 
     def update_outputs(self, now):
         """Step both ESCs and the servo to ``now`` and publish their state."""
-        self.read_state()
+        self.read_state(now)
         dt = 0.0 if self._last_esc_step is None else max(0.0, now - self._last_esc_step)
         self._last_esc_step = now
         data = self.receiver.status(now)  # one snapshot: outputs and failsafe

@@ -35,6 +35,7 @@ import os
 import threading
 import time
 
+from ampsphere_control.ros.latest import header_stamp_ns, LatestMessage
 from ampsphere_msgs.msg import EscState, RcFrame, RcOverride, RobotState
 from ampsphere_msgs.srv import StepSimulation
 from ampsphere_sim.lockstep import Lockstep
@@ -67,6 +68,11 @@ CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
 # reliable).
 LOCKSTEP_INPUT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.VOLATILE)
+# The pilot's frames and the autopilot's overrides, whose stamps the lockstep follows.
+PARTICIPANT_QOS = QoSProfile(depth=20, reliability=ReliabilityPolicy.BEST_EFFORT,
+                             durability=DurabilityPolicy.VOLATILE)
+PARTICIPANT_POLL = 0.0005  # [s] wall: how often the lockstep looks for them while it waits
+SERVE_EVERY = 8  # fast mode: serve pending callbacks at least every this many ticks
 # [s] wall: while the lockstep waits this long, /clock goes out again (a best-effort tick lost
 # on a busy machine would otherwise stall it until lockstep_timeout) and participants whose
 # publishers have all left (a mission that ended) are no longer waited for.
@@ -257,13 +263,14 @@ class DynamicsNode(Node):
         self.create_subscription(EscState, 'esc/spin', lambda m: self.esc_callback('spin', m),
                                  esc_qos)
         self.create_subscription(Float64, 'camera/pan', self.pan_callback, INPUT_QOS)
-        if self.fast:  # lockstep participants besides the ESCs
-            self.create_subscription(RcFrame, 'rc/frame',
-                                     lambda m: self.participant_callback('rc/frame', m),
-                                     INPUT_QOS)
-            self.create_subscription(RcOverride, 'rc/override',
-                                     lambda m: self.participant_callback('rc/override', m),
-                                     INPUT_QOS)
+        # Fast mode: the lockstep participants besides the ESCs, of which only the stamps
+        # count: read raw, on demand, while the lockstep waits (no callback, no conversion).
+        self.participants = {}
+        if self.fast:
+            self.participants = {name: LatestMessage(self, msg_type, name, PARTICIPANT_QOS,
+                                                     raw=True)
+                                 for name, msg_type in (('rc/frame', RcFrame),
+                                                        ('rc/override', RcOverride))}
         self.create_service(Trigger, 'reset_simulation', self.reset_callback)
         self.create_service(Trigger, 'pause_simulation', self.pause_callback)
         self.create_service(Trigger, 'resume_simulation', self.resume_callback)
@@ -387,8 +394,18 @@ class DynamicsNode(Node):
             self.inputs[name] = (voltage, self.node_time())
             self.esc_faults[name] = int(msg.fault)
 
-    def participant_callback(self, name, msg):
-        self.lockstep.seen(name, msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+    def destroy_node(self):
+        for reader in self.participants.values():
+            reader.destroy()
+        super().destroy_node()
+
+    def poll_participants(self):
+        """Note the stamps of the frames and overrides that arrived since the last poll."""
+        for name, reader in self.participants.items():
+            for data in reader.take_all():
+                t_ns = header_stamp_ns(data)
+                if t_ns is not None:
+                    self.lockstep.seen(name, t_ns)
 
     def pan_callback(self, msg):
         if not math.isfinite(msg.data):
@@ -613,6 +630,8 @@ class DynamicsNode(Node):
         self._apply_scheduling(physics_thread=False)
         if self.p['speed'] == 0.0:
             self._await_receiver(executor)
+        gc.collect()
+        gc.freeze()
         self.wall_start = time.monotonic()
         sim_at_start = 0
         while rclpy.ok():
@@ -632,7 +651,10 @@ class DynamicsNode(Node):
                     self.get_logger().info(
                         f'lockstep: {", ".join(gone)} silent for {self.p["lockstep_timeout"]:g} '
                         's; going on without it until it publishes again')
-            executor.spin_once(timeout_sec=0.0)
+            if tick % SERVE_EVERY == 0:
+                # Services and parameters even while the ESC states were all there already
+                # (an idle spin_once costs as much as a callback: not on every tick).
+                executor.spin_once(timeout_sec=0.0)
             while self.paused and rclpy.ok():
                 executor.spin_once(timeout_sec=0.05)
                 self.wall_start, sim_at_start = time.monotonic(), self.sim_time_ns
@@ -646,6 +668,7 @@ class DynamicsNode(Node):
                 self.sim_time_ns += sub_ns
             self.timing.record(math.inf, began, time.monotonic())
             tick += 1
+        gc.unfreeze()
 
     def wait_lockstep(self, executor, needed):
         """Serve callbacks until every participant has caught up with ``needed`` [ns].
@@ -655,14 +678,20 @@ class DynamicsNode(Node):
         no-op) and a lagging participant without publishers is dropped at once.
         """
         lockstep = self.lockstep
+        self.poll_participants()
         if lockstep.ready(needed):
             return True
         start = time.monotonic()
-        waiting_for = [p.name for p in lockstep.lagging(needed)]
+        lagging = lockstep.lagging(needed)
+        waiting_for = [p.name for p in lagging]
         deadline = start + self.p['lockstep_timeout']
         nudge = start + LOCKSTEP_NUDGE
         while rclpy.ok():
-            executor.spin_once(timeout_sec=max(0.0, min(deadline, nudge) - time.monotonic()))
+            timeout = min(deadline, nudge) - time.monotonic()
+            if all(p.name in self.participants for p in lagging):
+                timeout = min(timeout, PARTICIPANT_POLL)  # nothing will call back: poll
+            executor.spin_once(timeout_sec=max(0.0, timeout))
+            self.poll_participants()
             lagging = lockstep.lagging(needed)
             if not lagging:  # the wait is charged to the last ones it waited for
                 lockstep.charge(waiting_for, time.monotonic() - start)
@@ -750,8 +779,9 @@ class DynamicsNode(Node):
         for name, value in robot_state_fields(v).items():  # what the model's bags write too
             setattr(state, name, value)
         self.state_pub.publish(state)
-        publish_odom = n % every['odom'] == 0
-        publish_imu = n % every['imu'] == 0
+        # Outputs nobody reads are not even built (a publication costs ~0.04 ms).
+        publish_odom = n % every['odom'] == 0 and self.odom_pub.get_subscription_count() > 0
+        publish_imu = n % every['imu'] == 0 and self.imu_pub.get_subscription_count() > 0
         if publish_odom or publish_imu:
             quat = quaternion_zyx(v['psi'], v['theta'], v['phi'])
             rates = body_rates(v)
@@ -759,7 +789,7 @@ class DynamicsNode(Node):
             self._publish_odom(v, t_msg, quat, rates)
         if publish_imu:
             self._publish_imu(v, t_msg, quat, rates)
-        if n % every['joint_states'] == 0:
+        if n % every['joint_states'] == 0 and self.joint_pub.get_subscription_count() > 0:
             joints = self._joints
             joints.header.stamp = t_msg
             joints.position = [v['alpha_s'], v['alpha_r'], v['camera_pan']]

@@ -21,6 +21,7 @@ both the fast graph's speed and the real-time teleop latency; :func:`run_node` r
 it.
 """
 
+import gc
 import os
 import signal
 import threading
@@ -213,6 +214,8 @@ def run_node(node_class, args=None):
             return 2
         executor = make_executor()
         executor.add_node(node)
+        gc.collect()
+        gc.freeze()  # what exists now is never traversed again: collections stay short
         while rclpy.ok() and not stop.is_set():
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -8,17 +8,42 @@ the usual) that no executor serves: the middleware keeps the newest ``depth`` sa
 :meth:`LatestMessage.take` converts only the one it returns.
 """
 
+import struct
+
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.type_support import check_is_valid_msg_type
 
+_STAMP = {0: struct.Struct('>iI'), 1: struct.Struct('<iI')}  # CDR big / little endian
+
+
+def header_stamp_ns(data):
+    """Return the header stamp [ns] of a serialized message whose first field is a Header.
+
+    ``data`` is the CDR a raw take returns: a 4-byte encapsulation header (its second byte
+    gives the byte order), then the fields, the stamp's sec (int32) and nanosec (uint32)
+    first. None if ``data`` is too short or of an unknown encapsulation.
+
+    >>> header_stamp_ns(bytes([0, 1, 0, 0]) + struct.pack('<iI', 2, 5))
+    2000000005
+    """
+    if len(data) < 12 or data[0] != 0 or data[1] not in _STAMP:
+        return None
+    sec, nanosec = _STAMP[data[1]].unpack_from(data, 4)
+    return sec * 1_000_000_000 + nanosec
+
 
 class LatestMessage:
-    """The newest message on ``topic`` (resolved like a node's own subscriptions)."""
+    """The newest message on ``topic`` (resolved like a node's own subscriptions).
 
-    def __init__(self, node, msg_type, topic, qos):
+    ``raw``: take the serialized bytes (no conversion to Python at all), e.g. for
+    :func:`header_stamp_ns`.
+    """
+
+    def __init__(self, node, msg_type, topic, qos, raw=False):
         check_is_valid_msg_type(msg_type)
         self.msg_type = msg_type
         self.topic = topic
+        self.raw = bool(raw)
         with node.handle:
             self._handle = _rclpy.Subscription(node.handle, msg_type, topic,
                                                qos.get_c_qos_profile())
@@ -31,11 +56,25 @@ class LatestMessage:
         if handle is None:
             return self.msg
         while True:
-            taken = handle.take_message(self.msg_type, False)
+            taken = handle.take_message(self.msg_type, self.raw)
             if taken is None:
                 return self.msg
             self.msg = taken[0]
             self.count += 1
+
+    def take_all(self):
+        """Return every message received since the last take, oldest first."""
+        handle = self._handle
+        taken_all = []
+        while handle is not None:
+            taken = handle.take_message(self.msg_type, self.raw)
+            if taken is None:
+                break
+            taken_all.append(taken[0])
+        if taken_all:
+            self.msg = taken_all[-1]
+            self.count += len(taken_all)
+        return taken_all
 
     def destroy(self):
         if self._handle is not None:

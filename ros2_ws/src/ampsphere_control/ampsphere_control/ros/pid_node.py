@@ -4,7 +4,8 @@ Each loop node subscribes to ``receiver/status`` (AUTO engaged? failsafe? the ou
 for bumpless transfer), ``state`` (measured speed and yaw), its setpoint topic and
 ``cmd_vel`` (reliable, volatile, depth 10, so default rclpy publishers connect); it steps its
 core loop at ``rate_hz`` and publishes an ``rc/override`` for its own channel (RELEASE while
-not engaged) and its internal state on ``~/state`` (ampsphere_msgs/PidState).
+not engaged) and, while anyone subscribes, its internal state on ``~/state``
+(ampsphere_msgs/PidState).
 """
 
 import math
@@ -123,6 +124,8 @@ class PidLoopNode(Node):
         raise NotImplementedError
 
     def publish_state(self, data, stamp):
+        if self.state_pub.get_subscription_count() == 0:
+            return  # a tuning topic: not built while nobody reads it
         msg = PidState()
         msg.header.stamp = stamp
         for name in PidState.get_fields_and_field_types():
