@@ -53,8 +53,8 @@ def heading_step(degrees, duration=4.0, timing=None, step_time=STEP, spin_params
 def test_heading_step_on_land_settles_within_5_deg():
     """If the heading setpoint steps 0 -> 90 deg on land from rest, then expect +-5 deg fast.
 
-    Ideal chain (1 kHz, no delays). Measured: rise 0.8 s, no overshoot, within 5 deg 1.37 s
-    (within 2 deg 1.77 s) after the step, final error 0.9 deg (the 1 deg breakaway band). The
+    Ideal chain (1 kHz, no delays). Measured (kp 1.1): rise 1.0 s, no overshoot, within 5 deg
+    1.64 s after the step, final error 1.0 deg (the 1 deg breakaway band). The
     rotator hold keeps what pivot friction took from the turn (about 13 rad/s) and bleeds it
     while friction holds the heading; the robot turned in place.
     """
@@ -74,10 +74,11 @@ def test_heading_steps_with_graph_timing_settle_within_5_deg(degrees, setpoint_f
     """If a heading step runs with the graph's ticks and delays, then expect +-5 deg.
 
     GRAPH_TIMING: 10 ms ticks, state 0-2 ticks old, override 1-5 ticks late, 20 Hz loop,
-    ESC slew 0.5 s. ``before_auto``: the setpoint is there when AUTO engages (as it can be in
-    the graph test). Measured (after / before AUTO): +-90 deg within 5 deg in 0.88 / 0.96 s,
-    overshoot 3.9 / 0.3 %; 45 deg 0.96 / 1.28 s; 180 deg 1.76 / 2.04 s; final errors
-    0.4-1.1 deg.
+    ESC updates every 20 ms used one tick later, ESC slew 0.5 s. ``before_auto``: the setpoint
+    is there when AUTO engages (as it can be in the graph test). Measured (after / before
+    AUTO, kp 1.1): +-90 deg within 5 deg in 0.94 / 1.52 s, no overshoot; 45 deg 1.04 /
+    1.38 s; 180 deg 1.74 / 2.16 s; final errors 0.9-1.0 deg. (kp 1.2, the gain before the ESC
+    updates went from every 10 ms to every 20 ms, overshot 16 % at +-90 deg.)
     """
     r, m = heading_step(degrees, timing=GRAPH_TIMING, step_time=0.0 if setpoint_first else STEP)
     print(f'{degrees:+.0f} deg, setpoint {"before" if setpoint_first else "after"} AUTO: within '

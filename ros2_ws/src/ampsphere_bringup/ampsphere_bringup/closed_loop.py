@@ -80,15 +80,17 @@ class GraphTiming:
     """
     The delays of the node graph (``ampsphere up --clock fast``, lockstep), in /clock ticks.
 
-    The dynamics node publishes ``state`` and then ``/clock`` once a ``tick``; on each tick the
-    receiver steps its ESCs with the overrides it has received so far and the dynamics holds
-    their voltages over the next tick. A loop node steps on the ticks of its ``rate_hz`` on the
-    newest ``state`` it has, ``state_delay`` to ``state_delay_max`` ticks old; its override
-    reaches the receiver ``override_delay`` to ``override_delay_max`` ticks later. Each step
-    draws both delays uniformly (seeded by ``seed``); overrides arrive in order (DDS keeps a
-    publisher's order). Lockstep waits for an override only until it is one loop period plus
-    one tick late, so on a loaded machine an override at 20 Hz lands 1 to 5 ticks after the
-    tick it was computed on.
+    The dynamics node publishes ``state`` and then ``/clock`` once a ``tick``; every
+    ``esc_every`` ticks the receiver steps its ESCs with the overrides it has received so far,
+    and the dynamics steps on with the newest ESC voltages at least ``esc_lag`` ticks old (the
+    pipelined lockstep: the receiver answers a tick while the physics steps the next). A loop
+    node steps on the ticks of its ``rate_hz`` on the newest ``state`` it has,
+    ``state_delay`` to ``state_delay_max`` ticks old; its override reaches the receiver
+    ``override_delay`` to ``override_delay_max`` ticks later. Each step draws both delays
+    uniformly (seeded by ``seed``); overrides arrive in order (DDS keeps a publisher's order).
+    Lockstep waits for an override only until it is one loop period plus one tick late, so on
+    a loaded machine an override at 20 Hz lands 1 to 5 ticks after the tick it was computed
+    on.
     """
 
     tick: float = 0.01  # [s] /clock period (dynamics clock_period)
@@ -96,13 +98,17 @@ class GraphTiming:
     state_delay_max: Optional[int] = None  # [ticks] greatest age; None: = state_delay
     override_delay: int = 1  # [ticks] shortest loop step -> ESC step
     override_delay_max: Optional[int] = None  # [ticks] longest; None: = override_delay
+    esc_every: int = 1  # [ticks] between two ESC updates of the receiver
+    esc_lag: int = 0  # [ticks] an ESC update reaches the physics this much later
     seed: int = 0
 
     def __post_init__(self):
         if not (math.isfinite(self.tick) and self.tick > 0.0):
             raise ValueError(f'tick must be > 0, got {self.tick}')
-        if self.state_delay < 0 or self.override_delay < 0:
-            raise ValueError('state_delay and override_delay must be >= 0')
+        if self.state_delay < 0 or self.override_delay < 0 or self.esc_lag < 0:
+            raise ValueError('state_delay, override_delay and esc_lag must be >= 0')
+        if self.esc_every < 1:
+            raise ValueError(f'esc_every must be >= 1, got {self.esc_every}')
         for name in ('state_delay', 'override_delay'):
             longest = getattr(self, name + '_max')
             if longest is not None and longest < getattr(self, name):
@@ -118,9 +124,10 @@ class GraphTiming:
 #: The in-process chain as the graph runs it: 10 ms ticks; a state 0 to 2 ticks old (published
 #: just before the tick's /clock, or older when the loop node lags); overrides applied 1 to 5
 #: ticks after the loop's step (the receiver steps the ESCs on the tick before the override
-#: of that tick arrives; lockstep lets an override be up to a loop period late).
+#: of that tick arrives; lockstep lets an override be up to a loop period late); the ESCs
+#: updated every 2 ticks (esc_rate_hz 50), each update used from the tick after it.
 GRAPH_TIMING = GraphTiming(tick=0.01, state_delay=0, state_delay_max=2, override_delay=1,
-                           override_delay_max=5)
+                           override_delay_max=5, esc_every=2, esc_lag=1)
 
 
 def run_closed_loop(medium: str = 'water', duration: float = 20.0,
@@ -177,6 +184,7 @@ def run_closed_loop(medium: str = 'water', duration: float = 20.0,
     pending = deque()  # (arrival tick, channel, pulse) of overrides on their way
     published = deque(maxlen=max(timing.state_delay, timing.state_delay_max or 0) + 1)
     volts = {CH_ROLL: 0.0, CH_SPIN: 0.0}
+    updates = deque(maxlen=timing.esc_lag + 2)  # (tick, voltages) of recent ESC updates
 
     n_ticks = int(round(duration / dt))
     rec_every = max(1, int(round(1.0 / (record_rate * dt))))
@@ -233,11 +241,18 @@ def run_closed_loop(medium: str = 'water', duration: float = 20.0,
                 _, ch, pulse = pending.popleft()
                 rx.receive_override(t, _override(ch, pulse))
                 status = rx.status(t)
-            supply = out['battery_voltage']
-            for ch, esc in escs.items():
-                e = esc.step(status.outputs_us[ch], max(0.0, supply), per_tick * dt,
-                             failsafe=status.failsafe)
-                volts[ch] = e.voltage
+            if tick % timing.esc_every == 0:
+                supply = out['battery_voltage']
+                update = {}
+                for ch, esc in escs.items():
+                    e = esc.step(status.outputs_us[ch], max(0.0, supply),
+                                 timing.esc_every * per_tick * dt, failsafe=status.failsafe)
+                    update[ch] = e.voltage
+                updates.append((tick, update))
+            for esc_tick, update in reversed(updates):  # the newest old enough
+                if esc_tick <= tick - timing.esc_lag:
+                    volts = dict(update)
+                    break
             sim.set_roll_voltage(volts[CH_ROLL])
             sim.set_spin_voltage(volts[CH_SPIN])
         if k % rec_every == 0:

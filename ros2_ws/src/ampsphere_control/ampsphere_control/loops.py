@@ -92,7 +92,7 @@ HEADING_PARAMETERS = (
               'heading error within which breakaway_offset is off (its switching off brakes)'),
 )
 SPIN_LOOP_PARAMETERS = _with_defaults(
-    LOOP_PARAMETERS, kp=1.2, ki=0.0, kd=0.5, kff=0.0, i_min=-0.5, i_max=0.5,
+    LOOP_PARAMETERS, kp=1.1, ki=0.0, kd=0.5, kff=0.0, i_min=-0.5, i_max=0.5,
     d_filter_tau=0.0, angle_wrap=True, output_sign=-1) + HEADING_PARAMETERS
 NOMINAL_SUPPLY_VOLTAGE = 24.0  # [V] battery voltage assumed when the loop is given none
 

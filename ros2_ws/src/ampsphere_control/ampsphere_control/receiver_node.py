@@ -39,8 +39,11 @@ from std_msgs.msg import Float64
 from std_srvs.srv import SetBool
 
 NODE_PARAMETERS = (
-    ParamSpec('esc_rate_hz', 100.0, 'Hz',
-              'rate of the ESC / servo update and EscState (every /clock tick in sim time)'),
+    ParamSpec('esc_rate_hz', 50.0, 'Hz',
+              'rate of the ESC / servo update and EscState, as a receiver puts out a servo '
+              'pulse every 20 ms (in real time also on every accepted frame); under '
+              'use_sim_time on the ticks at whole multiples of its period, so a lockstep '
+              'simulation steps with exactly the update due (a whole number of ticks)'),
     ParamSpec('status_rate_hz', 20.0, 'Hz', 'rate of receiver/status'),
     ParamSpec('diagnostics_rate_hz', 1.0, 'Hz', 'rate of /diagnostics'),
     ParamSpec('power_on', True, '-', 'initial state of the wireless power switch'),
@@ -48,9 +51,9 @@ NODE_PARAMETERS = (
               'ESC supply before the first robot state reports the battery voltage'),
     ParamSpec('realtime_priority', 10, '-',
               'SCHED_FIFO priority (1-99), if the system allows it (root or CAP_SYS_NICE; else '
-              'normal scheduling, logged), of the whole receiver process in real time, so that '
-              'it answers a frame at once on a busy machine, and of its middleware threads only '
-              'under use_sim_time; 0 = normal scheduling; read at start'),
+              'normal scheduling, logged), of the whole receiver process, so that it answers a '
+              'frame (real time) or a /clock tick (lockstep) at once on a busy machine; 0 = '
+              'normal scheduling; read at start'),
 )
 STATE_PERIOD = 0.05  # [s] node time: the robot state (position, battery) is read this often
 ALL_PARAMETERS = RECEIVER_PARAMETERS + ESC_PARAMETERS + SERVO_PARAMETERS + NODE_PARAMETERS
@@ -82,7 +85,7 @@ class ReceiverNode(Node):
         self._last_now = None
         self._last_esc_step = None
         self._status_period = 1.0 / p['status_rate_hz']
-        self._next_status = 0.0
+        self._rates = (p['esc_rate_hz'], p['status_rate_hz'], p['diagnostics_rate_hz'])
         self._was_failsafe = True
 
         self.esc_pubs = {name: self.create_publisher(EscState, f'esc/{name}', OUTPUT)
@@ -98,10 +101,11 @@ class ReceiverNode(Node):
         self._next_state_read = -math.inf
         self.create_service(SetBool, 'power', self.power_callback)
         self.clock = NodeClock(self)
-        # Under simulated time the ESC states go out on every /clock tick: the dynamics node
-        # in lockstep waits for them before it steps.
-        self.esc_timer = self.clock.create_every_tick(self.esc_timer_callback,
-                                                      1.0 / p['esc_rate_hz'])
+        # Under simulated time the dynamics node in lockstep waits for each ESC update.
+        self.esc_timer = self.clock.create_periodic(1.0 / p['esc_rate_hz'],
+                                                    self.esc_timer_callback)
+        self.status_timer = self.clock.create_periodic(1.0 / p['status_rate_hz'],
+                                                       self.status_timer_callback)
         self.diag_timer = self.clock.create_periodic(1.0 / p['diagnostics_rate_hz'],
                                                      self.diagnostics_callback)
         on_set_validator(self, ALL_PARAMETERS, self.apply_parameters)
@@ -114,8 +118,7 @@ class ReceiverNode(Node):
         self._next_pan = -math.inf
         scheduling = ''
         if p['realtime_priority'] > 0:
-            scheduling = '; ' + realtime_scheduling(int(p['realtime_priority']),
-                                                    middleware_only=self.clock.sim)
+            scheduling = '; ' + realtime_scheduling(int(p['realtime_priority']))
         self.get_logger().info(
             f'receiver bound to transmitter {self.receiver.bound_transmitter_id:#x}; '
             f'failsafe after {self.receiver.config.failsafe_timeout:g} s{scheduling}')
@@ -134,6 +137,15 @@ class ReceiverNode(Node):
             esc.config = esc_config
         self.servo.config = servo_config
         self._status_period = 1.0 / p['status_rate_hz']
+        rates = (p['esc_rate_hz'], p['status_rate_hz'], p['diagnostics_rate_hz'])
+        if rates != self._rates:  # the periodic tasks anew, at the new rates
+            self._rates = rates
+            for name, callback, rate in zip(
+                    ('esc_timer', 'status_timer', 'diag_timer'),
+                    (self.esc_timer_callback, self.status_timer_callback,
+                     self.diagnostics_callback), rates):
+                self.clock.destroy_periodic(getattr(self, name))
+                setattr(self, name, self.clock.create_periodic(1.0 / rate, callback))
 
     # ---- time -----------------------------------------------------------------------------
 
@@ -144,7 +156,7 @@ class ReceiverNode(Node):
             self.get_logger().warning('time jumped back (simulation reset?): receiver reset')
             self.receiver.reset()
             self._last_esc_step = None
-            self._next_status = self._next_pan = 0.0
+            self._next_pan = 0.0
             self._next_state_read = -math.inf
         self._last_now = now
         return now
@@ -210,12 +222,10 @@ class ReceiverNode(Node):
     # ---- outputs --------------------------------------------------------------------------
 
     def esc_timer_callback(self):
-        now = self.now()
-        self.update_outputs(now)
-        if now >= self._next_status:
-            # On the period's grid (a 20 ms tick still gives 20 Hz, not 16.7), unless behind.
-            self._next_status = max(self._next_status + self._status_period, now)
-            self.publish_status(now)
+        self.update_outputs(self.now())
+
+    def status_timer_callback(self):
+        self.publish_status(self.now())
 
     def update_outputs(self, now):
         """Step both ESCs and the servo to ``now`` and publish their state."""

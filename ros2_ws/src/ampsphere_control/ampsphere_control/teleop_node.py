@@ -20,7 +20,12 @@ import time
 
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
 from ampsphere_control.params import ParamSpec
-from ampsphere_control.ros.clock import make_executor, NodeClock
+from ampsphere_control.ros.clock import (
+    make_executor,
+    NodeClock,
+    realtime_priority_spec,
+    start_realtime,
+)
 from ampsphere_control.ros.latest import LatestMessage
 from ampsphere_control.ros.params import declare_specs, values
 from ampsphere_control.ros.qos import COMMAND, LATEST, RADIO
@@ -52,6 +57,7 @@ NODE_PARAMETERS = (
               'link before starting'),
     ParamSpec('neutral_tail', 0.5, 's', 'neutral frames sent after a mission ends'),
     ParamSpec('setpoint_repeat', 1.0, 's', 'mission setpoints are re-sent at least this often'),
+    realtime_priority_spec(5, 'transmitter'),
 )
 ALL_PARAMETERS = (TRANSMITTER_PARAMETERS + KEYBOARD_PARAMETERS + MISSION_PARAMETERS
                   + NODE_PARAMETERS)
@@ -79,6 +85,7 @@ class TeleopNode(Node):
         self.heading_pub = self.create_publisher(Float64, 'setpoint/heading', COMMAND)
         self.cmd_vel_pub = self.create_publisher(Twist, 'cmd_vel', COMMAND)
         self.clock = NodeClock(self)
+        self.scheduling = start_realtime(self, self.p['realtime_priority'])
         self.mission = None
         self._status = None
         if self.p['mission']:

@@ -10,7 +10,7 @@
 # within 5 deg in 0.9-1.4 s, final error below 1 deg. kff stays 0.
 /**:
   ros__parameters:
-    kp: 1.2  # [output/unit] proportional gain (output per unit of error)
+    kp: 1.1  # [output/unit] proportional gain (output per unit of error)
     ki: 0.0  # [output/(unit s)] integral gain
     kd: 0.5  # [output s/unit] derivative gain, on the measurement
     kff: 0.0  # [output/unit] feed-forward gain: output += kff * setpoint

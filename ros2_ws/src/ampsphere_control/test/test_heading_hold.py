@@ -13,6 +13,7 @@ import pytest
 
 DT = 0.05
 NO_OFFSET = {'breakaway_offset': 0.0}
+SPIN_DEFAULTS = {spec.name: spec.default for spec in SPIN_LOOP_PARAMETERS}
 
 
 def hold_stick(speed, volts=24.0, emf=0.4, deadband=0.04):
@@ -72,7 +73,8 @@ def test_heading_loop_output_is_hold_plus_p_plus_d():
                     rotator_rate=-20.0, supply_voltage=24.0)
     s = out.state
     assert s.ff == pytest.approx(-hold_stick(-20.0 + 9.6 * 0.5))  # output_sign = -1
-    assert s.p == pytest.approx(1.2 * 0.4) and s.d == pytest.approx(-0.5 * 0.5)
+    kp = SPIN_DEFAULTS['kp']  # the shipped gain
+    assert s.p == pytest.approx(kp * 0.4) and s.d == pytest.approx(-0.5 * 0.5)
     assert s.i == 0.0 and s.output == pytest.approx(s.ff + s.p + s.d)
     assert out.override_us == round(1500 - 500 * s.output)
 
@@ -95,7 +97,7 @@ def test_heading_loop_engaging_with_a_setpoint_does_not_store_minus_p():
     loop.setpoint.set(1.0)
     out = loop.step(DT, engaged=True, yaw=0.0, current_output_us=1500, measured_yaw_rate=0.0,
                     rotator_rate=0.0)
-    assert out.state.i == 0.0 and out.state.output == pytest.approx(1.0)  # P 1.2, clamped
+    assert out.state.i == 0.0 and out.state.output == pytest.approx(1.0)  # P > 1, clamped
     assert out.override_us == 1000  # full stick, output_sign -1
 
 

@@ -15,7 +15,8 @@ Clock modes:
 * ``fast``: the node owns simulated time and publishes ``/clock`` every ``clock_period``;
   every other node runs on use_sim_time. ``speed`` > 0 paces simulated time at ``speed`` x
   wall time; ``speed`` = 0 runs as fast as possible in lockstep: each tick waits until the
-  ESC states of that tick have arrived and the pilot's frames (``rc/frame``) and the
+  ESC states due by that tick (the receiver updates its ESCs every 20 ms, on the ticks that
+  are multiples of it) have arrived and the pilot's frames (``rc/frame``) and the
   autopilot's overrides (``rc/override``) have caught up (:mod:`ampsphere_sim.lockstep`), so
   neither the electronics nor the pilot fall behind the physics -- a transmitter that lagged
   a simulated second would put the receiver in failsafe. Repeated missions agree to about
@@ -64,14 +65,14 @@ OUTPUT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                        durability=DurabilityPolicy.VOLATILE)
-# Fast lockstep waits for every tick's ESC states: none may be lost (the receiver's are
-# reliable).
+# Fast lockstep waits for each of the receiver's ESC updates: none may be lost (the
+# receiver's are reliable).
 LOCKSTEP_INPUT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.VOLATILE)
 # The pilot's frames and the autopilot's overrides, whose stamps the lockstep follows.
 PARTICIPANT_QOS = QoSProfile(depth=20, reliability=ReliabilityPolicy.BEST_EFFORT,
                              durability=DurabilityPolicy.VOLATILE)
-PARTICIPANT_POLL = 0.0005  # [s] wall: how often the lockstep looks for them while it waits
+PARTICIPANT_POLL = 0.0002  # [s] wall: how often the lockstep looks for them while it waits
 SERVE_EVERY = 8  # fast mode: serve pending callbacks at least every this many ticks
 # [s] wall: while the lockstep waits this long, /clock goes out again (a best-effort tick lost
 # on a busy machine would otherwise stall it until lockstep_timeout) and participants whose
@@ -98,16 +99,18 @@ NODE_PARAMETERS = (
     ('speed', 0.0, 'x', 'fast mode: simulated / wall time; 0 = as fast as possible, lockstep'),
     ('clock_period', 0.01, 's', 'fast mode: simulated time between /clock ticks'),
     ('lockstep_pipeline', True, '-',
-     'fast lockstep: step from t with the ESC states of t - clock_period (one tick older), '
-     'so that the physics and the receiver work at once (on two cores); false: with those '
-     'of t, the receiver answering each tick before the physics may go on'),
+     'fast lockstep: step from t with the ESC states due by t - clock_period (one tick '
+     'older), so that the physics and the receiver work at once (on two cores); false: '
+     'with those due by t, the receiver answering before the physics may go on'),
     ('lockstep_timeout', 0.5, 's',
      'fast lockstep: wall time to wait for a silent participant before going on without it'),
     ('esc_timeout', 0.5, 's', 'an ESC voltage older than this (node time) is taken as 0 V'),
     ('realtime_priority', 20, '-',
      'SCHED_FIFO priority (1-99), if the system allows it (root or CAP_SYS_NICE; else normal '
      'scheduling, logged): in real time of the physics thread (the middleware threads one '
-     'below), in fast mode of the middleware threads only; 0 = normal scheduling'),
+     'below); in fast mode of the middleware threads, and of the simulation thread while '
+     'the lockstep has a receiver to wait for (the thread blocks every tick then; it runs '
+     'flat out, as an ordinary thread, without one); 0 = normal scheduling'),
     ('cpu_affinity', '', '-',
      "real time: CPUs of the physics thread, e.g. '1' or '0,1' ('' = any)"),
     ('callback_guard', 0.0002, 's',
@@ -234,8 +237,8 @@ class DynamicsNode(Node):
         # Fast mode: the recent ESC states by stamp, so that a step takes those of its tick.
         self.esc_history = {'roll': deque(maxlen=8), 'spin': deque(maxlen=8)}
         self.lockstep = Lockstep(round(p['clock_period'] * 1e9))
-        for name in ('esc/roll', 'esc/spin'):
-            self.lockstep.add(name, every_tick=True)
+        for name in ('esc/roll', 'esc/spin'):  # the receiver's ESC updates, on their grid
+            self.lockstep.add(name, grid=True)
         self.lockstep.add('rc/frame')     # the pilot's transmitter, at its own rate
         self.lockstep.add('rc/override')  # the autopilot, at its loop rate
         self.paused = bool(p['start_paused'])
@@ -246,6 +249,7 @@ class DynamicsNode(Node):
         self.last_world_vel = (0.0, 0.0, 0.0)
         self.last_pub_t = 0.0
         self.lockstep_fallbacks = 0
+        self._fifo = False  # the simulation thread is on SCHED_FIFO (fast lockstep)
         self.wall_start = time.monotonic()
         self.sim_start = 0.0
 
@@ -575,8 +579,8 @@ class DynamicsNode(Node):
         SCHED_FIFO one priority below: a publication from the physics thread takes locks they
         also take (acknowledgements of the reliable outputs), and a holder preempted by an
         ordinary process stalled a step by 1-2 ms (0.3 % misses with the graph running).
-        ``physics_thread=False`` (fast mode, where this thread runs flat out and stays an
-        ordinary one): only the middleware threads, which hand every message over to the
+        ``physics_thread=False`` (fast mode; :meth:`_lockstep_priority` sets the thread's own
+        priority): only the middleware threads, which hand every message over to the
         executor (0.05 ms a hop, several ms on a busy machine).
         """
         notes = []
@@ -616,10 +620,10 @@ class DynamicsNode(Node):
         """Own simulated time: tick /clock, wait for the controllers (lockstep) or pace.
 
         Each tick publishes the outputs and /clock at t, then (lockstep) serves callbacks until
-        the ESC states the step needs have arrived -- those of t, or with
-        ``lockstep_pipeline`` those of t - clock_period, which the receiver answered while the
-        physics stepped -- and the pilot and autopilot have caught up; then it steps to the
-        next tick with exactly those ESC states.
+        the ESC states the step needs have arrived -- those due by t, or with
+        ``lockstep_pipeline`` those due by t - clock_period, which the receiver answered while
+        the physics stepped -- and the pilot and autopilot have caught up; then it steps to
+        the next tick with exactly those ESC states (the newest stamped at or before it).
         """
         period = self.p['clock_period']
         period_ns = round(period * 1e9)
@@ -628,8 +632,10 @@ class DynamicsNode(Node):
         sub_period, sub_ns = period / substeps, period_ns // substeps
         tick = 0
         self._apply_scheduling(physics_thread=False)
-        if self.p['speed'] == 0.0:
+        lockstep = self.p['speed'] == 0.0
+        if lockstep:
             self._await_receiver(executor)
+            self._lockstep_priority()
         gc.collect()
         gc.freeze()
         self.wall_start = time.monotonic()
@@ -651,10 +657,13 @@ class DynamicsNode(Node):
                     self.get_logger().info(
                         f'lockstep: {", ".join(gone)} silent for {self.p["lockstep_timeout"]:g} '
                         's; going on without it until it publishes again')
+                    self._lockstep_priority()
             if tick % SERVE_EVERY == 0:
                 # Services and parameters even while the ESC states were all there already
                 # (an idle spin_once costs as much as a callback: not on every tick).
                 executor.spin_once(timeout_sec=0.0)
+                if lockstep and self._fifo != bool(self.lockstep.active()):
+                    self._lockstep_priority()
             while self.paused and rclpy.ok():
                 executor.spin_once(timeout_sec=0.05)
                 self.wall_start, sim_at_start = time.monotonic(), self.sim_time_ns
@@ -669,6 +678,34 @@ class DynamicsNode(Node):
             self.timing.record(math.inf, began, time.monotonic())
             tick += 1
         gc.unfreeze()
+
+    def _lockstep_priority(self):
+        """SCHED_FIFO for this thread while the lockstep has participants, else normal.
+
+        In lockstep the simulation thread blocks every tick until the receiver has answered,
+        and the receiver, the loops and the transmitter block until the next /clock: as
+        SCHED_FIFO threads each runs the moment the one before it is done, where an ordinary
+        thread woken on a busy core waited up to a scheduler slice (about 1 ms, a whole tick)
+        -- 7x real time against 10-15x. Without participants the thread runs flat out: then
+        it is an ordinary one, so that it cannot take a core from everything else.
+        """
+        want = bool(self.lockstep.active()) and int(self.p['realtime_priority']) > 0
+        if want == self._fifo:
+            return
+        try:
+            if want:
+                os.sched_setscheduler(0, os.SCHED_FIFO,
+                                      os.sched_param(int(self.p['realtime_priority'])))
+            else:
+                os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+            self._fifo = want
+            how = (f"SCHED_FIFO {self.p['realtime_priority']} (lockstep with a receiver)"
+                   if want else 'normal scheduling (no lockstep participant)')
+            self.get_logger().info(f'simulation thread: {how}')
+        except (OSError, AttributeError) as exc:
+            self._fifo = want  # do not try again on every check
+            if want:
+                self.get_logger().info(f'simulation thread: normal (SCHED_FIFO refused: {exc})')
 
     def wait_lockstep(self, executor, needed):
         """Serve callbacks until every participant has caught up with ``needed`` [ns].

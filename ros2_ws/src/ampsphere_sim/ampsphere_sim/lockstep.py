@@ -2,10 +2,14 @@
 
 Pure: the dynamics node reports each participant's message stamps (simulated ns) and asks,
 for a tick at simulated time ``t``, whether every live participant has published what was
-due. A participant is due every tick (the ESCs) or at its own rate (the transmitter's frames,
-the autopilot's overrides), which is learnt from the stamps it sends. One that stays silent
-for ``timeout`` seconds of wall time is taken as gone (a mission ended, a node stopped) and
-no longer waited for, until it publishes again.
+due. Each publishes at its own rate, learnt from the stamps it sends. A ``grid`` participant
+(the receiver's ESC states) publishes on whole multiples of its period: once that period is
+known and is a whole number of ticks, what was due by ``t`` is exactly its message stamped at
+the last multiple of the period at or before ``t``, so the lockstep is deterministic. The
+others (the transmitter's frames, the autopilot's overrides; a grid participant whose period
+is not a whole number of ticks) are caught up when at most one period and one tick behind.
+One that stays silent for ``timeout`` seconds of wall time is taken as gone (a mission
+ended, a node stopped) and no longer waited for, until it publishes again.
 """
 
 from collections import deque
@@ -13,9 +17,9 @@ import statistics
 
 
 class Participant:
-    def __init__(self, name, every_tick=False):
+    def __init__(self, name, grid=False):
         self.name = name
-        self.every_tick = every_tick
+        self.grid = grid
         self.last_ns = None
         self.intervals = deque(maxlen=16)
         self.gone = False
@@ -24,7 +28,7 @@ class Participant:
     def seen(self, stamp_ns):
         if self.last_ns is not None and stamp_ns > self.last_ns:
             self.intervals.append(stamp_ns - self.last_ns)
-            self._period_ns = statistics.median(self.intervals)
+            self._period_ns = statistics.median_low(self.intervals)
         if self.last_ns is None or stamp_ns > self.last_ns:
             self.last_ns = stamp_ns
         self.gone = False
@@ -35,19 +39,29 @@ class Participant:
     def caught_up(self, t_ns, tick_ns):
         """Return True if this participant has published what was due by ``t_ns``.
 
+        A transmitter at 70 Hz may be one period and one tick behind:
+
         >>> p = Participant('frames')
         >>> for s in (0, 14, 28):
         ...     p.seen(s)
         >>> p.caught_up(40, 10), p.caught_up(60, 10)
         (True, False)
+
+        ESC states every 20 ticks of 10: due by 50 is exactly the one stamped 40:
+
+        >>> esc = Participant('esc', grid=True)
+        >>> for s in (0, 20, 40):
+        ...     esc.seen(s)
+        >>> esc.caught_up(50, 10), esc.caught_up(60, 10)
+        (True, False)
         """
         if self.gone or self.last_ns is None:
             return True
-        if self.every_tick:
-            return self.last_ns >= t_ns
-        period = self.period_ns()
+        period = self._period_ns
         if period is None:
             return True
+        if self.grid and period % tick_ns == 0 and self.last_ns % period == 0:
+            return self.last_ns >= t_ns // period * period
         return self.last_ns >= t_ns - period - tick_ns
 
 
@@ -59,8 +73,8 @@ class Lockstep:
         self.participants = {}
         self.waited = {}  # {participant name: wall time [s] the simulation waited for it}
 
-    def add(self, name, every_tick=False):
-        self.participants[name] = Participant(name, every_tick)
+    def add(self, name, grid=False):
+        self.participants[name] = Participant(name, grid)
         return self.participants[name]
 
     def seen(self, name, stamp_ns):

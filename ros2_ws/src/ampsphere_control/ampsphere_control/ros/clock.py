@@ -11,7 +11,9 @@ TimeSource subscription (rclpy's, there under use_sim_time anyway) by its own, w
 rclpy's clock and then runs the due tasks -- one callback a tick, not two (each callback is
 most of a node's cost per tick in fast mode). Its own keeps 10 ticks where rclpy's keeps 1:
 a node that falls a tick behind (the receiver while the pipelined physics steps on) still
-sees every tick, in order. (A clock-jump callback was tried for the same saving and in
+sees every tick, in order. A task runs on the first tick at or after each whole multiple of
+its period (every node's tasks of one period fall on the same ticks; a lockstep simulation
+relies on it). (A clock-jump callback was tried for the same saving and in
 about one fast-mode start in five never fired.) Where rclpy's subscription is not there
 (another rclpy), NodeClock subscribes beside it.
 
@@ -98,17 +100,6 @@ class NodeClock:
         t = self.now_ns()
         return Time(sec=t // 1_000_000_000, nanosec=t % 1_000_000_000)
 
-    def create_every_tick(self, callback, period):
-        """Under use_sim_time run ``callback()`` on every /clock tick, else every ``period``.
-
-        For outputs that a lockstep simulator waits for at each tick (the ESC states).
-        """
-        if not self.sim:
-            return self.node.create_timer(period, callback)
-        task = _Task(1, callback)
-        self.tasks.append(task)
-        return task
-
     def create_periodic(self, period, callback):
         """Run ``callback()`` every ``period`` [s] of node time; return a cancellable handle."""
         if not self.sim:
@@ -147,28 +138,39 @@ class NodeClock:
                 # 70 Hz transmitter on 20 ms ticks sends 70 frames a second, in pairs).
                 task.callback()
                 task.next_ns += task.period_ns
-                if task.period_ns == 1:
-                    task.next_ns = t + 1  # every tick: once per tick
 
 
-def realtime_scheduling(priority, middleware_only=False):
+def realtime_priority_spec(default, what):
+    """Return the ``realtime_priority`` parameter of a node whose process may run SCHED_FIFO."""
+    from ampsphere_control.params import ParamSpec
+    return ParamSpec('realtime_priority', default, '-',
+                     f'SCHED_FIFO priority (1-99) of the whole {what} process, if the system '
+                     'allows it (root or CAP_SYS_NICE; else normal scheduling, logged), so '
+                     'that in fast lockstep it runs the moment its /clock tick arrives; 0 = '
+                     'normal scheduling; read at start')
+
+
+def start_realtime(node, priority):
+    """Validate ``priority`` (0-99, else ValueError) and apply it; return the note."""
+    if isinstance(priority, bool) or not isinstance(priority, int) or not 0 <= priority <= 99:
+        raise ValueError(f'realtime_priority must be an integer 0-99, got {priority!r}')
+    return realtime_scheduling(priority)
+
+
+def realtime_scheduling(priority):
     """Put the threads of this process on SCHED_FIFO ``priority``, if the system allows it.
 
-    For a node whose answer is on a latency path (the receiver: frame in, ESC states out):
-    its executor thread and the middleware's threads then preempt ordinary processes at once.
-    ``middleware_only``: all but the calling thread -- under simulated time, where the node's
-    own thread runs flat out and must stay an ordinary one, the middleware's threads that
-    hand each message over (about 0.05 ms a hop, but several ms on a busy machine) still wake
-    at once. Needs root or CAP_SYS_NICE; return a one-line note of what was done.
+    For a node on a latency path: the receiver (frame in, ESC states out), and in fast
+    lockstep every participant, each of which blocks until the one before it has published:
+    its executor thread and the middleware's threads then run the moment they are woken,
+    where an ordinary thread on a busy core waits up to a scheduler slice (about 1 ms). Needs
+    root or CAP_SYS_NICE; return a one-line note of what was done.
     """
     if priority <= 0:
         return 'normal scheduling'
-    me = threading.get_native_id()
     done = 0
     try:
         for tid in os.listdir('/proc/self/task'):
-            if middleware_only and int(tid) == me:
-                continue
             try:
                 os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
                 done += 1
@@ -176,7 +178,7 @@ def realtime_scheduling(priority, middleware_only=False):
                 pass  # the thread has ended meanwhile
     except (OSError, AttributeError) as exc:
         return f'normal scheduling (SCHED_FIFO refused: {exc})'
-    return f'SCHED_FIFO {priority} ({done} {"middleware " if middleware_only else ""}threads)'
+    return f'SCHED_FIFO {priority} ({done} threads)'
 
 
 def make_executor(sim=True):

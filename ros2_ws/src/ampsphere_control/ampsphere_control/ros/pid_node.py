@@ -13,7 +13,7 @@ import math
 from ampsphere_control.channels import NUM_CHANNELS, OVERRIDE_NO_CHANGE
 from ampsphere_control.params import ParamSpec
 from ampsphere_control.pid import PID_PARAMETERS
-from ampsphere_control.ros.clock import NodeClock
+from ampsphere_control.ros.clock import NodeClock, realtime_priority_spec, start_realtime
 from ampsphere_control.ros.latest import LatestMessage
 from ampsphere_control.ros.params import declare_specs, on_set_validator, values
 from ampsphere_control.ros.qos import COMMAND, LATEST, OUTPUT
@@ -24,6 +24,7 @@ from rclpy.node import Node
 COMMON_PARAMETERS = (
     ParamSpec('cmd_vel_timeout', 0.5, 's',
               'a cmd_vel yaw rate older than this counts as zero'),
+    realtime_priority_spec(5, 'loop'),
 )
 
 
@@ -59,6 +60,8 @@ class PidLoopNode(Node):
         self.clock = NodeClock(self)
         self.timer = self.clock.create_periodic(self.loop.config.period, self.timer_callback)
         on_set_validator(self, self.specs, self.apply_parameters)
+        self.get_logger().info(f'{name} at {1.0 / self.loop.config.period:g} Hz; '
+                               + start_realtime(self, p['realtime_priority']))
 
     @staticmethod
     def _check_timeout(value):
