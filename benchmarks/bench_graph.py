@@ -16,6 +16,9 @@ Figures, each beside the baseline measured in the same run on the same machine:
   ``graph_cpu_ms_per_tick_fast.NODE``:
   CPU of each process per 10 ms of simulated time, and ``lockstep_waited_s_fast.NAME``: wall
   time the physics waited for each participant -- what limits the speed.
+  The median of three runs (``graph_rtf_fast_min`` / ``_max``: the other two);
+  ``graph_rtf_fast_normal_scheduling``: once with every node's ``realtime_priority`` 0 (what a
+  machine that refuses SCHED_FIFO gets).
 * ``..._one_process``: the same with ``ampsphere up --one-process`` (every node in one
   process on one executor).
 
@@ -38,6 +41,7 @@ from ampsphere_bringup.procs import descendants, end_group
 ROOT = Path(__file__).resolve().parent.parent
 AMPSPHERE = str(ROOT / 'ampsphere')
 SAMPLES = 600
+FAST_RUNS = 3  # fast-mode runs of the default graph; the median is reported
 
 
 def start(args):
@@ -219,7 +223,7 @@ def realtime_phase(probe, *up_args, latency=True):
 LOG_TIME = re.compile(r'\[(\d+\.\d+)\]')
 
 
-def fast_phase(probe, *up_args):
+def fast_phase(probe, *up_args, teleop_args=()):
     """Fly water_straight on ``up --clock fast``: (RTF, CPU ms by node per 10 ms, waits).
 
     The speed is the mission's: its simulated length over the wall time between teleop's
@@ -231,7 +235,8 @@ def fast_phase(probe, *up_args):
     try:
         wait_graph_up(up)
         diag = Diagnostics(probe)
-        teleop = start([AMPSPHERE, 'teleop', '--mission', 'water_straight', '--clock', 'sim'])
+        teleop = start([AMPSPHERE, 'teleop', '--mission', 'water_straight', '--clock', 'sim',
+                        *teleop_args])
 
         def read_log():
             for line in teleop.stderr:
@@ -286,8 +291,13 @@ def main():
                      '    executable: dynamics\n'
                      '    parameters: [ampsphere_sim/config/dynamics.yaml]\n')
     _, _, diag_alone = realtime_phase(probe, '--graph', str(alone), latency=False)
-    rtf, per_node, waited = fast_phase(probe)
+    # The median of three runs (a shared machine's noise), and the other setups once each.
+    runs = sorted((fast_phase(probe) for _ in range(FAST_RUNS)), key=lambda r: r[0])
+    rtf, per_node, waited = runs[len(runs) // 2]
     rtf_one, per_node_one, waited_one = fast_phase(probe, '--one-process')
+    rtf_normal, _, _ = fast_phase(probe, *[f'--set={n}.realtime_priority=0' for n in (
+        'dynamics', 'receiver', 'roll_pid', 'spin_pid')],
+        teleop_args=('--set', 'realtime_priority=0'))
     sys.stderr.write(f'fast: {rtf:.2f}x {per_node} {waited}; one process: {rtf_one:.2f}x '
                      f'{per_node_one} {waited_one}\n')
 
@@ -322,6 +332,10 @@ def main():
         'graph_cpu_percent_one_process': {'value': round(cpu_one, 1), 'unit': '% of a core',
                                           'target': 'report'},
         'graph_rtf_fast': {'value': round(rtf, 2), 'unit': 'x', 'target': '>= 10'},
+        'graph_rtf_fast_min': {'value': round(runs[0][0], 2), 'unit': 'x', 'target': 'report'},
+        'graph_rtf_fast_max': {'value': round(runs[-1][0], 2), 'unit': 'x', 'target': 'report'},
+        'graph_rtf_fast_normal_scheduling': {'value': round(rtf_normal, 2), 'unit': 'x',
+                                             'target': 'report'},
         'graph_rtf_fast_one_process': {'value': round(rtf_one, 2), 'unit': 'x',
                                        'target': '>= 10'},
     }

@@ -57,7 +57,7 @@ NODE_PARAMETERS = (
               'link before starting'),
     ParamSpec('neutral_tail', 0.5, 's', 'neutral frames sent after a mission ends'),
     ParamSpec('setpoint_repeat', 1.0, 's', 'mission setpoints are re-sent at least this often'),
-    realtime_priority_spec(5, 'transmitter'),
+    realtime_priority_spec(0, 'transmitter'),
 )
 ALL_PARAMETERS = (TRANSMITTER_PARAMETERS + KEYBOARD_PARAMETERS + MISSION_PARAMETERS
                   + NODE_PARAMETERS)

@@ -36,6 +36,7 @@ import os
 import threading
 import time
 
+from ampsphere_control.ros.clock import make_executor
 from ampsphere_control.ros.latest import header_stamp_ns, LatestMessage
 from ampsphere_msgs.msg import EscState, RcFrame, RcOverride, RobotState
 from ampsphere_msgs.srv import StepSimulation
@@ -50,7 +51,7 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -61,7 +62,9 @@ from std_srvs.srv import Trigger
 # Inputs from the electronics: best effort matches any publisher; outputs reliable.
 INPUT_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT,
                        durability=DurabilityPolicy.VOLATILE)
-OUTPUT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+# Outputs: reliable, kept 1000 deep, so that a reliable reader that falls behind (a recorder
+# of a fast run, many times real time, on a busy machine) gets every sample resent.
+OUTPUT_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                        durability=DurabilityPolicy.VOLATILE)
@@ -151,20 +154,6 @@ def parse_cpus(text):
     if any(c < 0 for c in cpus):
         raise ValueError(f'cpu_affinity: CPU numbers are >= 0, got {text!r}')
     return cpus
-
-
-def make_executor():
-    """Return the executor that serves the node's callbacks (between physics steps).
-
-    rclpy's EventsExecutor (experimental in Jazzy) serves a callback in about 0.03 ms against
-    about 0.3 ms for the SingleThreadedExecutor, and ends a ``spin_once`` timeout within about
-    0.05 ms of it (0.1-0.3 ms): it sets how fast the fast graph runs and how close to its
-    start each real-time step can begin. ``AMPSPHERE_EXECUTOR=single|events`` overrides it.
-    """
-    if os.environ.get('AMPSPHERE_EXECUTOR', 'events') == 'single':
-        return SingleThreadedExecutor()
-    from rclpy.experimental.events_executor import EventsExecutor
-    return EventsExecutor()
 
 
 def stamp(t_ns):
@@ -726,8 +715,11 @@ class DynamicsNode(Node):
         while rclpy.ok():
             timeout = min(deadline, nudge) - time.monotonic()
             if all(p.name in self.participants for p in lagging):
-                timeout = min(timeout, PARTICIPANT_POLL)  # nothing will call back: poll
-            executor.spin_once(timeout_sec=max(0.0, timeout))
+                # Only the read-on-demand ones lag, and nothing will call back: look again
+                # shortly (a sleep, not an idle spin_once, which costs 0.06 ms a call).
+                time.sleep(max(0.0, min(timeout, PARTICIPANT_POLL)))
+            else:
+                executor.spin_once(timeout_sec=max(0.0, timeout))
             self.poll_participants()
             lagging = lockstep.lagging(needed)
             if not lagging:  # the wait is charged to the last ones it waited for

@@ -24,7 +24,7 @@ from rclpy.node import Node
 COMMON_PARAMETERS = (
     ParamSpec('cmd_vel_timeout', 0.5, 's',
               'a cmd_vel yaw rate older than this counts as zero'),
-    realtime_priority_spec(5, 'loop'),
+    realtime_priority_spec(0, 'loop'),
 )
 
 

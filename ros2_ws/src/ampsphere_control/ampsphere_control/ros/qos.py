@@ -19,8 +19,12 @@ SENSOR = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
 COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
-# Outputs the graph publishes: reliable, so both reliable and best-effort readers match.
-OUTPUT = COMMAND
+# Outputs the graph publishes: reliable, so both reliable and best-effort readers match; kept
+# 1000 deep, so that a reliable reader that falls behind (a recorder of a fast run on a busy
+# machine) gets every sample resent.
+OUTPUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                    reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.VOLATILE)
 # Read on demand (LatestMessage): only the newest sample is kept (matches any publisher).
 LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                     reliability=ReliabilityPolicy.BEST_EFFORT,
