@@ -17,8 +17,9 @@ Figures, each beside the baseline measured in the same run on the same machine:
   CPU of each process per 10 ms of simulated time, and ``lockstep_waited_s_fast.NAME``: wall
   time the physics waited for each participant -- what limits the speed.
   The median of three runs (``graph_rtf_fast_min`` / ``_max``: the other two);
-  ``graph_rtf_fast_normal_scheduling``: once with every node's ``realtime_priority`` 0 (what a
-  machine that refuses SCHED_FIFO gets).
+  ``graph_rtf_fast_lockstep_fifo``: once with the simulation thread and the receiver on
+  SCHED_FIFO (``dynamics.lockstep_fifo``, ``receiver.sim_fifo``: opt-in, faster, but
+  ordinary processes beside the graph get less CPU).
 * ``..._one_process``: the same with ``ampsphere up --one-process`` (every node in one
   process on one executor).
 
@@ -295,9 +296,8 @@ def main():
     runs = sorted((fast_phase(probe) for _ in range(FAST_RUNS)), key=lambda r: r[0])
     rtf, per_node, waited = runs[len(runs) // 2]
     rtf_one, per_node_one, waited_one = fast_phase(probe, '--one-process')
-    rtf_normal, _, _ = fast_phase(probe, *[f'--set={n}.realtime_priority=0' for n in (
-        'dynamics', 'receiver', 'roll_pid', 'spin_pid')],
-        teleop_args=('--set', 'realtime_priority=0'))
+    rtf_fifo, _, _ = fast_phase(probe, '--set', 'dynamics.lockstep_fifo=true',
+                                '--set', 'receiver.sim_fifo=true')
     sys.stderr.write(f'fast: {rtf:.2f}x {per_node} {waited}; one process: {rtf_one:.2f}x '
                      f'{per_node_one} {waited_one}\n')
 
@@ -334,8 +334,8 @@ def main():
         'graph_rtf_fast': {'value': round(rtf, 2), 'unit': 'x', 'target': '>= 10'},
         'graph_rtf_fast_min': {'value': round(runs[0][0], 2), 'unit': 'x', 'target': 'report'},
         'graph_rtf_fast_max': {'value': round(runs[-1][0], 2), 'unit': 'x', 'target': 'report'},
-        'graph_rtf_fast_normal_scheduling': {'value': round(rtf_normal, 2), 'unit': 'x',
-                                             'target': 'report'},
+        'graph_rtf_fast_lockstep_fifo': {'value': round(rtf_fifo, 2), 'unit': 'x',
+                                         'target': 'report'},
         'graph_rtf_fast_one_process': {'value': round(rtf_one, 2), 'unit': 'x',
                                        'target': '>= 10'},
     }

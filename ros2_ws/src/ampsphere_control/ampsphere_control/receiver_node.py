@@ -51,9 +51,13 @@ NODE_PARAMETERS = (
               'ESC supply before the first robot state reports the battery voltage'),
     ParamSpec('realtime_priority', 10, '-',
               'SCHED_FIFO priority (1-99), if the system allows it (root or CAP_SYS_NICE; else '
-              'normal scheduling, logged), of the whole receiver process, so that it answers a '
-              'frame (real time) or a /clock tick (lockstep) at once on a busy machine; 0 = '
-              'normal scheduling; read at start'),
+              'normal scheduling, logged), of the whole receiver process in real time, so that '
+              'it answers a frame at once on a busy machine, and of its middleware threads '
+              'only under use_sim_time (unless sim_fifo); 0 = normal scheduling; read at start'),
+    ParamSpec('sim_fifo', False, '-',
+              'under use_sim_time the whole process on SCHED_FIFO realtime_priority too (with '
+              "the dynamics node's lockstep_fifo: about 10x real time against 8x on two cores, "
+              'at the cost of ordinary processes getting less CPU); read at start'),
 )
 STATE_PERIOD = 0.05  # [s] node time: the robot state (position, battery) is read this often
 ALL_PARAMETERS = RECEIVER_PARAMETERS + ESC_PARAMETERS + SERVO_PARAMETERS + NODE_PARAMETERS
@@ -118,7 +122,9 @@ class ReceiverNode(Node):
         self._next_pan = -math.inf
         scheduling = ''
         if p['realtime_priority'] > 0:
-            scheduling = '; ' + realtime_scheduling(int(p['realtime_priority']))
+            scheduling = '; ' + realtime_scheduling(
+                int(p['realtime_priority']),
+                middleware_only=self.clock.sim and not p['sim_fifo'])
         self.get_logger().info(
             f'receiver bound to transmitter {self.receiver.bound_transmitter_id:#x}; '
             f'failsafe after {self.receiver.config.failsafe_timeout:g} s{scheduling}')

@@ -111,9 +111,13 @@ NODE_PARAMETERS = (
     ('realtime_priority', 20, '-',
      'SCHED_FIFO priority (1-99), if the system allows it (root or CAP_SYS_NICE; else normal '
      'scheduling, logged): in real time of the physics thread (the middleware threads one '
-     'below); in fast mode of the middleware threads, and of the simulation thread while '
-     'the lockstep has a receiver to wait for (the thread blocks every tick then; it runs '
-     'flat out, as an ordinary thread, without one); 0 = normal scheduling'),
+     'below); in fast mode of the middleware threads (and with lockstep_fifo of the '
+     'simulation thread); 0 = normal scheduling'),
+    ('lockstep_fifo', False, '-',
+     'fast lockstep: the simulation thread on SCHED_FIFO realtime_priority too, while it has '
+     "a receiver to wait for (with the receiver's sim_fifo: about 10x real time against 8x "
+     'on two cores), at the cost of ordinary processes -- a recorder, echo, your own nodes '
+     '-- getting less CPU (they lost samples and fell silent in tests); off by default'),
     ('cpu_affinity', '', '-',
      "real time: CPUs of the physics thread, e.g. '1' or '0,1' ('' = any)"),
     ('callback_guard', 0.0002, 's',
@@ -127,8 +131,8 @@ NODE_PARAMETERS = (
     ('model_params_file', '', '-', "model parameter YAML ('' = the shipped calibrated one)"),
 )
 READ_ONLY = {'physics_dt', 'clock_mode', 'clock_period', 'model_params_file',
-             'lockstep_pipeline', 'realtime_priority', 'cpu_affinity', 'publish_rate_hz',
-             'odom_rate_hz',
+             'lockstep_pipeline', 'realtime_priority', 'lockstep_fifo', 'cpu_affinity',
+             'publish_rate_hz', 'odom_rate_hz',
              'imu_rate_hz', 'joint_states_rate_hz', 'fast_sensor_rate_hz', 'battery_rate_hz',
              'diagnostics_rate_hz'}
 
@@ -669,16 +673,17 @@ class DynamicsNode(Node):
         gc.unfreeze()
 
     def _lockstep_priority(self):
-        """SCHED_FIFO for this thread while the lockstep has participants, else normal.
+        """With ``lockstep_fifo``: SCHED_FIFO for this thread while the lockstep has participants.
 
         In lockstep the simulation thread blocks every tick until the receiver has answered,
-        and the receiver, the loops and the transmitter block until the next /clock: as
-        SCHED_FIFO threads each runs the moment the one before it is done, where an ordinary
-        thread woken on a busy core waited up to a scheduler slice (about 1 ms, a whole tick)
-        -- 7x real time against 10-15x. Without participants the thread runs flat out: then
-        it is an ordinary one, so that it cannot take a core from everything else.
+        and the receiver blocks until the next /clock: as SCHED_FIFO threads each runs the
+        moment the other is done, where an ordinary thread woken on a busy core waited up to
+        a scheduler slice (about 1 ms, a whole tick). Without participants the thread runs
+        flat out: then it is an ordinary one, so that it cannot take a core from everything
+        else. Off by default: ordinary processes beside the graph get less CPU.
         """
-        want = bool(self.lockstep.active()) and int(self.p['realtime_priority']) > 0
+        want = (bool(self.p['lockstep_fifo']) and bool(self.lockstep.active())
+                and int(self.p['realtime_priority']) > 0)
         if want == self._fifo:
             return
         try:

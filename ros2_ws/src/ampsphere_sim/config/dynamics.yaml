@@ -20,6 +20,7 @@
     esc_timeout: 0.5         # [s] an ESC voltage older than this is taken as 0 V
     startup_timeout: 20.0    # [s] fast lockstep: hold /clock at start until the receiver answers
     realtime_priority: 20    # [-] real time: SCHED_FIFO priority of the physics thread if allowed
+    lockstep_fifo: false     # [-] fast lockstep: simulation thread SCHED_FIFO too (faster; starves others)
     cpu_affinity: ''         # [-] real time: CPUs of the physics thread, e.g. '1' ('' = any)
     callback_guard: 0.0002   # [s] real time: callbacks served up to this long before each step
     start_paused: false      # [-] start with the simulation paused

@@ -157,20 +157,24 @@ def start_realtime(node, priority):
     return realtime_scheduling(priority)
 
 
-def realtime_scheduling(priority):
+def realtime_scheduling(priority, middleware_only=False):
     """Put the threads of this process on SCHED_FIFO ``priority``, if the system allows it.
 
-    For a node on a latency path: the receiver (frame in, ESC states out), and in fast
-    lockstep every participant, each of which blocks until the one before it has published:
-    its executor thread and the middleware's threads then run the moment they are woken,
-    where an ordinary thread on a busy core waits up to a scheduler slice (about 1 ms). Needs
-    root or CAP_SYS_NICE; return a one-line note of what was done.
+    For a node on a latency path: the receiver (frame in, ESC states out); optionally, in
+    fast lockstep, its participants, each of which blocks until the one before it has
+    published: its threads then run the moment they are woken, where an ordinary thread on a
+    busy core waits up to a scheduler slice (about 1 ms). ``middleware_only``: all but the
+    calling thread (the middleware's, which hand each message over). Needs root or
+    CAP_SYS_NICE; return a one-line note of what was done.
     """
     if priority <= 0:
         return 'normal scheduling'
+    me = threading.get_native_id()
     done = 0
     try:
         for tid in os.listdir('/proc/self/task'):
+            if middleware_only and int(tid) == me:
+                continue
             try:
                 os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
                 done += 1
@@ -178,7 +182,7 @@ def realtime_scheduling(priority):
                 pass  # the thread has ended meanwhile
     except (OSError, AttributeError) as exc:
         return f'normal scheduling (SCHED_FIFO refused: {exc})'
-    return f'SCHED_FIFO {priority} ({done} threads)'
+    return f'SCHED_FIFO {priority} ({done} {"middleware " if middleware_only else ""}threads)'
 
 
 def make_executor(sim=True):
