@@ -128,6 +128,12 @@ class ReceiverNode(Node):
         self.get_logger().info(
             f'receiver bound to transmitter {self.receiver.bound_transmitter_id:#x}; '
             f'failsafe after {self.receiver.config.failsafe_timeout:g} s{scheduling}')
+        if not self.clock.sim:
+            # Power-up: the ESCs see the receiver's neutral (failsafe) pulses at once, as they
+            # would on the robot, and arm; else a pilot whose first frame came before the first
+            # ESC update (a 20 ms window) found them unarmed, waiting for neutral (safe start).
+            # Under simulated time the first /clock tick does this.
+            self.update_outputs(self.now())
 
     # ---- parameters -----------------------------------------------------------------------
 
