@@ -721,10 +721,9 @@ class DynamicsNode(Node):
             timeout = min(deadline, nudge) - time.monotonic()
             if all(p.name in self.participants for p in lagging):
                 # Only the read-on-demand ones lag, and nothing will call back: look again
-                # shortly (a sleep, not an idle spin_once, which costs 0.06 ms a call).
-                time.sleep(max(0.0, min(timeout, PARTICIPANT_POLL)))
-            else:
-                executor.spin_once(timeout_sec=max(0.0, timeout))
+                # shortly, serving callbacks meanwhile (with --one-process the loops' own).
+                timeout = min(timeout, PARTICIPANT_POLL)
+            executor.spin_once(timeout_sec=max(0.0, timeout))
             self.poll_participants()
             lagging = lockstep.lagging(needed)
             if not lagging:  # the wait is charged to the last ones it waited for
