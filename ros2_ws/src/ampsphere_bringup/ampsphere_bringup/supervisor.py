@@ -1,8 +1,10 @@
 """Start a set of node processes, relay their output, report deaths, and shut down cleanly.
 
 What ``ros2 launch`` does for a plain list of nodes, without launch: every child runs in its
-own session (process group), asks the kernel to send it SIGTERM if the supervisor itself dies
-(``PR_SET_PDEATHSIG``), and on SIGINT / SIGTERM the supervisor forwards SIGINT to each group,
+own session (process group), asks the kernel to send it SIGKILL if the supervisor itself dies
+(``PR_SET_PDEATHSIG``: then nobody is left to shut it down cleanly or wait for it, and a node
+caught in rclpy's shutdown ignored a SIGTERM and ran on at 100 % CPU for an hour), and on
+SIGINT / SIGTERM the supervisor forwards SIGINT to each group,
 escalating to SIGTERM and SIGKILL after grace periods, and reaps every child. Nothing is left
 behind. No rclpy.
 """
@@ -21,7 +23,7 @@ _PR_SET_PDEATHSIG = 1
 def _die_with_parent():  # runs in the child between fork and exec
     try:
         libc = ctypes.CDLL('libc.so.6', use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
     except OSError:
         pass
 

@@ -88,3 +88,39 @@ def test_a_node_still_starting_gets_sigterm_not_sigint():
     sup._stop_signal = signal.SIGINT
     assert sup.run() == 0
     assert '[young] got TERM' in out.getvalue() and 'got INT' not in out.getvalue()
+
+
+def test_children_die_with_a_killed_supervisor(tmp_path):
+    """If the supervisor is SIGKILLed, then a child that ignores SIGTERM dies all the same.
+
+    Nobody is left to shut a node down cleanly or wait for it: PR_SET_PDEATHSIG sends SIGKILL
+    (a node caught in rclpy's shutdown once ignored SIGTERM and ran on for an hour).
+    """
+    pidfile = tmp_path / 'child.pid'
+    stubborn = ('import os, signal, time; signal.signal(signal.SIGTERM, signal.SIG_IGN); '
+                f'open({str(pidfile)!r}, "w").write(str(os.getpid())); time.sleep(60)')
+    script = ('import sys, time\n'
+              'from ampsphere_bringup.supervisor import Supervisor\n'
+              'sup = Supervisor(startup_grace=0.0)\n'
+              f'sup.start("stubborn", [sys.executable, "-c", {stubborn!r}])\n'
+              'time.sleep(60)\n')
+    import subprocess
+    sup = subprocess.Popen([PY, '-c', script], start_new_session=True)
+    try:
+        deadline = time.monotonic() + 20
+        while not (pidfile.exists() and pidfile.read_text()):
+            assert time.monotonic() < deadline and sup.poll() is None
+            time.sleep(0.05)
+        child = int(pidfile.read_text())
+        os.kill(sup.pid, signal.SIGKILL)
+        sup.wait(timeout=10)
+        deadline = time.monotonic() + 5
+        while not _gone(child):
+            assert time.monotonic() < deadline, 'the child outlived its supervisor'
+            time.sleep(0.05)
+    finally:
+        if sup.poll() is None:
+            os.killpg(sup.pid, signal.SIGKILL)
+            sup.wait()
+        if pidfile.exists() and pidfile.read_text() and not _gone(int(pidfile.read_text())):
+            os.kill(int(pidfile.read_text()), signal.SIGKILL)
