@@ -3,9 +3,10 @@
 Thin node over the pure cores (Receiver, Esc, PanServo). Subscribes to ``rc/frame`` (best
 effort: a lost radio frame is lost) and ``rc/override``; reads the newest ``state`` (robot
 position for range, battery voltage for the ESCs' supply) at each ESC update and frame;
-publishes ``esc/roll``, ``esc/spin`` (on every accepted frame and at ``esc_rate_hz``; under
-use_sim_time on every /clock tick), ``camera/pan`` (on every change of the servo angle, else
-at ``status_rate_hz``), ``receiver/status`` (at ``status_rate_hz``) and ``/diagnostics``;
+publishes ``esc/roll``, ``esc/spin`` (at ``esc_rate_hz``, under use_sim_time on the ticks at
+its multiples, and in real time also on every accepted frame), ``camera/pan`` (on every
+change of the servo angle, else at ``status_rate_hz``), ``receiver/status`` (at
+``status_rate_hz``) and ``/diagnostics``;
 serves ``power`` (std_srvs/SetBool, the wireless power switch of paper Section 2.3: off cuts
 both ESCs).
 """
@@ -101,7 +102,6 @@ class ReceiverNode(Node):
         self.create_subscription(RcOverride, 'rc/override', self.override_callback, RADIO)
         # The robot's position and battery voltage, read at each ESC update.
         self._state = LatestMessage(self, RobotState, 'state', LATEST)
-        self._state_count = 0
         self._next_state_read = -math.inf
         self.create_service(SetBool, 'power', self.power_callback)
         self.clock = NodeClock(self)
@@ -215,9 +215,8 @@ class ReceiverNode(Node):
             return
         self._next_state_read = now + STATE_PERIOD
         msg = self._state.take()
-        if msg is None or self._state.count == self._state_count:
+        if msg is None:
             return
-        self._state_count = self._state.count
         if math.isfinite(msg.x) and math.isfinite(msg.y):
             self.receiver.update_robot_position(msg.x, msg.y)
         if math.isfinite(msg.battery_voltage) and msg.battery_voltage >= 0.0:

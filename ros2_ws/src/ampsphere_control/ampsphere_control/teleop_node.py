@@ -85,7 +85,9 @@ class TeleopNode(Node):
         self.heading_pub = self.create_publisher(Float64, 'setpoint/heading', COMMAND)
         self.cmd_vel_pub = self.create_publisher(Twist, 'cmd_vel', COMMAND)
         self.clock = NodeClock(self)
-        self.scheduling = start_realtime(self, self.p['realtime_priority'])
+        scheduling = start_realtime(self.p['realtime_priority'])
+        if self.p['realtime_priority'] > 0:
+            self.get_logger().info(f'transmitter: {scheduling}')
         self.mission = None
         self._status = None
         if self.p['mission']:

@@ -626,6 +626,7 @@ class DynamicsNode(Node):
         tick = 0
         self._apply_scheduling(physics_thread=False)
         lockstep = self.p['speed'] == 0.0
+        fifo = lockstep and bool(self.p['lockstep_fifo'])
         if lockstep:
             self._await_receiver(executor)
             self._lockstep_priority()
@@ -655,7 +656,7 @@ class DynamicsNode(Node):
                 # Services and parameters even while the ESC states were all there already
                 # (an idle spin_once costs as much as a callback: not on every tick).
                 executor.spin_once(timeout_sec=0.0)
-                if lockstep and self._fifo != bool(self.lockstep.active()):
+                if fifo and self._fifo != bool(self.lockstep.active()):
                     self._lockstep_priority()
             while self.paused and rclpy.ok():
                 executor.spin_once(timeout_sec=0.05)

@@ -28,6 +28,7 @@ import os
 import signal
 import threading
 
+from ampsphere_control.params import ParamSpec
 from builtin_interfaces.msg import Time
 import rclpy
 from rclpy.exceptions import ParameterException
@@ -142,7 +143,6 @@ class NodeClock:
 
 def realtime_priority_spec(default, what):
     """Return the ``realtime_priority`` parameter of a node whose process may run SCHED_FIFO."""
-    from ampsphere_control.params import ParamSpec
     return ParamSpec('realtime_priority', default, '-',
                      f'SCHED_FIFO priority (1-99) of the whole {what} process, if the system '
                      'allows it (root or CAP_SYS_NICE; else normal scheduling, logged), so '
@@ -150,7 +150,7 @@ def realtime_priority_spec(default, what):
                      'normal scheduling; read at start')
 
 
-def start_realtime(node, priority):
+def start_realtime(priority):
     """Validate ``priority`` (0-99, else ValueError) and apply it; return the note."""
     if isinstance(priority, bool) or not isinstance(priority, int) or not 0 <= priority <= 99:
         raise ValueError(f'realtime_priority must be an integer 0-99, got {priority!r}')

@@ -42,7 +42,6 @@ class LatestMessage:
     def __init__(self, node, msg_type, topic, qos, raw=False):
         check_is_valid_msg_type(msg_type)
         self.msg_type = msg_type
-        self.topic = topic
         self.raw = bool(raw)
         with node.handle:
             self._handle = _rclpy.Subscription(node.handle, msg_type, topic,
@@ -52,15 +51,8 @@ class LatestMessage:
 
     def take(self):
         """Return the newest message received so far (None before the first)."""
-        handle = self._handle
-        if handle is None:
-            return self.msg
-        while True:
-            taken = handle.take_message(self.msg_type, self.raw)
-            if taken is None:
-                return self.msg
-            self.msg = taken[0]
-            self.count += 1
+        self.take_all()
+        return self.msg
 
     def take_all(self):
         """Return every message received since the last take, oldest first."""

@@ -61,7 +61,7 @@ class PidLoopNode(Node):
         self.timer = self.clock.create_periodic(self.loop.config.period, self.timer_callback)
         on_set_validator(self, self.specs, self.apply_parameters)
         self.get_logger().info(f'{name} at {1.0 / self.loop.config.period:g} Hz; '
-                               + start_realtime(self, p['realtime_priority']))
+                               + start_realtime(p['realtime_priority']))
 
     @staticmethod
     def _check_timeout(value):

@@ -7,25 +7,19 @@ always connects, every subscription that users publish to is either best effort 
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+
+def _volatile(depth, reliability):
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
 # Radio frames and other lossy streams: a lost frame is lost (matches any publisher).
-RADIO = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                   reliability=ReliabilityPolicy.BEST_EFFORT,
-                   durability=DurabilityPolicy.VOLATILE)
-# Latest-value sensor/state streams read by control loops (matches any publisher).
-SENSOR = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5,
-                    reliability=ReliabilityPolicy.BEST_EFFORT,
-                    durability=DurabilityPolicy.VOLATILE)
+RADIO = _volatile(10, ReliabilityPolicy.BEST_EFFORT)
 # Commands and setpoints: reliable, volatile, depth 10 (the rclpy default profile).
-COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                     reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.VOLATILE)
+COMMAND = _volatile(10, ReliabilityPolicy.RELIABLE)
 # Outputs the graph publishes: reliable, so both reliable and best-effort readers match; kept
 # 1000 deep, so that a reliable reader that falls behind (a recorder of a fast run on a busy
 # machine) gets every sample resent.
-OUTPUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                    reliability=ReliabilityPolicy.RELIABLE,
-                    durability=DurabilityPolicy.VOLATILE)
+OUTPUT = _volatile(1000, ReliabilityPolicy.RELIABLE)
 # Read on demand (LatestMessage): only the newest sample is kept (matches any publisher).
-LATEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                    reliability=ReliabilityPolicy.BEST_EFFORT,
-                    durability=DurabilityPolicy.VOLATILE)
+LATEST = _volatile(1, ReliabilityPolicy.BEST_EFFORT)
