@@ -41,3 +41,11 @@ def test_the_cores_exist():
     for pkg in PRODUCT_PACKAGES:
         cores = [p for p in (SRC / pkg / pkg).rglob('*.py') if not _imports_rclpy(p)]
         assert len(cores) >= 3, pkg
+
+
+def test_shared_param_specs_are_pure():
+    """If ampsphere_ros.paramspec (imported by every core) imported rclpy, then this fails.
+
+    The rest of ampsphere_ros is ROS glue by definition (clock, executors, QoS, readers).
+    """
+    assert not _imports_rclpy(SRC / 'ampsphere_ros' / 'ampsphere_ros' / 'paramspec.py')

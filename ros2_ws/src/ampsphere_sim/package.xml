@@ -9,7 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ampsphere_msgs</exec_depend>
-  <exec_depend>ampsphere_control</exec_depend>
+  <exec_depend>ampsphere_ros</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

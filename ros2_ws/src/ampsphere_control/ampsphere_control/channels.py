@@ -16,7 +16,8 @@ CH6 to CH9  5-8    decoded and reported, unused
 
 import enum
 import math
-import numbers
+
+from ampsphere_ros.paramspec import is_real  # noqa: F401 (re-exported for the cores)
 
 NUM_CHANNELS = 9  # [-] channels of the Futaba T9CHP-like set
 
@@ -48,11 +49,6 @@ class Mode(enum.IntEnum):
 
 
 MODE_PULSE_US = {Mode.MANUAL: PULSE_MIN_US, Mode.AUTO: PULSE_MAX_US}  # switch positions [us]
-
-
-def is_real(value) -> bool:
-    """Return True for int/float-like values (numpy scalars included), False for bool."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def require_finite(name: str, value) -> float:

@@ -42,8 +42,8 @@ from ampsphere_control.channels import (
     require_finite,
     stick_to_pulse,
 )
-from ampsphere_control.params import ParamSpec, resolve_params
 from ampsphere_control.pid import Pid, PID_PARAMETERS, PidConfig, PidStateData
+from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
 LOOP_PARAMETERS = PID_PARAMETERS + (
     ParamSpec('output_sign', 1, '-',

@@ -42,7 +42,7 @@ from typing import Mapping, Optional, Tuple
 
 from ampsphere_control.angles import wrap_to_pi
 from ampsphere_control.channels import require_finite
-from ampsphere_control.params import ParamSpec, resolve_params
+from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
 ANTI_WINDUP_STRATEGIES = ('conditional', 'back_calculation')
 

@@ -14,7 +14,6 @@ both ESCs).
 import math
 
 from ampsphere_control.channels import CH_PAN, CH_ROLL, CH_SPIN
-from ampsphere_control.params import ParamSpec
 from ampsphere_control.rc.esc import Esc, ESC_PARAMETERS, EscConfig
 from ampsphere_control.rc.receiver import (
     FrameResult,
@@ -24,16 +23,17 @@ from ampsphere_control.rc.receiver import (
     ReceiverConfig,
 )
 from ampsphere_control.rc.servo import PanServo, SERVO_PARAMETERS, ServoConfig
-from ampsphere_control.ros.clock import NodeClock, realtime_scheduling, run_node
-from ampsphere_control.ros.latest import LatestMessage
-from ampsphere_control.ros.params import (
+from ampsphere_msgs.msg import EscState, RcFrame, RcOverride, ReceiverStatus, RobotState
+from ampsphere_ros.clock import NodeClock, realtime_scheduling, run_node
+from ampsphere_ros.latest import LatestMessage
+from ampsphere_ros.params import (
     declare_specs,
     frame_prefix,
     on_set_validator,
     values,
 )
-from ampsphere_control.ros.qos import LATEST, OUTPUT, RADIO
-from ampsphere_msgs.msg import EscState, RcFrame, RcOverride, ReceiverStatus, RobotState
+from ampsphere_ros.paramspec import ParamSpec
+from ampsphere_ros.qos import LATEST, OUTPUT, RADIO
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from std_msgs.msg import Float64

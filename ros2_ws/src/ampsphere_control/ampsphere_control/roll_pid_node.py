@@ -6,9 +6,9 @@ forward speed (``state.speed``) -> CH1 override, only while the pilot has AUTO e
 
 from ampsphere_control.channels import CH_ROLL
 from ampsphere_control.loops import ROLL_LOOP_PARAMETERS, SpeedLoop
-from ampsphere_control.ros.clock import run_node
 from ampsphere_control.ros.pid_node import finite_or_none, PidLoopNode
-from ampsphere_control.ros.qos import COMMAND
+from ampsphere_ros.clock import run_node
+from ampsphere_ros.qos import COMMAND
 from std_msgs.msg import Float64
 
 

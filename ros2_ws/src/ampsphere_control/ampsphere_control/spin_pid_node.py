@@ -10,9 +10,9 @@ left out (the loop falls back to the yaw difference, no hold, the nominal voltag
 
 from ampsphere_control.channels import CH_SPIN
 from ampsphere_control.loops import HeadingLoop, SPIN_LOOP_PARAMETERS
-from ampsphere_control.ros.clock import run_node
 from ampsphere_control.ros.pid_node import finite_or_none, PidLoopNode
-from ampsphere_control.ros.qos import COMMAND
+from ampsphere_ros.clock import run_node
+from ampsphere_ros.qos import COMMAND
 from std_msgs.msg import Float64
 
 

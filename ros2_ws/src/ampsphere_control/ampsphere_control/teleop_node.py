@@ -19,16 +19,6 @@ import threading
 import time
 
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
-from ampsphere_control.params import ParamSpec
-from ampsphere_control.ros.clock import (
-    make_executor,
-    NodeClock,
-    realtime_priority_spec,
-    start_realtime,
-)
-from ampsphere_control.ros.latest import LatestMessage
-from ampsphere_control.ros.params import declare_specs, values
-from ampsphere_control.ros.qos import COMMAND, LATEST, RADIO
 from ampsphere_control.teleop.keyboard import help_text, KEYBOARD_PARAMETERS, KeyboardPilot
 from ampsphere_control.teleop.mission import (
     apply_sample,
@@ -44,6 +34,16 @@ from ampsphere_control.teleop.transmitter import (
     TransmitterConfig,
 )
 from ampsphere_msgs.msg import RcFrame, ReceiverStatus
+from ampsphere_ros.clock import (
+    make_executor,
+    NodeClock,
+    realtime_priority_spec,
+    start_realtime,
+)
+from ampsphere_ros.latest import LatestMessage
+from ampsphere_ros.params import declare_specs, values
+from ampsphere_ros.paramspec import ParamSpec
+from ampsphere_ros.qos import COMMAND, LATEST, RADIO
 from geometry_msgs.msg import Twist
 import rclpy
 from rclpy.exceptions import ParameterException

@@ -36,10 +36,10 @@ import os
 import threading
 import time
 
-from ampsphere_control.ros.clock import make_executor
-from ampsphere_control.ros.latest import header_stamp_ns, LatestMessage
 from ampsphere_msgs.msg import EscState, RcFrame, RcOverride, RobotState
 from ampsphere_msgs.srv import StepSimulation
+from ampsphere_ros.clock import make_executor
+from ampsphere_ros.latest import header_stamp_ns, LatestMessage
 from ampsphere_sim.lockstep import Lockstep
 from ampsphere_sim.loop_timing import LoopTiming
 from ampsphere_sim.model import load_params, ParameterError, Simulator

@@ -32,7 +32,7 @@ import enum
 from typing import Mapping
 
 from ampsphere_control.channels import PULSE_NEUTRAL_US, require_finite
-from ampsphere_control.params import ParamSpec, resolve_params
+from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
 
 class EscFault(enum.IntEnum):

@@ -69,9 +69,9 @@ from ampsphere_control.defaults import (
     DEFAULT_TRANSMITTER_ID,
     DEFAULT_VIDEO_RANGE,
 )
-from ampsphere_control.params import ParamSpec, resolve_params
 from ampsphere_control.rc.calibration import ChannelCalibration
 from ampsphere_control.rc.sequence import sequence_newer
+from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
 FAILSAFE_HOLD = 0  # rcN_failsafe_us value: hold the last output
 

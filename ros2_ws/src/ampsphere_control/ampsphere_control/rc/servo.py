@@ -11,7 +11,7 @@ import math
 from typing import Mapping
 
 from ampsphere_control.channels import require_finite
-from ampsphere_control.params import ParamSpec, resolve_params
+from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
 SERVO_PARAMETERS = (
     ParamSpec('pan_pulse_min_us', 1000, 'us', 'CH3 pulse at the pan angle pan_angle_min'),

@@ -1,1 +1,1 @@
-"""ROS glue shared by the nodes of ampsphere_control (imports rclpy, like *_node modules)."""
+"""The PID nodes' shared base (imports rclpy); the glue every node shares is ampsphere_ros."""

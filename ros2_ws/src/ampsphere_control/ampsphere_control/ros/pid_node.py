@@ -11,13 +11,13 @@ not engaged) and, while anyone subscribes, its internal state on ``~/state``
 import math
 
 from ampsphere_control.channels import NUM_CHANNELS, OVERRIDE_NO_CHANGE
-from ampsphere_control.params import ParamSpec
 from ampsphere_control.pid import PID_PARAMETERS
-from ampsphere_control.ros.clock import NodeClock, realtime_priority_spec, start_realtime
-from ampsphere_control.ros.latest import LatestMessage
-from ampsphere_control.ros.params import declare_specs, on_set_validator, values
-from ampsphere_control.ros.qos import COMMAND, LATEST, OUTPUT
 from ampsphere_msgs.msg import PidState, RcOverride, ReceiverStatus, RobotState
+from ampsphere_ros.clock import NodeClock, realtime_priority_spec, start_realtime
+from ampsphere_ros.latest import LatestMessage
+from ampsphere_ros.params import declare_specs, on_set_validator, values
+from ampsphere_ros.paramspec import ParamSpec
+from ampsphere_ros.qos import COMMAND, LATEST, OUTPUT
 from geometry_msgs.msg import Twist
 from rclpy.node import Node
 

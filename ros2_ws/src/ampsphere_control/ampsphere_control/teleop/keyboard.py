@@ -21,8 +21,8 @@ from ampsphere_control.channels import (
     NUM_CHANNELS,
     require_finite,
 )
-from ampsphere_control.params import ParamSpec, resolve_params
 from ampsphere_control.teleop.transmitter import Transmitter
+from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
 
 class KeyAction(enum.Enum):

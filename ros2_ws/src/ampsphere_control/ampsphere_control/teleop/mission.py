@@ -51,7 +51,7 @@ from ampsphere_control.channels import (
     require_finite,
     stick_to_pulse,
 )
-from ampsphere_control.params import ParamSpec
+from ampsphere_ros.paramspec import ParamSpec
 import yaml
 
 STICK_CHANNELS = {'roll': CH_ROLL, 'spin': CH_SPIN, 'pan': CH_PAN}

@@ -24,8 +24,8 @@ from ampsphere_control.channels import (
     stick_to_pulse,
 )
 from ampsphere_control.defaults import DEFAULT_FRAME_RATE_HZ, DEFAULT_TRANSMITTER_ID
-from ampsphere_control.params import ParamSpec, resolve_params
 from ampsphere_control.rc.sequence import next_sequence
+from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
 
 @dataclass(frozen=True)

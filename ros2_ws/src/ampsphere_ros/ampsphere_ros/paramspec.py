@@ -8,11 +8,15 @@ list the same names.
 """
 
 from dataclasses import dataclass
+import numbers
 from typing import Iterable, Mapping, Union
 
-from ampsphere_control.channels import is_real
-
 ParamValue = Union[bool, int, float, str]
+
+
+def is_real(value) -> bool:
+    """Return True for int/float-like values (numpy scalars included), False for bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,6 @@ import os
 import signal
 import threading
 
-from ampsphere_control.params import ParamSpec
 from builtin_interfaces.msg import Time
 import rclpy
 from rclpy.exceptions import ParameterException
@@ -36,6 +35,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
+
+from ampsphere_ros.paramspec import ParamSpec
 
 # Best effort (any /clock publisher matches: the dynamics node, a bag player) with depth 10.
 CLOCK_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,

@@ -3,8 +3,8 @@
 import struct
 import time
 
-from ampsphere_control.ros.latest import header_stamp_ns, LatestMessage
 from ampsphere_msgs.msg import EscState, RcFrame
+from ampsphere_ros.latest import header_stamp_ns, LatestMessage
 import pytest
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
