@@ -137,7 +137,16 @@ def mechanical_energy(y, params, derived, medium):
         q, params, derived, medium)
 
 
-def _motors(y, u, params):
+def gravity(q, params):
+    """Generalised force of gravity on the three bodies (eq. 33, 35, 37)."""
+    _, _, _, ja = jacobians(q, params.l_oa)
+    b = ja.T @ np.array([0.0, 0.0, -params.m_r * params.g])
+    b[2] -= (params.m_s + params.m_p) * params.g
+    return b
+
+
+def motors_battery(y, u, params):
+    """Motors on the battery: ([(tau, i, i_supply) roll, spin], open-circuit voltage)."""
     charge = params.battery_capacity * 3600.0
     soc = min(max(1.0 - y[S_CHARGE] / charge, 0.0), 1.0)
     ocv = battery_ocv(soc, params.battery_v_full, params.battery_v_empty)
@@ -157,117 +166,163 @@ def _motors(y, u, params):
     return out, ocv
 
 
+class Loads:
+    """Loads on the shell: force, torque, energy rates, auxiliary outputs.
+
+    Force at the centre and torque about it in the world frame; energy rates per
+    ENERGY_TERMS name and auxiliary outputs per AUX_NAMES name.
+    """
+
+    def __init__(self):
+        self.force = np.zeros(3)
+        self.torque = np.zeros(3)
+        self.e = dict.fromkeys(ENERGY_TERMS, 0.0)
+        self.aux = dict.fromkeys(AUX_NAMES, 0.0)
+
+
+def buoyancy(hh, vz, params, loads):
+    """Buoyancy (eq. 19) of a cap of height hh through the centre, and heave damping."""
+    loads.force[2] += geometry.buoyancy(hh, params.radius, params.rho_w, params.g)
+    if hh > 0.0:
+        loads.force[2] -= params.heave_damping * vz
+        loads.e['diss_heave'] += -params.heave_damping * vz ** 2
+
+
+def pressure_drag(hh, v_rel, params, loads):
+    """Pressure resistance of the immersed segment (Morsi-Alexander C_D) at v_rel (x, y)."""
+    vh = np.array([v_rel[0], v_rel[1], 0.0])
+    speed = float(np.linalg.norm(vh))
+    if speed > 0.0 and hh > 0.0:
+        p = params
+        drag = hydro.pressure_drag(speed, geometry.frontal_area(hh, p.radius), 2.0 * p.radius,
+                                   p.rho_w, p.nu, p.c_d_scale)
+        loads.force -= drag * vh / speed
+        loads.e['diss_pressure'] += -drag * speed
+        loads.aux['pressure_drag'] = drag
+
+
+def skin_forces(hh, v_rel, w_s, params, loads):
+    """Skin forces from the slip of the wetted zone over the water (eq. 21-26), yaw damping."""
+    p = params
+    r_bar = np.array([0.0, 0.0, -geometry.wetted_centroid_depth(hh, p.radius)])
+    slip = np.asarray(v_rel, float) + np.cross(w_s, r_bar)
+    slip[2] = 0.0
+    s = float(np.linalg.norm(slip))
+    if p.friction_model == 'paper':
+        f_fric = -p.r_f_scale * p.r_f_paper * slip / math.hypot(s, p.v_eps)
+    elif s > 0.0:
+        f_fric = -p.r_f_scale * hydro.frictional_resistance(s, hh, p.radius, p.rho_w,
+                                                             p.nu) * slip / s
+    else:
+        f_fric = np.zeros(3)
+    f_trac = -0.5 * p.rho_w * p.c_traction * geometry.wetted_area(hh, p.radius) * s * slip
+    loads.force += f_fric + f_trac
+    loads.torque += np.cross(r_bar, f_fric + f_trac)
+    loads.e['diss_friction'] += float(f_fric @ slip)
+    loads.e['diss_traction'] += float(f_trac @ slip)
+    loads.torque[2] -= p.yaw_damping_water * w_s[2]
+    loads.e['diss_yaw_water'] += -p.yaw_damping_water * w_s[2] ** 2
+
+
+def fin_forces(q, v_o, w_s, z_surface, params, derived, loads):
+    """Fins: each strip with its own velocity and wetted fraction (eq. 27-30).
+
+    ``z_surface`` is the water's height [m] relative to the shell centre.
+    """
+    st = derived.strips
+    if not st.area.size:
+        return
+    p = params
+    rd, rs, _ = orientations(q)
+    r = st.position @ rs.T
+    n = st.normal @ rs.T
+    t = st.tangent @ rs.T
+    rn = np.linalg.norm(r, axis=1)
+    ext = st.radial * np.abs(r[:, 2]) / rn + st.width * np.abs(t[:, 2]) + 1e-3
+    depth = z_surface - r[:, 2]
+    wet = np.clip(0.5 + depth / ext, 0.0, 1.0)
+    wet = wet * wet * (3.0 - 2.0 * wet)  # C1 smoothstep over the strip's extent
+    v = v_o + np.cross(w_s, r)
+    f = healey_force(v, n, st.area * wet, p.rho_w, p.c_lmax, p.c_dmax)
+    tq = np.cross(r, f)
+    loads.force += f.sum(axis=0)
+    loads.torque += tq.sum(axis=0)
+    loads.e['diss_fins'] += float(np.einsum('ij,ij->', f, v))
+    heading = np.array([math.cos(q[5]), math.sin(q[5]), 0.0])
+    loads.aux['fin_force_x'] = float(f.sum(axis=0) @ heading)
+    loads.aux['fin_torque_y'] = float(tq.sum(axis=0) @ rd[:, 1])
+    loads.aux['fin_wet_area'] = float((st.area * wet).sum())
+
+
+def ground_contact(q, qd, m, b, params, loads):
+    """Land: z held on the ground (KKT solve for q_dd and the normal force N >= 0)."""
+    p = params
+    R = p.radius
+    _, js, _, _ = jacobians(q, p.l_oa)
+    w_s = js @ qd
+    r_c = np.array([0.0, 0.0, -R])
+    v_c = qd[0:3] + np.cross(w_s, r_c)
+    v_c[2] = 0.0
+    f1 = -p.mu_ground * v_c / math.sqrt(v_c @ v_c + p.v_creep ** 2)
+    w_h = np.array([w_s[0], w_s[1], 0.0])
+    t_roll = -p.c_rr * R * w_h / math.sqrt(w_h @ w_h + p.omega_creep ** 2)
+    t_piv = np.array([0.0, 0.0, -p.mu_ground * p.pivot_radius * w_s[2]
+                      / math.hypot(w_s[2], p.pivot_creep)])
+    q_n = np.concatenate([f1, np.zeros(5)]) + js.T @ (np.cross(r_c, f1) + t_roll + t_piv)
+    q_n[2] += 1.0
+    # KKT system: M q_dd - N q_n = b, z_dd = 0.
+    kkt = np.zeros((9, 9))
+    kkt[0:8, 0:8] = m
+    kkt[0:8, 8] = -q_n
+    kkt[8, 2] = 1.0
+    sol = np.linalg.solve(kkt, np.concatenate([b, [0.0]]))
+    qdd, normal = sol[0:8], sol[8]
+    if normal < 0.0:
+        normal = 0.0
+        mm = m.copy()
+        mm[2, :] = 0.0
+        mm[:, 2] = 0.0
+        mm[2, 2] = 1.0
+        bb = b.copy()
+        bb[2] = 0.0
+        qdd = np.linalg.solve(mm, bb)
+    loads.aux['normal_force'] = normal
+    loads.e['diss_ground_slip'] += normal * float(f1 @ v_c)
+    loads.e['diss_rolling'] += normal * float(t_roll @ w_s)
+    loads.e['diss_pivot'] += normal * float(t_piv @ w_s)
+    return qdd
+
+
 def reference_rhs(y, params, derived, u, medium):
     """Return (dy, aux) for state y, inputs u (layout) and medium, in plain NumPy."""
     q, qd = np.asarray(y[0:8], float), np.asarray(y[8:16], float)
     p = params
     R = p.radius
     m = mass_matrix(q, p, derived, medium)
-    h = bias(q, qd, p, derived, medium)
-    jd, js, jr, ja = jacobians(q, p.l_oa)
+    _, js, _, _ = jacobians(q, p.l_oa)
     w_s = js @ qd
     v_o = qd[0:3]
-    rd, rs, _ = orientations(q)
-    ((tau_l, i_l, is_l), (tau_r, i_r, is_r)), ocv = _motors(y, u, p)
-
-    b = -h
-    b += ja.T @ np.array([0.0, 0.0, -p.m_r * p.g])
-    b[2] -= (p.m_s + p.m_p) * p.g
+    ((tau_l, i_l, is_l), (tau_r, i_r, is_r)), ocv = motors_battery(y, u, p)
+    b = -bias(q, qd, p, derived, medium) + gravity(q, p)
     b[6] += tau_l - p.zeta * qd[6]
     b[7] += tau_r - p.zeta_r * qd[7]
-    e = dict.fromkeys(ENERGY_TERMS, 0.0)
+    loads = Loads()
+    e = loads.e
     e['work_roll_motor'] = tau_l * qd[6]
     e['work_spin_motor'] = tau_r * qd[7]
     e['diss_internal'] = -p.zeta * qd[6] ** 2 - p.zeta_r * qd[7] ** 2
-    aux = dict.fromkeys(AUX_NAMES, 0.0)
-    force = np.zeros(3)
-    torque = np.zeros(3)
     if medium == MEDIUM_WATER:
         hh = min(max(derived.h0 - q[2], 0.0), 2.0 * R)
-        aux['immersion'] = hh
-        force[2] += geometry.buoyancy(hh, R, p.rho_w, p.g)
+        loads.aux['immersion'] = hh
+        buoyancy(hh, qd[2], p, loads)
         if hh > 0.0:
-            force[2] -= p.heave_damping * qd[2]
-            e['diss_heave'] = -p.heave_damping * qd[2] ** 2
-            vh = np.array([qd[0], qd[1], 0.0])
-            speed = float(np.linalg.norm(vh))
-            if speed > 0.0:
-                drag = hydro.pressure_drag(speed, geometry.frontal_area(hh, R), 2.0 * R,
-                                           p.rho_w, p.nu, p.c_d_scale)
-                force -= drag * vh / speed
-                e['diss_pressure'] = -drag * speed
-                aux['pressure_drag'] = drag
-            r_bar = np.array([0.0, 0.0, -geometry.wetted_centroid_depth(hh, R)])
-            slip = v_o + np.cross(w_s, r_bar)
-            slip[2] = 0.0
-            s = float(np.linalg.norm(slip))
-            if p.friction_model == 'paper':
-                f_fric = -p.r_f_scale * p.r_f_paper * slip / math.hypot(s, p.v_eps)
-            elif s > 0.0:
-                f_fric = -p.r_f_scale * hydro.frictional_resistance(s, hh, R, p.rho_w,
-                                                                     p.nu) * slip / s
-            else:
-                f_fric = np.zeros(3)
-            f_trac = -0.5 * p.rho_w * p.c_traction * geometry.wetted_area(hh, R) * s * slip
-            force += f_fric + f_trac
-            torque += np.cross(r_bar, f_fric + f_trac)
-            e['diss_friction'] = float(f_fric @ slip)
-            e['diss_traction'] = float(f_trac @ slip)
-            torque[2] -= p.yaw_damping_water * w_s[2]
-            e['diss_yaw_water'] = -p.yaw_damping_water * w_s[2] ** 2
-            st = derived.strips
-            if st.area.size:
-                r = st.position @ rs.T
-                n = st.normal @ rs.T
-                t = st.tangent @ rs.T
-                rn = np.linalg.norm(r, axis=1)
-                ext = st.radial * np.abs(r[:, 2]) / rn + st.width * np.abs(t[:, 2]) + 1e-3
-                depth = -(R - derived.h0 + q[2] + r[:, 2])
-                wet = np.clip(0.5 + depth / ext, 0.0, 1.0)
-                wet = wet * wet * (3.0 - 2.0 * wet)  # C1 smoothstep over the strip's extent
-                v = v_o + np.cross(w_s, r)
-                f = healey_force(v, n, st.area * wet, p.rho_w, p.c_lmax, p.c_dmax)
-                tq = np.cross(r, f)
-                force += f.sum(axis=0)
-                torque += tq.sum(axis=0)
-                e['diss_fins'] = float(np.einsum('ij,ij->', f, v))
-                heading = np.array([math.cos(q[5]), math.sin(q[5]), 0.0])
-                aux['fin_force_x'] = float(f.sum(axis=0) @ heading)
-                aux['fin_torque_y'] = float(tq.sum(axis=0) @ rd[:, 1])
-                aux['fin_wet_area'] = float((st.area * wet).sum())
-        b += np.concatenate([force, np.zeros(5)]) + js.T @ torque
+            pressure_drag(hh, v_o, p, loads)
+            skin_forces(hh, v_o, w_s, p, loads)
+            fin_forces(q, v_o, w_s, -(R - derived.h0 + q[2]), p, derived, loads)
+        b += np.concatenate([loads.force, np.zeros(5)]) + js.T @ loads.torque
         qdd = np.linalg.solve(m, b)
     else:
-        r_c = np.array([0.0, 0.0, -R])
-        v_c = v_o + np.cross(w_s, r_c)
-        v_c[2] = 0.0
-        f1 = -p.mu_ground * v_c / math.sqrt(v_c @ v_c + p.v_creep ** 2)
-        w_h = np.array([w_s[0], w_s[1], 0.0])
-        t_roll = -p.c_rr * R * w_h / math.sqrt(w_h @ w_h + p.omega_creep ** 2)
-        t_piv = np.array([0.0, 0.0, -p.mu_ground * p.pivot_radius * w_s[2]
-                          / math.hypot(w_s[2], p.pivot_creep)])
-        q_n = np.concatenate([f1, np.zeros(5)]) + js.T @ (np.cross(r_c, f1) + t_roll + t_piv)
-        q_n[2] += 1.0
-        # KKT system: M q_dd - N q_n = b, z_dd = 0.
-        kkt = np.zeros((9, 9))
-        kkt[0:8, 0:8] = m
-        kkt[0:8, 8] = -q_n
-        kkt[8, 2] = 1.0
-        sol = np.linalg.solve(kkt, np.concatenate([b, [0.0]]))
-        qdd, normal = sol[0:8], sol[8]
-        if normal < 0.0:
-            normal = 0.0
-            mm = m.copy()
-            mm[2, :] = 0.0
-            mm[:, 2] = 0.0
-            mm[2, 2] = 1.0
-            bb = b.copy()
-            bb[2] = 0.0
-            qdd = np.linalg.solve(mm, bb)
-        aux['normal_force'] = normal
-        e['diss_ground_slip'] = normal * float(f1 @ v_c)
-        e['diss_rolling'] = normal * float(t_roll @ w_s)
-        e['diss_pivot'] = normal * float(t_piv @ w_s)
+        qdd = ground_contact(q, qd, m, b, p, loads)
     dy = np.zeros(N_STATE)
     dy[0:8] = qd
     dy[8:16] = qdd
@@ -276,6 +331,7 @@ def reference_rhs(y, params, derived, u, medium):
     i_batt = p.base_current + is_l + is_r + u[5]
     dy[S_CHARGE] = i_batt
     dy[S_ENERGY:] = [e[k] for k in ENERGY_TERMS]
+    aux = loads.aux
     aux.update(roll_torque=tau_l, spin_torque=tau_r, roll_motor_current=i_l,
                spin_motor_current=i_r, battery_current=i_batt,
                battery_voltage=ocv - p.battery_r_int * i_batt)

@@ -22,6 +22,7 @@ ENERGY_TERMS = ('work_roll_motor', 'work_spin_motor', 'diss_internal', 'diss_pre
                 'diss_ground_slip', 'diss_rolling', 'diss_pivot')
 S_ENERGY = 17
 N_STATE = S_ENERGY + len(ENERGY_TERMS)
+E_INDEX = {name: i for i, name in enumerate(ENERGY_TERMS)}
 
 MEDIUM_LAND = 0
 MEDIUM_WATER = 1
@@ -37,6 +38,7 @@ AUX_NAMES = ('roll_torque', 'spin_torque', 'roll_motor_current', 'spin_motor_cur
              'battery_current', 'battery_voltage', 'normal_force', 'immersion',
              'fin_force_x', 'fin_torque_y', 'fin_wet_area', 'pressure_drag')
 N_AUX = len(AUX_NAMES)
+A_INDEX = {name: i for i, name in enumerate(AUX_NAMES)}
 
 PACKED = ('radius', 'm_s', 'm_p', 'm_r', 'l_oa', 'i_s', 'i_p_xx', 'i_p_yy', 'i_r_xx',
           'i_r_zz', 'zeta', 'zeta_r', 'g', 'rho_w', 'nu', 'h0', 'm_add_h', 'm_add_v',
