@@ -22,15 +22,26 @@ import math
 from ampsphere_sim.model import geometry, hydro
 from ampsphere_sim.model.fins import healey_force
 from ampsphere_sim.model.layout import (
+    A_INDEX,
     AUX_NAMES,
     ENERGY_TERMS,
+    MEDIUM_LAND,
+    MEDIUM_SHORE,
     MEDIUM_WATER,
     N_STATE,
     S_CHARGE,
     S_ENERGY,
 )
 from ampsphere_sim.model.motors import battery_ocv, motor_current, MotorConstants
+from ampsphere_sim.world import (
+    ground_friction,
+    ground_height,
+    ground_normal,
+    water_elevation,
+    water_velocity,
+)
 import numpy as np
+from scipy.optimize import brentq
 
 
 def rot_x(a):
@@ -88,7 +99,28 @@ def jacobians(q, l_oa):
     return jd, js, jr, ja
 
 
-def mass_matrix(q, params, derived, medium):
+def still_immersion(z, params, world):
+    """Immersion [m] of the shell against the still water level (0 in a dry world)."""
+    if world.water is None:
+        return 0.0
+    return min(max(world.water.level + params.radius - z, 0.0), 2.0 * params.radius)
+
+
+ADDED_MASS_FADE = 0.5  # [-] the added mass fades in over immersions 0 .. 0.5 H_0
+
+
+def added_mass(z, params, derived, world):
+    """Return the added masses (horizontal, vertical) [kg] at height z.
+
+    The values at rest times a C1 smoothstep of the still immersion over
+    [0, ADDED_MASS_FADE H_0].
+    """
+    s = min(max(still_immersion(z, params, world) / (ADDED_MASS_FADE * derived.h0), 0.0), 1.0)
+    f = s * s * (3.0 - 2.0 * s)
+    return derived.m_add_h * f, derived.m_add_v * f
+
+
+def mass_matrix(q, params, derived, world):
     """Generalised mass matrix M(q) from the kinetic energies of eq. 32, 34, 36 (+ added mass)."""
     jd, js, jr, ja = jacobians(q, params.l_oa)
     rd, _, _ = orientations(q)
@@ -98,43 +130,47 @@ def mass_matrix(q, params, derived, medium):
     m[0:3, 0:3] += (params.m_s + params.m_p) * np.eye(3)
     m += params.m_r * ja.T @ ja
     m += params.i_s * js.T @ js + jd.T @ ip @ jd + jr.T @ ir @ jr
-    if medium == MEDIUM_WATER:
-        m[0, 0] += derived.m_add_h
-        m[1, 1] += derived.m_add_h
-        m[2, 2] += derived.m_add_v
+    m_h, m_v = added_mass(q[2], params, derived, world)
+    m[0, 0] += m_h
+    m[1, 1] += m_h
+    m[2, 2] += m_v
     return m
 
 
-def bias(q, qd, params, derived, medium, eps=1e-6):
+def bias(q, qd, params, derived, world, eps=1e-6):
     """Velocity-product term h = dM/dt q_d - 1/2 d(q_d^T M q_d)/dq (central differences)."""
-    dm_dt = (mass_matrix(q + eps * qd, params, derived, medium)
-             - mass_matrix(q - eps * qd, params, derived, medium)) / (2.0 * eps)
+    dm_dt = (mass_matrix(q + eps * qd, params, derived, world)
+             - mass_matrix(q - eps * qd, params, derived, world)) / (2.0 * eps)
     grad = np.zeros(8)
-    for k in (3, 4, 5):  # M depends on phi, theta, psi only
+    for k in (2, 3, 4, 5):  # M depends on z (added mass), phi, theta, psi only
         e = np.zeros(8)
         e[k] = eps
-        dm = (mass_matrix(q + e, params, derived, medium)
-              - mass_matrix(q - e, params, derived, medium)) / (2.0 * eps)
+        dm = (mass_matrix(q + e, params, derived, world)
+              - mass_matrix(q - e, params, derived, world)) / (2.0 * eps)
         grad[k] = 0.5 * qd @ dm @ qd
     return dm_dt @ qd - grad
 
 
-def potential(q, params, derived, medium):
-    """Potential energy [J]: gravity of the three bodies (eq. 33, 35, 37) and buoyancy."""
+def potential(q, params, derived, world):
+    """Potential energy [J]: gravity of the three bodies (eq. 33, 35, 37) and buoyancy.
+
+    Buoyancy's potential (eq. 33, erratum 3) is that of the still-water immersion; the
+    waves' part of the buoyancy is tallied as fluid work. Contact springs are tallied too.
+    """
     rd, _, _ = orientations(q)
     z_a = q[2] + rd[2] @ np.array([0.0, 0.0, -params.l_oa])
     v = (params.m_s + params.m_p) * params.g * q[2] + params.m_r * params.g * z_a
-    if medium == MEDIUM_WATER:
-        v += geometry.buoyancy_potential(derived.h0 - q[2], params.radius, params.rho_w,
-                                         params.g)
+    if world.water is not None:
+        v += geometry.buoyancy_potential(world.water.level + params.radius - q[2],
+                                         params.radius, params.rho_w, params.g)
     return v
 
 
-def mechanical_energy(y, params, derived, medium):
+def mechanical_energy(y, params, derived, world):
     """Kinetic (with added mass) plus potential energy [J] of state ``y``."""
     q, qd = y[0:8], y[8:16]
-    return 0.5 * qd @ mass_matrix(q, params, derived, medium) @ qd + potential(
-        q, params, derived, medium)
+    return 0.5 * qd @ mass_matrix(q, params, derived, world) @ qd + potential(
+        q, params, derived, world)
 
 
 def gravity(q, params):
@@ -180,28 +216,55 @@ class Loads:
         self.aux = dict.fromkeys(AUX_NAMES, 0.0)
 
 
-def buoyancy(hh, vz, params, loads):
-    """Buoyancy (eq. 19) of a cap of height hh through the centre, and heave damping."""
-    loads.force[2] += geometry.buoyancy(hh, params.radius, params.rho_w, params.g)
-    if hh > 0.0:
-        loads.force[2] -= params.heave_damping * vz
-        loads.e['diss_heave'] += -params.heave_damping * vz ** 2
+def buoyancy(hh, h_still, vz, wz, params, loads):
+    """Buoyancy (eq. 19) of the cap hh under the local surface, and heave damping.
+
+    The still-water part has a potential; the waves' part (F_b(hh) - F_b(h_still)) v_z is
+    fluid work. Heave damping scales with the waterplane area (1 at H_0), relative to wz.
+    """
+    p = params
+    R = p.radius
+    fb = geometry.buoyancy(hh, R, p.rho_w, p.g)
+    loads.force[2] += fb
+    loads.e['work_fluid'] += (fb - geometry.buoyancy(h_still, R, p.rho_w, p.g)) * vz
+    if 0.0 < hh < 2.0 * R:
+        scale = (2.0 * R * hh - hh * hh) / (2.0 * R * p_h0(p) - p_h0(p) ** 2)
+        fz = -p.heave_damping * scale * (vz - wz)
+        loads.force[2] += fz
+        loads.e['diss_heave'] += fz * (vz - wz)
+        loads.e['work_fluid'] += fz * wz
 
 
-def pressure_drag(hh, v_rel, params, loads):
-    """Pressure resistance of the immersed segment (Morsi-Alexander C_D) at v_rel (x, y)."""
+def p_h0(params):
+    """Static immersion H_0 [m] of ``params`` (cached per parameter set)."""
+    key = (params.total_mass, params.radius, params.rho_w)
+    if key not in _H0:
+        _H0[key] = geometry.static_immersion(*key)
+    return _H0[key]
+
+
+_H0 = {}
+
+
+def pressure_drag(hh, v_rel, u_f, params, loads):
+    """Pressure resistance of the immersed segment (Morsi-Alexander C_D).
+
+    ``v_rel`` is the centre's velocity relative to the water ``u_f`` (x, y used).
+    """
     vh = np.array([v_rel[0], v_rel[1], 0.0])
     speed = float(np.linalg.norm(vh))
     if speed > 0.0 and hh > 0.0:
         p = params
         drag = hydro.pressure_drag(speed, geometry.frontal_area(hh, p.radius), 2.0 * p.radius,
                                    p.rho_w, p.nu, p.c_d_scale)
-        loads.force -= drag * vh / speed
+        f = -drag * vh / speed
+        loads.force += f
         loads.e['diss_pressure'] += -drag * speed
+        loads.e['work_fluid'] += float(f[0:2] @ np.asarray(u_f)[0:2])
         loads.aux['pressure_drag'] = drag
 
 
-def skin_forces(hh, v_rel, w_s, params, loads):
+def skin_forces(hh, v_rel, u_f, w_s, params, loads):
     """Skin forces from the slip of the wetted zone over the water (eq. 21-26), yaw damping."""
     p = params
     r_bar = np.array([0.0, 0.0, -geometry.wetted_centroid_depth(hh, p.radius)])
@@ -220,90 +283,170 @@ def skin_forces(hh, v_rel, w_s, params, loads):
     loads.torque += np.cross(r_bar, f_fric + f_trac)
     loads.e['diss_friction'] += float(f_fric @ slip)
     loads.e['diss_traction'] += float(f_trac @ slip)
+    loads.e['work_fluid'] += float((f_fric + f_trac)[0:2] @ np.asarray(u_f)[0:2])
     loads.torque[2] -= p.yaw_damping_water * w_s[2]
     loads.e['diss_yaw_water'] += -p.yaw_damping_water * w_s[2] ** 2
 
 
-def fin_forces(q, v_o, w_s, z_surface, params, derived, loads):
-    """Fins: each strip with its own velocity and wetted fraction (eq. 27-30).
+def fin_forces(q, v_o, w_s, z_surface, t, params, derived, world, loads):
+    """Fins: each strip with its own velocity relative to the water, wetted fraction (eq. 27-30).
 
-    ``z_surface`` is the water's height [m] relative to the shell centre.
+    ``z_surface`` is the water's height [m] relative to the shell centre (at its x, y); the
+    water's velocity is taken at each strip.
     """
     st = derived.strips
-    if not st.area.size:
+    if not st.area.size or world.water is None:
         return
     p = params
     rd, rs, _ = orientations(q)
     r = st.position @ rs.T
     n = st.normal @ rs.T
-    t = st.tangent @ rs.T
+    tg = st.tangent @ rs.T
     rn = np.linalg.norm(r, axis=1)
-    ext = st.radial * np.abs(r[:, 2]) / rn + st.width * np.abs(t[:, 2]) + 1e-3
+    ext = st.radial * np.abs(r[:, 2]) / rn + st.width * np.abs(tg[:, 2]) + 1e-3
     depth = z_surface - r[:, 2]
     wet = np.clip(0.5 + depth / ext, 0.0, 1.0)
     wet = wet * wet * (3.0 - 2.0 * wet)  # C1 smoothstep over the strip's extent
-    v = v_o + np.cross(w_s, r)
+    pos = q[0:3] + r
+    u_f = np.stack(water_velocity(world, pos[:, 0], pos[:, 1], pos[:, 2], t), axis=1)
+    v = v_o + np.cross(w_s, r) - u_f
     f = healey_force(v, n, st.area * wet, p.rho_w, p.c_lmax, p.c_dmax)
     tq = np.cross(r, f)
     loads.force += f.sum(axis=0)
     loads.torque += tq.sum(axis=0)
     loads.e['diss_fins'] += float(np.einsum('ij,ij->', f, v))
+    loads.e['work_fluid'] += float(np.einsum('ij,ij->', f, u_f))
     heading = np.array([math.cos(q[5]), math.sin(q[5]), 0.0])
     loads.aux['fin_force_x'] = float(f.sum(axis=0) @ heading)
     loads.aux['fin_torque_y'] = float(tq.sum(axis=0) @ rd[:, 1])
     loads.aux['fin_wet_area'] = float((st.area * wet).sum())
 
 
-def ground_contact(q, qd, m, b, params, loads):
-    """Land: z held on the ground (KKT solve for q_dd and the normal force N >= 0)."""
+WET_BAND = 0.01  # [m] the friction blends from dry to wet over this height at the waterline
+
+
+def _wet(eta, z):
+    w = float(np.clip(0.5 + (eta - z) / WET_BAND, 0.0, 1.0)) if math.isfinite(eta) else (
+        1.0 if eta > 0 else 0.0)
+    return w * w * (3.0 - 2.0 * w)
+
+
+def _point_contact(delta, v, n, mu, params, loads):
+    """Penalty normal force and creep-regularised Coulomb friction at one contact point."""
+    p = params
+    vn = float(v @ n)
+    normal = max(0.0, p.contact_stiffness * delta - p.contact_damping * vn)
+    loads.e['work_contact_spring'] += p.contact_stiffness * delta * vn
+    loads.e['diss_contact'] += (normal - p.contact_stiffness * delta) * vn
+    vt = v - vn * n
+    f = -mu * normal * vt / math.sqrt(vt @ vt + p.v_creep ** 2)
+    loads.e['diss_ground_slip'] += float(f @ vt)
+    return normal * n + f, normal
+
+
+def _ground(world, x, y):
+    z = float(ground_height(world, x, y))
+    return z, np.array([float(c) for c in ground_normal(world, x, y)])
+
+
+def ground_contact(q, qd, w_s, eta, params, world, loads):
+    """Shell-ground penalty contact at -R n; return (d, n): centre-to-ground distance, normal.
+
+    d = n . (O - G) with G the ground point below the centre (exact for a plane); the
+    shell penetrates by delta = R - d.
+    """
     p = params
     R = p.radius
-    _, js, _, _ = jacobians(q, p.l_oa)
-    w_s = js @ qd
-    r_c = np.array([0.0, 0.0, -R])
+    zg, n = _ground(world, q[0], q[1])
+    d = n[2] * (q[2] - zg)
+    delta = R - d
+    if delta <= 0.0:
+        return d, n
+    r_c = -R * n
     v_c = qd[0:3] + np.cross(w_s, r_c)
-    v_c[2] = 0.0
-    f1 = -p.mu_ground * v_c / math.sqrt(v_c @ v_c + p.v_creep ** 2)
-    w_h = np.array([w_s[0], w_s[1], 0.0])
-    t_roll = -p.c_rr * R * w_h / math.sqrt(w_h @ w_h + p.omega_creep ** 2)
-    t_piv = np.array([0.0, 0.0, -p.mu_ground * p.pivot_radius * w_s[2]
-                      / math.hypot(w_s[2], p.pivot_creep)])
-    q_n = np.concatenate([f1, np.zeros(5)]) + js.T @ (np.cross(r_c, f1) + t_roll + t_piv)
-    q_n[2] += 1.0
-    # KKT system: M q_dd - N q_n = b, z_dd = 0.
-    kkt = np.zeros((9, 9))
-    kkt[0:8, 0:8] = m
-    kkt[0:8, 8] = -q_n
-    kkt[8, 2] = 1.0
-    sol = np.linalg.solve(kkt, np.concatenate([b, [0.0]]))
-    qdd, normal = sol[0:8], sol[8]
-    if normal < 0.0:
-        normal = 0.0
-        mm = m.copy()
-        mm[2, :] = 0.0
-        mm[:, 2] = 0.0
-        mm[2, 2] = 1.0
-        bb = b.copy()
-        bb[2] = 0.0
-        qdd = np.linalg.solve(mm, bb)
+    mu = float(ground_friction(world, _wet(eta, q[2] + r_c[2])))
+    f, normal = _point_contact(delta, v_c, n, mu, p, loads)
+    w_n = float(w_s @ n)
+    w_t = w_s - w_n * n
+    t_roll = -p.c_rr * R * normal * w_t / math.sqrt(w_t @ w_t + p.omega_creep ** 2)
+    t_piv = -mu * normal * p.pivot_radius * w_n / math.hypot(w_n, p.pivot_creep) * n
+    loads.force += f
+    loads.torque += np.cross(r_c, f) + t_roll + t_piv
+    loads.e['diss_rolling'] += float(t_roll @ w_s)
+    loads.e['diss_pivot'] += float(t_piv @ w_s)
     loads.aux['normal_force'] = normal
-    loads.e['diss_ground_slip'] += normal * float(f1 @ v_c)
-    loads.e['diss_rolling'] += normal * float(t_roll @ w_s)
-    loads.e['diss_pivot'] += normal * float(t_piv @ w_s)
-    return qdd
+    return d, n
 
 
-def reference_rhs(y, params, derived, u, medium):
-    """Return (dy, aux) for state y, inputs u (layout) and medium, in plain NumPy."""
+def fin_contact(q, qd, w_s, eta, d, n, params, derived, world, loads):
+    """Penalty contact at each fin outline point below the ground (fins are rigid).
+
+    Points less than d - 5 cm deep along -n below the centre are skipped (as the kernel).
+    """
+    pts = derived.fin_points
+    if not pts.size or d > derived.fin_reach + 0.05:
+        return
+    _, rs, _ = orientations(q)
+    total = 0.0
+    for r in pts @ rs.T:
+        if -(r @ n) < d - 0.05:
+            continue
+        zg, g = _ground(world, q[0] + r[0], q[1] + r[1])
+        delta = g[2] * (zg - q[2] - r[2])
+        if delta <= 0.0:
+            continue
+        v = qd[0:3] + np.cross(w_s, r)
+        mu = float(ground_friction(world, _wet(eta, q[2] + r[2])))
+        f, normal = _point_contact(delta, v, g, mu, params, loads)
+        loads.force += f
+        loads.torque += np.cross(r, f)
+        total += normal
+    loads.aux['fin_contact_force'] = total
+
+
+def derived_medium(aux) -> int:
+    """Medium code of an aux vector: water (floating), land (contact, dry) or shore (both)."""
+    wet = aux[A_INDEX['immersion']] > 0.0
+    touch = aux[A_INDEX['normal_force']] > 0.0 or aux[A_INDEX['fin_contact_force']] > 0.0
+    if wet and touch:
+        return MEDIUM_SHORE
+    return MEDIUM_WATER if wet else MEDIUM_LAND
+
+
+def rest_height(params, derived, world, x, y) -> float:
+    """Static equilibrium z [m] of the upright robot at (x, y): resting, floating or both.
+
+    Solves buoyancy + the shell contact's vertical force = M g (monotone in z).
+    """
+    p = params
+    R = p.radius
+    zg, n = _ground(world, x, y)
+    level = world.water.level if world.water is not None else -math.inf
+
+    def net(z):
+        f = geometry.buoyancy(min(max(level + R - z, 0.0), 2.0 * R), R, p.rho_w, p.g)
+        delta = R - n[2] * (z - zg)
+        if delta > 0.0:
+            f += p.contact_stiffness * delta * n[2]
+        return f - p.total_mass * p.g
+
+    touch = zg + R / n[2]
+    lo = touch - 0.05
+    hi = max(touch, level + R) + 0.01
+    return float(brentq(net, lo, hi, xtol=1e-13, rtol=1e-14))
+
+
+def reference_rhs(y, t, params, derived, u, world):
+    """Return (dy, aux) for state y at time t, inputs u (layout) in ``world``, plain NumPy."""
     q, qd = np.asarray(y[0:8], float), np.asarray(y[8:16], float)
     p = params
     R = p.radius
-    m = mass_matrix(q, p, derived, medium)
+    m = mass_matrix(q, p, derived, world)
     _, js, _, _ = jacobians(q, p.l_oa)
     w_s = js @ qd
     v_o = qd[0:3]
     ((tau_l, i_l, is_l), (tau_r, i_r, is_r)), ocv = motors_battery(y, u, p)
-    b = -bias(q, qd, p, derived, medium) + gravity(q, p)
+    b = -bias(q, qd, p, derived, world) + gravity(q, p)
     b[6] += tau_l - p.zeta * qd[6]
     b[7] += tau_r - p.zeta_r * qd[7]
     loads = Loads()
@@ -311,23 +454,27 @@ def reference_rhs(y, params, derived, u, medium):
     e['work_roll_motor'] = tau_l * qd[6]
     e['work_spin_motor'] = tau_r * qd[7]
     e['diss_internal'] = -p.zeta * qd[6] ** 2 - p.zeta_r * qd[7] ** 2
-    if medium == MEDIUM_WATER:
-        hh = min(max(derived.h0 - q[2], 0.0), 2.0 * R)
-        loads.aux['immersion'] = hh
-        buoyancy(hh, qd[2], p, loads)
-        if hh > 0.0:
-            pressure_drag(hh, v_o, p, loads)
-            skin_forces(hh, v_o, w_s, p, loads)
-            fin_forces(q, v_o, w_s, -(R - derived.h0 + q[2]), p, derived, loads)
-        b += np.concatenate([loads.force, np.zeros(5)]) + js.T @ loads.torque
-        qdd = np.linalg.solve(m, b)
-    else:
-        qdd = ground_contact(q, qd, m, b, p, loads)
+    eta = float(water_elevation(world, q[0], q[1], t)) if world.water is not None else -math.inf
+    h_still = still_immersion(q[2], p, world)
+    hh = min(max(eta + R - q[2], 0.0), 2.0 * R)
+    loads.aux['immersion'] = hh
+    if hh > 0.0:
+        u_f = np.array([float(c) for c in water_velocity(world, q[0], q[1],
+                                                         q[2] - R + 0.5 * hh, t)])
+        buoyancy(hh, h_still, qd[2], u_f[2], p, loads)
+        pressure_drag(hh, v_o - u_f, u_f, p, loads)
+        skin_forces(hh, v_o - u_f, u_f, w_s, p, loads)
+    elif h_still > 0.0:
+        buoyancy(0.0, h_still, qd[2], 0.0, p, loads)
+    if eta - q[2] > -derived.fin_reach:
+        fin_forces(q, v_o, w_s, eta - q[2], t, p, derived, world, loads)
+    d, n = ground_contact(q, qd, w_s, eta, p, world, loads)
+    fin_contact(q, qd, w_s, eta, d, n, p, derived, world, loads)
+    b += np.concatenate([loads.force, np.zeros(5)]) + js.T @ loads.torque
+    qdd = np.linalg.solve(m, b)
     dy = np.zeros(N_STATE)
     dy[0:8] = qd
     dy[8:16] = qdd
-    if medium != MEDIUM_WATER:
-        dy[2] = 0.0
     i_batt = p.base_current + is_l + is_r + u[5]
     dy[S_CHARGE] = i_batt
     dy[S_ENERGY:] = [e[k] for k in ENERGY_TERMS]

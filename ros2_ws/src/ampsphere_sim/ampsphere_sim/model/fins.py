@@ -96,18 +96,52 @@ def fin_outline(params, samples: int = 41) -> np.ndarray:
                            np.stack([r, params.fin_polar_angle + da], axis=1)])
 
 
+CONTACT_LEVELS = (0.25, 0.5, 0.75)  # fractions of the fin height of the edge contact points
+
+
+def fin_contact_points(params) -> np.ndarray:
+    """Points of every fin's outline that can touch the ground, shell frame, (P, 3) [m].
+
+    Per fin: the apex and both edges at 1/4, 1/2 and 3/4 of the height (7 points); the base
+    lies on the shell and touches only where the shell does. The fins are rigid parts of
+    the shell: a point below the ground gets a penalty contact force (docs/model.md).
+    """
+    n_half = params.n_fins // 2
+    R, h, b = params.radius, params.fin_height, params.fin_base
+    if n_half == 0 or h <= 0.0:
+        return np.zeros((0, 3))
+    beta = params.fin_polar_angle
+    pts = []
+    for side, offset in ((1.0, 0.0), (-1.0, params.fin_stagger)):
+        for k in range(n_half):
+            chi = offset + 2.0 * math.pi * k / n_half
+            e_r = np.array([math.sin(beta) * math.sin(chi), side * math.cos(beta),
+                            math.sin(beta) * math.cos(chi)])
+            e_t = np.array([math.cos(beta) * math.sin(chi), -side * math.sin(beta),
+                            math.cos(beta) * math.cos(chi)])
+            pts.append((R + h) * e_r + 0.5 * float(_width(np.array([h]), h, b,
+                                                            params.fin_shape)[0]) * e_t)
+            for frac in CONTACT_LEVELS:
+                s = frac * h
+                w = float(_width(np.array([s]), h, b, params.fin_shape)[0])
+                pts.append((R + s) * e_r + 0.5 * w * e_t)
+                pts.append((R + s) * e_r - 0.5 * w * e_t)
+    return np.array(pts)
+
+
 def touch_lean_angle(params) -> float:
-    """Lean |phi| [rad] of the main axis at which a fin first reaches flat ground.
+    """Lean |phi| [rad] of the main axis at which a fin contact point first reaches flat ground.
 
     A fin point at radius r and polar angle beta from the (downward-tilted) axis end sweeps
     down to r sin(beta + phi) below the centre; the ground is R below it. The smallest
-    asin(R / r) - beta over the outline is the threshold (0: touches even when upright;
-    inf: no fins).
+    asin(R / r) - beta over the contact points (:func:`fin_contact_points`) is the
+    threshold (0: touches even when upright; inf: no fins).
     """
-    if params.n_fins == 0 or params.fin_height == 0.0:
+    pts = fin_contact_points(params)
+    if not pts.size:
         return math.inf
-    pts = fin_outline(params)
-    r, beta = pts[:, 0], pts[:, 1]
+    r = np.linalg.norm(pts, axis=1)
+    beta = np.arccos(np.clip(np.abs(pts[:, 1]) / r, 0.0, 1.0))
     outside = r > params.radius
     if not np.any(outside):
         return math.inf

@@ -23,6 +23,16 @@ def rk4_step(f: Callable[[np.ndarray], np.ndarray], y: np.ndarray, h: float) -> 
     return y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
+def rk4_step_t(f: Callable[[float, np.ndarray], np.ndarray], t: float, y: np.ndarray,
+               h: float) -> np.ndarray:
+    """Return y advanced by one RK4 step of h [s] from time t [s] for y' = f(t, y)."""
+    k1 = f(t, y)
+    k2 = f(t + 0.5 * h, y + 0.5 * h * k1)
+    k3 = f(t + 0.5 * h, y + 0.5 * h * k2)
+    k4 = f(t + h, y + h * k3)
+    return y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
 def substeps(dt: float, max_step: float) -> tuple:
     """Split dt [s] into n equal steps no longer than max_step; return (n, h)."""
     if dt < 0.0:

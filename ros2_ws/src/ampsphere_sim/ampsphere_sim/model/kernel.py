@@ -5,9 +5,10 @@ implements exactly the equations of :mod:`ampsphere_sim.model.dynamics` (the rea
 NumPy reference, which the tests compare it against): the three-body Lagrangian of the
 paper (eq. 32-39) in Kane's form M(q) q_dd = Q - h(q, q_d), see ``docs/model.md``.
 ``rhs_ws`` only sequences the terms, one compiled function each, in the order of
-docs/model.md: kinematics, mass matrix, bias, gravity, motors and battery (``kernel_bodies``,
-``kernel_forces``), buoyancy, pressure drag, skin forces, fins, ground contact
-(``kernel_forces``, ``kernel_ground``).
+docs/model.md: kinematics, mass matrix, bias, gravity, added mass, motors and battery
+(``kernel_bodies``, ``kernel_forces``), buoyancy, pressure drag, skin forces, fins (all with
+the velocity relative to the local water), ground contact of the shell and of the fins
+(``kernel_ground``). The world enters as its packed arrays (``world.compiled``).
 
 The packed parameter vector ``p`` follows ``layout.PACKED``; the state ``y`` and the
 inputs ``u`` follow ``layout``. Without numba the same functions run interpreted.
@@ -22,6 +23,8 @@ from ampsphere_sim.model.kernel_bodies import (
     solve_spd,
 )
 from ampsphere_sim.model.kernel_forces import (
+    added_mass,
+    added_mass_bias,
     buoyancy,
     fin_forces,
     morsi_alexander,
@@ -29,9 +32,10 @@ from ampsphere_sim.model.kernel_forces import (
     pressure_drag,
     skin_forces,
 )
-from ampsphere_sim.model.kernel_ground import ground_contact
+from ampsphere_sim.model.kernel_ground import fin_contact, ground_contact
 from ampsphere_sim.model.kernel_util import HAVE_NUMBA, njit
 from ampsphere_sim.model.layout import A_INDEX, S_ENERGY
+from ampsphere_sim.world.compiled import fluid_velocity_at, surface_at, WF_HAS_WATER, WF_LEVEL
 import numpy as np
 
 A_IMM = A_INDEX['immersion']
@@ -61,61 +65,69 @@ def workspace():
 
 
 @njit(cache=True)
-def rhs(y, p, fins, u, medium, dy, aux):
-    """Write dy = f(y) and the auxiliary outputs ``aux`` (layout.AUX_NAMES).
+def rhs(y, t, p, fins, pts, u, wf, hf, dy, aux):
+    """Write dy = f(t, y) and the auxiliary outputs ``aux`` (layout.AUX_NAMES).
 
-    ``fins`` is the (K, 12) strip table of :func:`fin_table`.
+    ``fins`` is the (K, 12) strip table of :func:`fin_table`, ``pts`` the (P, 3) fin contact
+    points (shell frame), ``wf``, ``hf`` the world packed by ``world.compiled.pack_world``.
     """
     J, W, V, kin, ft = workspace()
-    rhs_ws(y, p, fins, u, medium, dy, aux, J, W, V, kin, ft)
+    rhs_ws(y, t, p, fins, pts, u, wf, hf, dy, aux, J, W, V, kin, ft)
 
 
 @njit(cache=True)
-def rhs_ws(y, p, fins, u, medium, dy, aux, J, W, V, kin, ft):
+def rhs_ws(y, t, p, fins, pts, u, wf, hf, dy, aux, J, W, V, kin, ft):
     """Right-hand side with caller-provided workspace (see :func:`workspace`)."""
     for i in range(dy.shape[0]):
         dy[i] = 0.0
     for i in range(aux.shape[0]):
         aux[i] = 0.0
     e = dy[S_ENERGY:]
+    R = p[0]
     kinematics(y, p[4], J, kin)
     M = W[0]
     L = W[1]
     V[:] = 0.0
-    water = medium == 1
-    mass_matrix(p, J, kin, p[16] if water else 0.0, p[17] if water else 0.0, M, V[0], V[1])
+    h_still = 0.0
+    if wf[WF_HAS_WATER] != 0.0:
+        h_still = min(max(wf[WF_LEVEL] + R - y[2], 0.0), 2.0 * R)
+    m_h, m_v, dm_h, dm_v = added_mass(h_still, p)
+    mass_matrix(p, J, kin, m_h, m_v, M, V[0], V[1])
     b = V[2]
     bias_terms(y, p, J, kin, b)
+    added_mass_bias(y, dm_h, dm_v, b)
     gravity(p, J, b)
     tau_l, i_l, isup_l, tau_r, i_r, isup_r, ocv = motors_battery(y, p, u)
     b[6] += tau_l - p[10] * y[14]
     b[7] += tau_r - p[11] * y[15]
+
+    ft[:] = 0.0
+    eta = surface_at(wf, y[0], y[1], t)
+    imm = min(max(eta + R - y[2], 0.0), 2.0 * R)
+    aux[A_IMM] = imm
+    if imm > 0.0:
+        uf0, uf1, uf2 = fluid_velocity_at(wf, y[0], y[1], y[2] - R + 0.5 * imm, t)
+        buoyancy(imm, h_still, y[10], uf2, p, ft, e)
+        pressure_drag(imm, y[8] - uf0, y[9] - uf1, uf0, uf1, p, ft, e, aux)
+        skin_forces(imm, y[8] - uf0, y[9] - uf1, uf0, uf1, kin, p, ft, e)
+    elif h_still > 0.0:
+        buoyancy(0.0, h_still, y[10], 0.0, p, ft, e)
+    if eta - y[2] > -p[51]:
+        fin_forces(y, t, eta - y[2], kin, fins, p, wf, ft, e, aux)
+    d, nx, ny, nz = ground_contact(y, eta, kin, p, wf, hf, ft, e, aux)
+    fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux)
+    Js = J[1]
+    for i in range(8):
+        b[i] += Js[0, i] * ft[3] + Js[1, i] * ft[4] + Js[2, i] * ft[5]
+    b[0] += ft[0]
+    b[1] += ft[1]
+    b[2] += ft[2]
     qdd = V[3]
-    if water:
-        R = p[0]
-        imm = min(max(p[15] - y[2], 0.0), 2.0 * R)
-        aux[A_IMM] = imm
-        ft[:] = 0.0
-        buoyancy(imm, y[10], p, ft, e)
-        if imm > 0.0:
-            pressure_drag(imm, y[8], y[9], p, ft, e, aux)
-            skin_forces(imm, y[8], y[9], kin, p, ft, e)
-            fin_forces(y, -(R - p[15] + y[2]), kin, fins, p, ft, e, aux)
-        Js = J[1]
-        for i in range(8):
-            b[i] += Js[0, i] * ft[3] + Js[1, i] * ft[4] + Js[2, i] * ft[5]
-        b[0] += ft[0]
-        b[1] += ft[1]
-        b[2] += ft[2]
-        solve_spd(M, b, qdd, L)
-    else:
-        ground_contact(y, p, kin, J, M, b, qdd, L, V, e, aux)
+    solve_spd(M, b, qdd, L)
 
     for i in range(8):
         dy[i] = y[8 + i]
         dy[8 + i] = qdd[i]
-    if not water:
-        dy[2] = 0.0
     i_batt = p[47] + isup_l + isup_r + u[5]
     dy[16] = i_batt
     e[0] = tau_l * y[14]
@@ -130,8 +142,11 @@ def rhs_ws(y, p, fins, u, medium, dy, aux, J, W, V, kin, ft):
 
 
 @njit(cache=True)
-def rk4_advance(y, h, n, p, fins, u, medium, aux):
-    """Advance y in place by n classical RK4 steps of h [s]; aux holds the last outputs."""
+def rk4_advance(y, t, h, n, p, fins, pts, u, wf, hf, aux):
+    """Advance y in place by n classical RK4 steps of h [s] from time t [s].
+
+    aux holds the outputs at the end.
+    """
     m = y.shape[0]
     k1 = np.zeros(m)
     k2 = np.zeros(m)
@@ -139,17 +154,62 @@ def rk4_advance(y, h, n, p, fins, u, medium, aux):
     k4 = np.zeros(m)
     yt = np.zeros(m)
     J, W, V, kin, ft = workspace()
-    for _ in range(n):
-        rhs_ws(y, p, fins, u, medium, k1, aux, J, W, V, kin, ft)
+    for s in range(n):
+        ts = t + s * h
+        rhs_ws(y, ts, p, fins, pts, u, wf, hf, k1, aux, J, W, V, kin, ft)
         for i in range(m):
             yt[i] = y[i] + 0.5 * h * k1[i]
-        rhs_ws(yt, p, fins, u, medium, k2, aux, J, W, V, kin, ft)
+        rhs_ws(yt, ts + 0.5 * h, p, fins, pts, u, wf, hf, k2, aux, J, W, V, kin, ft)
         for i in range(m):
             yt[i] = y[i] + 0.5 * h * k2[i]
-        rhs_ws(yt, p, fins, u, medium, k3, aux, J, W, V, kin, ft)
+        rhs_ws(yt, ts + 0.5 * h, p, fins, pts, u, wf, hf, k3, aux, J, W, V, kin, ft)
         for i in range(m):
             yt[i] = y[i] + h * k3[i]
-        rhs_ws(yt, p, fins, u, medium, k4, aux, J, W, V, kin, ft)
+        rhs_ws(yt, ts + h, p, fins, pts, u, wf, hf, k4, aux, J, W, V, kin, ft)
         for i in range(m):
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    rhs_ws(y, p, fins, u, medium, k1, aux, J, W, V, kin, ft)
+    rhs_ws(y, t + n * h, p, fins, pts, u, wf, hf, k1, aux, J, W, V, kin, ft)
+
+
+def _flush_stale_caches() -> None:
+    """Flush every kernel function's numba cache when any kernel source file changed.
+
+    numba keys a cached function on its own file only: a caller in kernel.py would keep a
+    stale copy of a callee edited in kernel_forces.py or world/compiled.py. One digest of all
+    the kernel's sources, stored beside the cache, detects that.
+    """
+    if not HAVE_NUMBA:
+        return
+    import hashlib
+    import os
+    import sys
+
+    from ampsphere_sim.model import kernel_bodies, kernel_forces, kernel_ground, kernel_util
+    from ampsphere_sim.world import compiled
+    modules = (kernel_util, kernel_bodies, kernel_forces, kernel_ground, compiled,
+               sys.modules[__name__])
+    digest = hashlib.sha256()
+    for mod in modules:
+        with open(mod.__file__, 'rb') as f:
+            digest.update(f.read())
+    value = digest.hexdigest()
+    try:
+        stamp = os.path.join(rhs_ws._cache._cache_path, 'kernel_sources.sha256')
+        with open(stamp, encoding='ascii') as f:
+            if f.read().strip() == value:
+                return
+    except (AttributeError, OSError):
+        pass
+    for mod in modules:
+        for obj in vars(mod).values():
+            cache = getattr(obj, '_cache', None)
+            if cache is not None and hasattr(cache, 'flush'):
+                cache.flush()
+    try:
+        with open(stamp, 'w', encoding='ascii') as f:
+            f.write(value + '\n')
+    except (NameError, OSError):
+        pass
+
+
+_flush_stale_caches()

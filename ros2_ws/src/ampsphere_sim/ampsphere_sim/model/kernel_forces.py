@@ -12,6 +12,12 @@ import math
 from ampsphere_sim.model.kernel_bodies import K_AT, K_CP, K_WS
 from ampsphere_sim.model.kernel_util import cross, njit
 from ampsphere_sim.model.layout import A_INDEX, E_INDEX
+from ampsphere_sim.world.compiled import (
+    fluid_velocity_at,
+    WF_AMPLITUDE,
+    WF_CURRENT_X,
+    WF_CURRENT_Y,
+)
 
 E_PRESS = E_INDEX['diss_pressure']
 E_FRIC = E_INDEX['diss_friction']
@@ -19,6 +25,7 @@ E_TRAC = E_INDEX['diss_traction']
 E_FINS = E_INDEX['diss_fins']
 E_HEAVE = E_INDEX['diss_heave']
 E_YAW = E_INDEX['diss_yaw_water']
+E_FLUID = E_INDEX['work_fluid']
 A_FIN_FX = A_INDEX['fin_force_x']
 A_FIN_TY = A_INDEX['fin_torque_y']
 A_FIN_WET = A_INDEX['fin_wet_area']
@@ -82,19 +89,66 @@ def morsi_alexander(re):
 
 
 @njit(cache=True)
-def buoyancy(hh, vz, p, ft, e):
-    """Buoyancy (eq. 19) of a cap of height hh through the centre, and heave damping."""
-    R, rho, g = p[0], p[13], p[12]
-    ft[2] += rho * g * math.pi * (R * hh * hh - hh ** 3 / 3.0)
-    if hh > 0.0:
-        fz = -p[18] * vz
-        ft[2] += fz
-        e[E_HEAVE] += fz * vz
+def cap_volume(h, R):
+    """Volume [m^3] of a spherical cap of height h (clipped to [0, 2R]) (eq. 19)."""
+    h = min(max(h, 0.0), 2.0 * R)
+    return math.pi * (R * h * h - h ** 3 / 3.0)
+
+
+ADDED_MASS_FADE = 0.5  # [-] the added mass fades in over immersions 0 .. 0.5 H_0
 
 
 @njit(cache=True)
-def pressure_drag(hh, vx, vy, p, ft, e, aux):
-    """Pressure resistance of the immersed segment (Morsi-Alexander C_D) at (vx, vy)."""
+def added_mass(h_still, p):
+    """Return the added masses (m_h, m_v) [kg] and their z-derivatives [kg/m].
+
+    The values at rest (ratio x displaced mass) times a C1 smoothstep of the still-water
+    immersion h_still = level + R - z over [0, ADDED_MASS_FADE H_0]: constant while the
+    robot floats, fading to 0 as it leaves the water (docs/model.md).
+    """
+    hs = ADDED_MASS_FADE * p[15]
+    s = min(max(h_still / hs, 0.0), 1.0)
+    f = s * s * (3.0 - 2.0 * s)
+    df_dz = -6.0 * s * (1.0 - s) / hs
+    return p[16] * f, p[17] * f, p[16] * df_dz, p[17] * df_dz
+
+
+@njit(cache=True)
+def added_mass_bias(y, dmh, dmv, b):
+    """Add -h of the z-dependent added mass (Lagrange: dM/dt q_d - 1/2 dM/dz |q_d|^2) to b."""
+    xd, yd, zd = y[8], y[9], y[10]
+    b[0] -= dmh * zd * xd
+    b[1] -= dmh * zd * yd
+    b[2] -= 0.5 * dmv * zd * zd - 0.5 * dmh * (xd * xd + yd * yd)
+
+
+@njit(cache=True)
+def buoyancy(hh, h_still, vz, wz, p, ft, e):
+    """Buoyancy (eq. 19) of the cap hh under the local surface, and heave damping.
+
+    The force acts through the centre. Its potential is that of the still-water immersion
+    h_still; the difference (waves) is tallied as fluid work. Heave damping scales with the
+    waterplane area (1 at H_0) and acts on the heave relative to the water (wz).
+    """
+    R, rho, g = p[0], p[13], p[12]
+    fb = rho * g * cap_volume(hh, R)
+    ft[2] += fb
+    e[E_FLUID] += (fb - rho * g * cap_volume(h_still, R)) * vz
+    if hh > 0.0 and hh < 2.0 * R:
+        h0 = p[15]
+        scale = (2.0 * R * hh - hh * hh) / (2.0 * R * h0 - h0 * h0)
+        fz = -p[18] * scale * (vz - wz)
+        ft[2] += fz
+        e[E_HEAVE] += fz * (vz - wz)
+        e[E_FLUID] += fz * wz
+
+
+@njit(cache=True)
+def pressure_drag(hh, vx, vy, ux, uy, p, ft, e, aux):
+    """Pressure resistance of the immersed segment (Morsi-Alexander C_D).
+
+    (vx, vy) is the centre's velocity relative to the water, (ux, uy) the water's.
+    """
     vh = math.sqrt(vx * vx + vy * vy)
     if vh > 0.0 and hh > 0.0:
         R, rho, nu = p[0], p[13], p[14]
@@ -106,13 +160,14 @@ def pressure_drag(hh, vx, vy, p, ft, e, aux):
         ft[1] -= kd * vy
         aux[A_DRAG] = kd * vh
         e[E_PRESS] += -kd * vh * vh
+        e[E_FLUID] += -kd * (vx * ux + vy * uy)
 
 
 @njit(cache=True)
-def skin_forces(hh, vx, vy, kin, p, ft, e):
+def skin_forces(hh, vx, vy, ux, uy, kin, p, ft, e):
     """Skin forces from the slip of the wetted zone over the water (eq. 21-26), yaw damping.
 
-    (vx, vy) is the centre's velocity relative to the water.
+    (vx, vy) is the centre's velocity relative to the water, (ux, uy) the water's.
     """
     R, rho, nu = p[0], p[13], p[14]
     ws0, ws1, ws2 = kin[K_WS], kin[K_WS + 1], kin[K_WS + 2]
@@ -138,6 +193,7 @@ def skin_forces(hh, vx, vy, kin, p, ft, e):
     ft[5] += t2
     e[E_FRIC] += -kf * slip * slip
     e[E_TRAC] += -kt * slip * slip
+    e[E_FLUID] += f0 * ux + f1 * uy
     ft[5] -= p[19] * ws2
     e[E_YAW] += -p[19] * ws2 * ws2
 
@@ -154,10 +210,11 @@ def shell_rotation(y, kin):
 
 
 @njit(cache=True)
-def fin_forces(y, z_surface, kin, fins, p, ft, e, aux):
-    """Fins: each strip with its own velocity and wetted fraction (eq. 27-30).
+def fin_forces(y, t, z_surface, kin, fins, p, wf, ft, e, aux):
+    """Fins: each strip with its own velocity relative to the water, wetted fraction (eq. 27-30).
 
-    ``z_surface`` is the water's height [m] relative to the shell centre.
+    ``z_surface`` is the water's height [m] relative to the shell centre (at the centre's
+    x, y); the water's velocity is taken at each wet strip (the current alone if calm).
     """
     nstrip = fins.shape[0]
     if nstrip == 0:
@@ -172,6 +229,11 @@ def fin_forces(y, z_surface, kin, fins, p, ft, e, aux):
     fin_ty = 0.0
     fin_wet = 0.0
     e_fins = 0.0
+    e_fluid = 0.0
+    calm = wf[WF_AMPLITUDE] == 0.0
+    uf0 = wf[WF_CURRENT_X]
+    uf1 = wf[WF_CURRENT_Y]
+    uf2 = 0.0
     for k in range(nstrip):
         bx = fins[k, 0]
         by = fins[k, 1]
@@ -190,17 +252,20 @@ def fin_forces(y, z_surface, kin, fins, p, ft, e, aux):
         rx = r00 * bx + r01 * by + r02 * bz
         ry = r10 * bx + r11 * by + r12 * bz
         c0, c1, c2 = cross(ws0, ws1, ws2, rx, ry, rz)
-        v0 = xd + c0
-        v1 = yd + c1
-        v2 = zd + c2
+        if not calm:
+            uf0, uf1, uf2 = fluid_velocity_at(wf, y[0] + rx, y[1] + ry, y[2] + rz, t)
+        v0 = xd + c0 - uf0
+        v1 = yd + c1 - uf1
+        v2 = zd + c2 - uf2
         n0 = r00 * fins[k, 3] + r01 * fins[k, 4] + r02 * fins[k, 5]
         n1 = r10 * fins[k, 3] + r11 * fins[k, 4] + r12 * fins[k, 5]
         n2 = r20 * fins[k, 3] + r21 * fins[k, 4] + r22 * fins[k, 5]
         vv = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        s_wet = fins[k, 9] * wet
+        fin_wet += s_wet
         if vv == 0.0:
             continue
         vn = v0 * n0 + v1 * n1 + v2 * n2
-        s_wet = fins[k, 9] * wet
         a1 = -rho * s_wet * cl * vv * vn
         a2 = -rho * s_wet * (cdm - cl) * vn * vn / vv
         e0 = a1 * n0 + a2 * v0
@@ -214,10 +279,11 @@ def fin_forces(y, z_surface, kin, fins, p, ft, e, aux):
         ft[4] += t1
         ft[5] += t2
         e_fins += e0 * v0 + e1 * v1 + e2 * v2
+        e_fluid += e0 * uf0 + e1 * uf1 + e2 * uf2
         fin_fx += e0 * cp + e1 * sp
         fin_ty += t0 * at0 + t1 * at1 + t2 * at2
-        fin_wet += s_wet
     e[E_FINS] += e_fins
+    e[E_FLUID] += e_fluid
     aux[A_FIN_FX] = fin_fx
     aux[A_FIN_TY] = fin_ty
     aux[A_FIN_WET] = fin_wet

@@ -1,71 +1,136 @@
-"""Compiled ground contact (the twin of ``dynamics.ground_contact``)."""
+"""Compiled ground contact of the shell and of the fins (twins of ``dynamics.ground_contact``
+and ``dynamics.fin_contact``).
+
+A penalty spring-damper along the local ground normal n, N = max(0, k delta - c v_n), with
+creep-regularised Coulomb friction in the contact plane (coefficient from the world,
+blended to its wet value below the water), rolling resistance and pivot friction for the
+shell. Power: the springs' k delta v_n is tallied as ``work_contact_spring``, the rest of
+the normal force's power as ``diss_contact`` (never positive), see docs/model.md.
+"""
 
 import math
 
-from ampsphere_sim.model.kernel_bodies import K_WS, solve_spd
+from ampsphere_sim.model.kernel_bodies import K_WS
+from ampsphere_sim.model.kernel_forces import shell_rotation
 from ampsphere_sim.model.kernel_util import cross, njit
 from ampsphere_sim.model.layout import A_INDEX, E_INDEX
+from ampsphere_sim.world.compiled import friction_at, ground_at
 
 E_SLIP = E_INDEX['diss_ground_slip']
 E_ROLL = E_INDEX['diss_rolling']
 E_PIV = E_INDEX['diss_pivot']
+E_SPRING = E_INDEX['work_contact_spring']
+E_CONTACT = E_INDEX['diss_contact']
 A_NORMAL = A_INDEX['normal_force']
+A_FIN_N = A_INDEX['fin_contact_force']
+WET_BAND = 0.01  # [m] height over which the friction blends from dry to wet at the waterline
 
 
 @njit(cache=True)
-def ground_contact(y, p, kin, J, M, b, qdd, L, V, e, aux):
-    """Land: z held on the ground; contact at -R z with creep-regularised friction.
+def _wet(eta, z):
+    """Wet fraction in [0, 1] of a contact at height z under the surface eta (C1 blend)."""
+    w = 0.5 + (eta - z) / WET_BAND
+    if w <= 0.0:
+        return 0.0
+    if w >= 1.0:
+        return 1.0
+    return w * w * (3.0 - 2.0 * w)
 
-    Solves M q_dd = b + N q_n with z_dd = 0 for q_dd and the normal force N (>= 0):
-    two solves of the reduced system and the elimination of N.
-    """
-    R = p[0]
-    xd = y[8]
-    yd = y[9]
-    ws0, ws1, ws2 = kin[K_WS], kin[K_WS + 1], kin[K_WS + 2]
-    Js = J[1]
-    cv0 = xd - R * ws1
-    cv1 = yd + R * ws0
-    den = math.sqrt(cv0 * cv0 + cv1 * cv1 + p[31] * p[31])
-    f0 = -p[28] * cv0 / den
-    f1 = -p[28] * cv1 / den
-    tf0, tf1, tf2 = cross(0.0, 0.0, -R, f0, f1, 0.0)
-    wh = math.sqrt(ws0 * ws0 + ws1 * ws1 + p[32] * p[32])
-    tr0 = -p[29] * R * ws0 / wh
-    tr1 = -p[29] * R * ws1 / wh
-    tpz = -p[28] * p[30] * ws2 / math.sqrt(ws2 * ws2 + p[48] * p[48])
-    qn = V[4]
-    for i in range(8):
-        qn[i] = (Js[0, i] * (tf0 + tr0) + Js[1, i] * (tf1 + tr1)
-                 + Js[2, i] * (tf2 + tpz))
-    qn[0] += f0
-    qn[1] += f1
-    Mz = V[5]
-    for i in range(8):
-        Mz[i] = M[2, i]
-    bz = b[2]
-    for i in range(8):
-        M[2, i] = 0.0
-        M[i, 2] = 0.0
-    M[2, 2] = 1.0
-    b[2] = 0.0
-    qn[2] = 0.0
-    a1 = V[6]
-    a2 = V[7]
-    solve_spd(M, b, a1, L)
-    solve_spd(M, qn, a2, L)
-    s1 = 0.0
-    s2 = 0.0
-    for i in range(8):
-        s1 += Mz[i] * a1[i]
-        s2 += Mz[i] * a2[i]
-    normal = (s1 - bz) / (1.0 - s2)
+
+@njit(cache=True)
+def _point_contact(delta, vx, vy, vz, nx, ny, nz, mu, p, e):
+    """Normal + friction force (fx, fy, fz, N) at a contact point moving at v."""
+    vn = vx * nx + vy * ny + vz * nz
+    k = p[49]
+    normal = k * delta - p[50] * vn
     if normal < 0.0:
         normal = 0.0
-    for i in range(8):
-        qdd[i] = a1[i] + normal * a2[i]
-    qdd[2] = 0.0
-    e[E_SLIP] += normal * (f0 * cv0 + f1 * cv1)
-    e[E_ROLL] += normal * (tr0 * ws0 + tr1 * ws1)
-    e[E_PIV] += normal * tpz * ws2
+    e[E_SPRING] += k * delta * vn
+    e[E_CONTACT] += (normal - k * delta) * vn
+    tx = vx - vn * nx
+    ty = vy - vn * ny
+    tz = vz - vn * nz
+    s = -mu * normal / math.sqrt(tx * tx + ty * ty + tz * tz + p[31] * p[31])
+    e[E_SLIP] += s * (tx * tx + ty * ty + tz * tz)
+    return normal * nx + s * tx, normal * ny + s * ty, normal * nz + s * tz, normal
+
+
+@njit(cache=True)
+def ground_contact(y, eta, kin, p, wf, hf, ft, e, aux):
+    """Shell-ground contact at -R n; returns (d, nx, ny, nz): centre-to-ground distance, n.
+
+    d = n . (O - G) with G the ground below the centre (exact for a plane); the shell
+    penetrates by delta = R - d.
+    """
+    R = p[0]
+    zg, nx, ny, nz = ground_at(wf, hf, y[0], y[1])
+    d = nz * (y[2] - zg)
+    delta = R - d
+    if delta <= 0.0:
+        return d, nx, ny, nz
+    ws0, ws1, ws2 = kin[K_WS], kin[K_WS + 1], kin[K_WS + 2]
+    rx, ry, rz = -R * nx, -R * ny, -R * nz
+    c0, c1, c2 = cross(ws0, ws1, ws2, rx, ry, rz)
+    mu = friction_at(wf, _wet(eta, y[2] + rz))
+    fx, fy, fz, normal = _point_contact(delta, y[8] + c0, y[9] + c1, y[10] + c2, nx, ny, nz,
+                                        mu, p, e)
+    ft[0] += fx
+    ft[1] += fy
+    ft[2] += fz
+    t0, t1, t2 = cross(rx, ry, rz, fx, fy, fz)
+    # Rolling resistance (in the contact plane) and pivot friction (about n).
+    wn = ws0 * nx + ws1 * ny + ws2 * nz
+    w0 = ws0 - wn * nx
+    w1 = ws1 - wn * ny
+    w2 = ws2 - wn * nz
+    kr = -p[29] * R * normal / math.sqrt(w0 * w0 + w1 * w1 + w2 * w2 + p[32] * p[32])
+    kp = -mu * normal * p[30] * wn / math.sqrt(wn * wn + p[48] * p[48])
+    ft[3] += t0 + kr * w0 + kp * nx
+    ft[4] += t1 + kr * w1 + kp * ny
+    ft[5] += t2 + kr * w2 + kp * nz
+    e[E_ROLL] += kr * (w0 * w0 + w1 * w1 + w2 * w2)
+    e[E_PIV] += kp * wn
     aux[A_NORMAL] = normal
+    return d, nx, ny, nz
+
+
+@njit(cache=True)
+def fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux):
+    """Penalty contact at every fin outline point below the ground (fins are rigid).
+
+    Points whose depth along -n below the centre is less than d - 5 cm cannot reach the
+    ground near the centre and are skipped; the others meet the ground at their own
+    (x, y): delta = n_z (z_g - z), normal and friction as the shell's.
+    """
+    npts = pts.shape[0]
+    if npts == 0 or d > p[51] + 0.05:
+        return
+    ws0, ws1, ws2 = kin[K_WS], kin[K_WS + 1], kin[K_WS + 2]
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = shell_rotation(y, kin)
+    total = 0.0
+    for k in range(npts):
+        bx = pts[k, 0]
+        by = pts[k, 1]
+        bz = pts[k, 2]
+        rx = r00 * bx + r01 * by + r02 * bz
+        ry = r10 * bx + r11 * by + r12 * bz
+        rz = r20 * bx + r21 * by + r22 * bz
+        if -(rx * nx + ry * ny + rz * nz) < d - 0.05:
+            continue
+        zg, gx, gy, gz = ground_at(wf, hf, y[0] + rx, y[1] + ry)
+        delta = gz * (zg - y[2] - rz)
+        if delta <= 0.0:
+            continue
+        c0, c1, c2 = cross(ws0, ws1, ws2, rx, ry, rz)
+        mu = friction_at(wf, _wet(eta, y[2] + rz))
+        fx, fy, fz, normal = _point_contact(delta, y[8] + c0, y[9] + c1, y[10] + c2, gx, gy,
+                                            gz, mu, p, e)
+        ft[0] += fx
+        ft[1] += fy
+        ft[2] += fz
+        t0, t1, t2 = cross(rx, ry, rz, fx, fy, fz)
+        ft[3] += t0
+        ft[4] += t1
+        ft[5] += t2
+        total += normal
+    aux[A_FIN_N] = total

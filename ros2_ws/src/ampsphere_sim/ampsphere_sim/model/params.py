@@ -74,13 +74,17 @@ class ModelParams:
     c_lmax: float = _p(0.92, '-', 'fin maximum lift coefficient C_Lmax (eq. 27)')
     c_dmax: float = _p(1.12, '-', 'fin maximum drag coefficient C_Dmax (eq. 28)')
     # Ground.
-    mu_ground: float = _p(0.8, '-', 'shell-ground Coulomb friction coefficient')
+    mu_ground: float = _p(0.8, '-', 'unused by the model: the world file sets the friction')
     c_rr: float = _p(0.03, '-', 'rolling-resistance coefficient (lever c_rr * R)')
     pivot_radius: float = _p(0.001, 'm', 'effective pivot-friction radius r_p (torque mu N r_p)')
     v_creep: float = _p(0.05, 'm/s', 'creep speed regularising ground friction')
     omega_creep: float = _p(0.05, 'rad/s', 'creep rate regularising rolling resistance')
     pivot_creep: float = _p(0.005, 'rad/s',
                             'creep yaw rate regularising pivot friction (static-like below it)')
+    contact_stiffness: float = _p(1.0e5, 'N/m',
+                                  'penalty stiffness of a shell or fin contact (sinkage N/k)')
+    contact_damping: float = _p(1000.0, 'N s/m',
+                                'penalty damping of a contact (0.66 of critical for 5.8 kg)')
     # Rolling motor (24 V brushed DC gear motor through its ESC).
     roll_k_t: float = _p(0.0700, 'N m/A', 'roll motor torque / back-EMF constant (motor side)')
     roll_gear: float = _p(50.0, '-', 'roll gearbox ratio')
@@ -129,11 +133,13 @@ _STR_FIELDS = {'friction_model': FRICTION_MODELS, 'fin_shape': FIN_SHAPES}
 _POSITIVE = ('radius', 'm_s', 'm_p', 'm_r', 'i_s', 'i_p_yy', 'i_r_yy', 'g', 'rho_w', 'nu',
              'roll_k_t', 'roll_gear', 'roll_r_w', 'roll_i_max', 'spin_k_t', 'spin_gear',
              'spin_r_w', 'spin_i_max', 'battery_capacity', 'servo_slew', 'servo_limit',
-             'v_eps', 'v_creep', 'omega_creep', 'pivot_creep', 'fin_base')
+             'v_eps', 'v_creep', 'omega_creep', 'pivot_creep', 'fin_base',
+             'contact_stiffness')
 _NON_NEGATIVE = ('l_oa', 'zeta', 'zeta_r', 'added_mass_h', 'added_mass_v', 'heave_damping',
                  'yaw_damping_water', 'r_f_scale', 'r_f_paper', 'c_traction', 'c_d_scale',
                  'fin_height', 'c_lmax', 'c_dmax', 'mu_ground', 'c_rr', 'pivot_radius',
-                 'battery_r_int', 'base_current', 'servo_current', 'fin_stagger')
+                 'battery_r_int', 'base_current', 'servo_current', 'fin_stagger',
+                 'contact_damping')
 
 
 def parameter_names() -> tuple:

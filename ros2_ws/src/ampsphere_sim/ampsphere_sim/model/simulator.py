@@ -11,15 +11,20 @@ import logging
 import math
 
 from ampsphere_sim.model import kernel
-from ampsphere_sim.model.dynamics import mechanical_energy, reference_rhs
-from ampsphere_sim.model.integrator import rk4_step, substeps
+from ampsphere_sim.model.dynamics import (
+    derived_medium,
+    mechanical_energy,
+    reference_rhs,
+    rest_height,
+)
+from ampsphere_sim.model.integrator import rk4_step_t, substeps
 from ampsphere_sim.model.layout import (
+    A_INDEX,
     AUX_NAMES,
     COORDINATES,
     derive,
     ENERGY_TERMS,
-    MEDIA,
-    MEDIUM_WATER,
+    MEDIUM_NAMES,
     MODE_TORQUE,
     MODE_VOLTAGE,
     N_AUX,
@@ -37,6 +42,8 @@ from ampsphere_sim.model.layout import (
 )
 from ampsphere_sim.model.motors import PanServo
 from ampsphere_sim.model.params import default_params, ModelParams
+from ampsphere_sim.world import load_world, MEDIUM_WORLDS, World
+from ampsphere_sim.world.compiled import pack_world
 import numpy as np
 
 LOG = logging.getLogger(__name__)
@@ -54,6 +61,12 @@ def _finite(name: str, value: float) -> float:
     if not math.isfinite(value):
         raise ValueError('%s: must be finite, got %r' % (name, value))
     return value
+
+
+def _medium_world(medium: str) -> World:
+    if medium not in MEDIUM_WORLDS:
+        raise ValueError('medium: must be one of %s, got %r' % (tuple(MEDIUM_WORLDS), medium))
+    return load_world(MEDIUM_WORLDS[medium])
 
 
 class Output:
@@ -104,10 +117,14 @@ class Output:
 
 
 class Simulator:
-    """Simulate the amphibious spherical robot on land or water."""
+    """Simulate the amphibious spherical robot in a world (ground, water, waves, current).
+
+    ``world`` (a :class:`~ampsphere_sim.world.World`) wins over ``medium``; ``medium='land'``
+    or ``'water'`` names the worlds ``flat_land`` / ``calm_water`` (``MEDIUM_WORLDS``).
+    """
 
     def __init__(self, params: ModelParams | None = None, medium: str = 'water',
-                 max_step: float = 1e-3, backend: str = 'compiled'):
+                 max_step: float = 1e-3, backend: str = 'compiled', world: World | None = None):
         if backend not in BACKENDS:
             raise ValueError('backend: must be one of %s, got %r' % (BACKENDS, backend))
         if not (math.isfinite(max_step) and max_step > 0.0):
@@ -118,47 +135,63 @@ class Simulator:
         self.max_step = float(max_step)
         self._p = pack(self.params, self.derived)
         self._fins = kernel.fin_table(self.derived.strips)
+        self._pts = np.ascontiguousarray(self.derived.fin_points, dtype=float)
         self._u = np.zeros(N_INPUT)
         self._u[U_POWER] = 1.0
         self._aux = np.zeros(N_AUX)
         self._servo = PanServo(self.params.servo_slew, self.params.servo_limit)
-        self._medium = MEDIA['water']
-        self.set_medium(medium)
+        self.t = 0.0
+        if world is None:
+            world = _medium_world(medium)
+        self._set_world(world)
         self.reset()
+
+    def _set_world(self, world: World) -> None:
+        self.world = world
+        self._wf, self._hf = pack_world(world)
 
     # ----------------------------------------------------------------- state
     def reset(self, state: dict | None = None) -> None:
-        """Zero state at rest (optionally with named coordinates/velocities), full battery."""
+        """Rest at the world's start (or at named coordinates/velocities), full battery.
+
+        Unnamed x, y and psi come from ``world.start``; an unnamed z is the static
+        equilibrium there (resting on the ground or floating, whichever holds).
+        """
         self.t = 0.0
         self._y = np.zeros(N_STATE)
+        start = self.world.start
+        self._y[0], self._y[1], self._y[5] = start.x, start.y, math.radians(start.yaw_deg)
+        names = COORDINATES + tuple(c + '_dot' for c in COORDINATES)
         for name, value in (state or {}).items():
-            names = COORDINATES + tuple(c + '_dot' for c in COORDINATES)
             if name not in names:
                 raise ValueError('state: unknown coordinate %r' % name)
             self._y[names.index(name)] = _finite(name, value)
-        if self._medium != MEDIUM_WATER:
-            self._y[2] = 0.0
-            self._y[10] = 0.0
+        if 'z' not in (state or {}):
+            self._y[2] = self.rest_height(self._y[0], self._y[1])
         self._energy0 = self.mechanical_energy()
         self._refresh_aux()
 
+    def rest_height(self, x: float, y: float) -> float:
+        """Static equilibrium z [m] of the upright robot at (x, y): ground, water or both."""
+        return rest_height(self.params, self.derived, self.world, x, y)
+
     @property
     def medium(self) -> str:
-        """Current medium, 'land' or 'water'."""
-        return 'water' if self._medium == MEDIUM_WATER else 'land'
+        """Derived medium: 'water' (floating), 'land' (on the ground) or 'shore' (both)."""
+        return MEDIUM_NAMES[derived_medium(self._aux)]
 
     def set_medium(self, medium: str) -> None:
-        """Select 'land' or 'water'; the heave is reset to the medium's rest height."""
-        if medium not in MEDIA:
-            raise ValueError('medium: must be one of %s, got %r' % (tuple(MEDIA), medium))
-        if hasattr(self, '_y') and MEDIA[medium] != self._medium:
-            self._y[2] = 0.0
-            self._y[10] = 0.0
-            LOG.info('medium changed to %s', medium)
-        self._medium = MEDIA[medium]
-        if hasattr(self, '_y'):
-            self._energy0 = self.mechanical_energy() - self._energy_terms_sum()
-            self._refresh_aux()
+        """Switch to the world of 'land' or 'water' (flat_land / calm_water) in place."""
+        self.set_world(_medium_world(medium))
+
+    def set_world(self, world: World) -> None:
+        """Move the robot into ``world`` at its present (x, y), at rest height, heave stopped."""
+        self._set_world(world)
+        self._y[2] = self.rest_height(self._y[0], self._y[1])
+        self._y[10] = 0.0
+        LOG.info('world changed to %s', world.name)
+        self._energy0 = self.mechanical_energy() - self._energy_terms_sum()
+        self._refresh_aux()
 
     @property
     def state(self) -> np.ndarray:
@@ -225,28 +258,32 @@ class Simulator:
             moving = self._servo.step(dt)
             self._u[U_SERVO_I] = self.params.servo_current if moving else 0.0
             if self.backend == 'compiled':
-                kernel.rk4_advance(self._y, h, n, self._p, self._fins, self._u, self._medium,
-                                   self._aux)
+                kernel.rk4_advance(self._y, self.t, h, n, self._p, self._fins, self._pts,
+                                   self._u, self._wf, self._hf, self._aux)
+                self.t += dt
             else:
-                for _ in range(n):
-                    self._y = rk4_step(self._reference_f, self._y, h)
+                t0 = self.t
+                for k in range(n):
+                    self._y = rk4_step_t(self._reference_f, t0 + k * h, self._y, h)
+                self.t += dt
                 self._refresh_aux()
-            self.t += dt
             if not math.isfinite(float(self._y.sum())):
                 raise FloatingPointError('simulation diverged at t = %.6g s' % self.t)
         return self.output()
 
-    def _reference_f(self, y: np.ndarray) -> np.ndarray:
-        return reference_rhs(y, self.params, self.derived, self._u, self._medium)[0]
+    def _reference_f(self, t: float, y: np.ndarray) -> np.ndarray:
+        return reference_rhs(y, t, self.params, self.derived, self._u, self.world)[0]
 
     def derivative(self, backend: str | None = None) -> tuple:
         """Return (dy, aux) of the current state with the given backend."""
         backend = backend or self.backend
         if backend == 'reference':
-            return reference_rhs(self._y, self.params, self.derived, self._u, self._medium)
+            return reference_rhs(self._y, self.t, self.params, self.derived, self._u,
+                                 self.world)
         dy = np.zeros(N_STATE)
         aux = np.zeros(N_AUX)
-        kernel.rhs(self._y, self._p, self._fins, self._u, self._medium, dy, aux)
+        kernel.rhs(self._y, self.t, self._p, self._fins, self._pts, self._u, self._wf,
+                   self._hf, dy, aux)
         return dy, aux
 
     def _refresh_aux(self) -> None:
@@ -255,7 +292,7 @@ class Simulator:
     # ------------------------------------------------------------- outputs
     def mechanical_energy(self) -> float:
         """Kinetic plus potential energy [J] of the current state."""
-        return mechanical_energy(self._y, self.params, self.derived, self._medium)
+        return mechanical_energy(self._y, self.params, self.derived, self.world)
 
     def _energy_terms_sum(self) -> float:
         return float(np.sum(self._y[S_ENERGY:]))
@@ -270,9 +307,8 @@ class Simulator:
 
     @property
     def fins_touch_ground(self) -> bool:
-        """True on land when the main axis leans beyond the fin-contact angle."""
-        return self._medium != MEDIUM_WATER and abs(math.sin(self._y[3])) >= math.sin(
-            min(self.derived.touch_lean, math.pi / 2))
+        """True while a fin outline point is pressed into the ground (contact force > 0)."""
+        return bool(self._aux[A_INDEX['fin_contact_force']] > 0.0)
 
     def output(self) -> Output:
         """Return the current output sample (see OUTPUT_COLUMNS)."""
@@ -285,7 +321,8 @@ def simulate(params: ModelParams | None = None, medium: str = 'water', duration:
              rate: float = 100.0, roll_torque: float | None = None,
              roll_voltage: float | None = None, spin_torque: float | None = None,
              spin_voltage: float | None = None, max_step: float = 1e-3,
-             backend: str = 'compiled', initial: dict | None = None) -> dict:
+             backend: str = 'compiled', initial: dict | None = None,
+             world: World | None = None) -> dict:
     """Run a constant-input scenario in-process; return {column: numpy array}.
 
     Torque and voltage inputs are exclusive per motor (neither: 0 N m). Samples are taken
@@ -299,7 +336,7 @@ def simulate(params: ModelParams | None = None, medium: str = 'water', duration:
         raise ValueError('duration: must be >= 0 s, got %r' % duration)
     if not (math.isfinite(rate) and rate > 0.0):
         raise ValueError('rate: must be > 0 Hz, got %r' % rate)
-    sim = Simulator(params, medium=medium, max_step=max_step, backend=backend)
+    sim = Simulator(params, medium=medium, max_step=max_step, backend=backend, world=world)
     sim.reset(initial)
     if roll_voltage is not None:
         sim.set_roll_voltage(roll_voltage)
