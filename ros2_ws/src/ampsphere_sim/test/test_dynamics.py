@@ -4,11 +4,15 @@ import math
 
 from ampsphere_sim.model.dynamics import bias, mass_matrix
 from ampsphere_sim.model.fins import healey_force, touch_lean_angle
-from ampsphere_sim.model.layout import derive, MEDIUM_LAND, MEDIUM_WATER, N_STATE
+from ampsphere_sim.model.layout import derive, N_STATE
 from ampsphere_sim.model.params import ModelParams
 from ampsphere_sim.model.simulator import Simulator
+from ampsphere_sim.world import load_world
 import numpy as np
 import pytest
+
+LAND = load_world('flat_land')
+WATER = load_world('calm_water')
 
 
 @pytest.mark.parametrize('medium', ['water', 'land'])
@@ -28,9 +32,9 @@ def test_compiled_kernel_matches_reference(medium, seed, mode):
     y[0:16] = rng.normal(scale=0.6, size=16)
     y[3] *= 0.3
     if medium == 'water':
-        y[2] = rng.uniform(-0.04, 0.04)
+        y[2] = sim.rest_height(y[0], y[1]) + rng.uniform(-0.04, 0.04)
     else:
-        y[2] = y[10] = 0.0
+        y[2] = sim.rest_height(y[0], y[1]) + rng.uniform(-0.002, 0.001)
     y[16] = 500.0
     sim._y = y
     compiled, aux_c = sim.derivative('compiled')
@@ -47,7 +51,7 @@ def test_planar_mass_matrix_is_corrected_eq41():
     for theta in (0.0, 0.4, -1.1):
         q = np.zeros(8)
         q[4] = theta
-        m = mass_matrix(q, p, d, MEDIUM_LAND)[np.ix_([0, 4, 6], [0, 4, 6])]
+        m = mass_matrix(q, p, d, LAND)[np.ix_([0, 4, 6], [0, 4, 6])]
         i_tot = p.i_p_yy + p.i_r_yy + p.i_s + p.m_r * p.l_oa ** 2
         expected = np.array([[p.total_mass, -p.m_r * p.l_oa * math.cos(theta), 0.0],
                              [-p.m_r * p.l_oa * math.cos(theta), i_tot, p.i_s],
@@ -63,7 +67,7 @@ def test_planar_coriolis_term_of_eq41():
     q[4] = 0.3
     qd = np.zeros(8)
     qd[4] = 2.0
-    h = bias(q, qd, p, d, MEDIUM_WATER)
+    h = bias(q, qd, p, d, LAND)
     assert h[0] == pytest.approx(p.m_r * p.l_oa * math.sin(0.3) * 4.0, rel=1e-6)
     assert abs(h[6]) < 1e-6
 

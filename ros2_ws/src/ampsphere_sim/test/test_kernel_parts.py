@@ -4,18 +4,19 @@ from ampsphere_sim.model import dynamics
 from ampsphere_sim.model import kernel_bodies as kb
 from ampsphere_sim.model import kernel_forces as kf
 from ampsphere_sim.model.kernel import fin_table, workspace
+from ampsphere_sim.model.kernel_ground import fin_contact, ground_contact
 from ampsphere_sim.model.layout import (
     A_INDEX,
     derive,
     E_INDEX,
     ENERGY_TERMS,
-    MEDIUM_LAND,
-    MEDIUM_WATER,
     N_AUX,
     N_STATE,
     pack,
 )
 from ampsphere_sim.model.params import ModelParams
+from ampsphere_sim.world import load_world, parse_world
+from ampsphere_sim.world.compiled import pack_world
 import numpy as np
 import pytest
 
@@ -23,6 +24,11 @@ P = ModelParams()
 D = derive(P)
 PK = pack(P, D)
 FINS = fin_table(D.strips)
+WAVES = load_world('waves')
+# A 6 deg slope rising towards +x and y (both directions), under 0.1 m of water at x = 0.
+SLOPE = parse_world({'ground': {'heightfield': {'origin': [-3.0, -3.0], 'spacing': 1.0, 'z': [
+    [0.07 * (i - 3) + 0.05 * (j - 3) - 0.1 for i in range(7)] for j in range(7)]},
+    'friction': 0.7, 'friction_wet': 0.5}, 'water': {'level': 0.0}})
 
 
 def _state(seed):
@@ -59,13 +65,17 @@ def test_kinematics_mass_matrix_bias_gravity(seed):
     for got, want in zip(J, dynamics.jacobians(q, P.l_oa)):
         np.testing.assert_allclose(got, want, atol=1e-12)
     np.testing.assert_allclose(kin[kb.K_WS:kb.K_WS + 3], J[1] @ qd, atol=1e-12)
-    for medium, (mh, mv) in ((MEDIUM_WATER, (D.m_add_h, D.m_add_v)), (MEDIUM_LAND, (0, 0))):
+    for z in (0.3, 0.12, 0.09, 0.06, -0.2):  # dry, fading in, floating, submerged
+        y[2] = q[2] = z
+        h_still = min(max(P.radius - z, 0.0), 2 * P.radius)
+        mh, mv, dmh, dmv = kf.added_mass(h_still, PK)
         kb.mass_matrix(PK, J, kin, mh, mv, W[0], V[0], V[1])
-        np.testing.assert_allclose(W[0], dynamics.mass_matrix(q, P, D, medium), atol=1e-12)
+        np.testing.assert_allclose(W[0], dynamics.mass_matrix(q, P, D, WAVES), atol=1e-12)
+        b = np.zeros(8)
+        kb.bias_terms(y, PK, J, kin, b)
+        kf.added_mass_bias(y, dmh, dmv, b)
+        np.testing.assert_allclose(b, -dynamics.bias(q, qd, P, D, WAVES), atol=1e-6)
     b = np.zeros(8)
-    kb.bias_terms(y, PK, J, kin, b)
-    np.testing.assert_allclose(b, -dynamics.bias(q, qd, P, D, MEDIUM_LAND), atol=1e-7)
-    b[:] = 0.0
     kb.gravity(PK, J, b)
     np.testing.assert_allclose(b, dynamics.gravity(q, P), atol=1e-12)
 
@@ -83,23 +93,28 @@ def test_motors_battery(u):
 @pytest.mark.parametrize('seed', [0, 1, 2])
 @pytest.mark.parametrize('hh', [0.0, 0.03, D.h0, 0.3])
 def test_water_forces(seed, hh):
-    """If the shell is immersed by hh, then buoyancy, drag, skin and fin loads agree."""
+    """If the shell is immersed by hh in waves, then buoyancy, drag, skin and fins agree."""
     y = _state(seed)
     q, qd = y[0:8], y[8:16]
     J, W, V, kin, ft = _kin(y)
     w_s = J[1] @ qd
-    v_rel = qd[0:3] - np.array([0.1, -0.05, 0.02])
+    u_f = np.array([0.1, -0.05, 0.02])
+    v_rel = qd[0:3] - u_f
+    wf, _ = pack_world(WAVES)
+    t = 0.7
     cases = (
-        (lambda e, a: kf.buoyancy(hh, v_rel[2], PK, ft, e),
-         lambda ld: dynamics.buoyancy(hh, v_rel[2], P, ld), ['diss_heave']),
-        (lambda e, a: kf.pressure_drag(hh, v_rel[0], v_rel[1], PK, ft, e, a),
-         lambda ld: dynamics.pressure_drag(hh, v_rel, P, ld), ['diss_pressure']),
-        (lambda e, a: kf.skin_forces(hh, v_rel[0], v_rel[1], kin, PK, ft, e),
-         lambda ld: dynamics.skin_forces(hh, v_rel, w_s, P, ld),
-         ['diss_friction', 'diss_traction', 'diss_yaw_water']),
-        (lambda e, a: kf.fin_forces(y, hh - P.radius, kin, FINS, PK, ft, e, a),
-         lambda ld: dynamics.fin_forces(q, qd[0:3], w_s, hh - P.radius, P, D, ld),
-         ['diss_fins']),
+        (lambda e, a: kf.buoyancy(hh, 0.1, v_rel[2], u_f[2], PK, ft, e),
+         lambda ld: dynamics.buoyancy(hh, 0.1, v_rel[2], u_f[2], P, ld),
+         ['diss_heave', 'work_fluid']),
+        (lambda e, a: kf.pressure_drag(hh, v_rel[0], v_rel[1], u_f[0], u_f[1], PK, ft, e, a),
+         lambda ld: dynamics.pressure_drag(hh, v_rel, u_f, P, ld),
+         ['diss_pressure', 'work_fluid']),
+        (lambda e, a: kf.skin_forces(hh, v_rel[0], v_rel[1], u_f[0], u_f[1], kin, PK, ft, e),
+         lambda ld: dynamics.skin_forces(hh, v_rel, u_f, w_s, P, ld),
+         ['diss_friction', 'diss_traction', 'diss_yaw_water', 'work_fluid']),
+        (lambda e, a: kf.fin_forces(y, t, hh - P.radius, kin, FINS, PK, wf, ft, e, a),
+         lambda ld: dynamics.fin_forces(q, qd[0:3], w_s, hh - P.radius, t, P, D, WAVES, ld),
+         ['diss_fins', 'work_fluid']),
     )
     for compiled, reference, names in cases:
         ft[:] = 0.0
@@ -114,26 +129,31 @@ def test_water_forces(seed, hh):
         assert aux[A_INDEX['fin_wet_area']] > 0.0
 
 
-@pytest.mark.parametrize('seed', [0, 1, 2])
-def test_ground_contact(seed):
-    """If the robot is on land, then q_dd and the normal force agree with the KKT solve."""
+@pytest.mark.parametrize('seed', [0, 1, 2, 3])
+def test_ground_and_fin_contact(seed):
+    """If the robot leans into a wet 6 deg slope, then shell and fin contact loads agree."""
     y = _state(seed)
-    y[2] = y[10] = 0.0
+    y[0], y[1] = 0.3 * y[0], 0.3 * y[1]
+    y[3] = 0.45  # lean: fins reach the ground
+    sim_z = dynamics.rest_height(P, D, SLOPE, y[0], y[1])
+    y[2] = sim_z - 0.003 * seed
     q, qd = y[0:8], y[8:16]
-    J, W, V, kin, _ = _kin(y)
-    kb.mass_matrix(PK, J, kin, 0.0, 0.0, W[0], V[0], V[1])
-    m = W[0].copy()
-    b = np.zeros(8)
-    kb.bias_terms(y, PK, J, kin, b)
-    kb.gravity(PK, J, b)
-    b_ref = b.copy()
+    J, W, V, kin, ft = _kin(y)
+    w_s = J[1] @ qd
+    wf, hf = pack_world(SLOPE)
+    eta = 0.0
     e = np.zeros(len(ENERGY_TERMS))
     aux = np.zeros(N_AUX)
-    qdd = np.zeros(8)
-    from ampsphere_sim.model.kernel_ground import ground_contact
-    ground_contact(y, PK, kin, J, W[0], b, qdd, W[1], V, e, aux)
+    ft[:] = 0.0
+    d, nx, ny, nz = ground_contact(y, eta, kin, PK, wf, hf, ft, e, aux)
+    fin_contact(y, eta, kin, D.fin_points, d, nx, ny, nz, PK, wf, hf, ft, e, aux)
     loads = dynamics.Loads()
-    want = dynamics.ground_contact(q, qd, m, b_ref, P, loads)
-    np.testing.assert_allclose(qdd, want, rtol=1e-9, atol=1e-9)
-    assert aux[A_INDEX['normal_force']] == pytest.approx(loads.aux['normal_force'], rel=1e-9)
+    d_ref, n_ref = dynamics.ground_contact(q, qd, w_s, eta, P, SLOPE, loads)
+    dynamics.fin_contact(q, qd, w_s, eta, d_ref, n_ref, P, D, SLOPE, loads)
+    assert d == pytest.approx(d_ref, abs=1e-12)
+    np.testing.assert_allclose((nx, ny, nz), n_ref, atol=1e-12)
+    _check_loads(ft, e, aux, loads, ['diss_ground_slip', 'diss_rolling', 'diss_pivot',
+                                     'work_contact_spring', 'diss_contact'])
     assert aux[A_INDEX['normal_force']] > 0.0
+    assert aux[A_INDEX['fin_contact_force']] > 0.0
+    assert e[E_INDEX['diss_contact']] <= 0.0

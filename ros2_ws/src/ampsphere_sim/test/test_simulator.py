@@ -100,7 +100,8 @@ def test_other_robots_stay_finite_and_physical(overrides, medium):
             assert np.all(np.isfinite(values.astype(float))), name
     assert r['speed'][-1] > 0.05
     assert np.max(np.abs(r['theta'])) < math.pi / 2
-    assert np.max(np.abs(r['z'])) < p.radius
+    rest = Simulator(p, medium=medium).state[2]
+    assert np.max(np.abs(r['z'] - rest)) < 0.5 * p.radius
 
 
 def test_spinning_mode_conserves_angular_momentum_on_water():
@@ -133,8 +134,12 @@ def test_curve_on_land_leans_and_flags_fin_contact():
     assert np.max(np.abs(r['phi'])) > 1e-3
     sim = Simulator(medium='land')
     assert not sim.fins_touch_ground
-    sim.reset({'phi': sim.derived.touch_lean + 0.01})
+    # phi < 0 lowers the +y hemisphere, whose fin at azimuth pi points straight down.
+    sim.reset({'phi': -(sim.derived.touch_lean - 0.02)})
+    assert not sim.fins_touch_ground
+    sim.reset({'phi': -(sim.derived.touch_lean + 0.01)})
     assert sim.fins_touch_ground
+    assert sim.output()['normal_force'] > 0.0
 
 
 def test_motor_model_and_power_switch():

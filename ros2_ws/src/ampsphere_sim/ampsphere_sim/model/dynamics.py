@@ -236,7 +236,7 @@ def buoyancy(hh, h_still, vz, wz, params, loads):
 
 
 def p_h0(params):
-    """Static immersion H_0 [m] of ``params`` (cached per parameter set)."""
+    """Return the static immersion H_0 [m] of ``params`` (cached per parameter set)."""
     key = (params.total_mass, params.radius, params.rho_w)
     if key not in _H0:
         _H0[key] = geometry.static_immersion(*key)
@@ -414,7 +414,9 @@ def derived_medium(aux) -> int:
 
 
 def rest_height(params, derived, world, x, y) -> float:
-    """Static equilibrium z [m] of the upright robot at (x, y): resting, floating or both.
+    """Return the static equilibrium z [m] of the upright robot at (x, y).
+
+    Resting, floating or both.
 
     Solves buoyancy + the shell contact's vertical force = M g (monotone in z).
     """

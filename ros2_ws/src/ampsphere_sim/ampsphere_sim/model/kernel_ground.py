@@ -1,5 +1,6 @@
-"""Compiled ground contact of the shell and of the fins (twins of ``dynamics.ground_contact``
-and ``dynamics.fin_contact``).
+"""Compiled ground contact of the shell and of the fins.
+
+The twins of ``dynamics.ground_contact`` and ``dynamics.fin_contact``.
 
 A penalty spring-damper along the local ground normal n, N = max(0, k delta - c v_n), with
 creep-regularised Coulomb friction in the contact plane (coefficient from the world,
@@ -39,7 +40,7 @@ def _wet(eta, z):
 
 @njit(cache=True)
 def _point_contact(delta, vx, vy, vz, nx, ny, nz, mu, p, e):
-    """Normal + friction force (fx, fy, fz, N) at a contact point moving at v."""
+    """Return the normal + friction force (fx, fy, fz, N) at a contact point moving at v."""
     vn = vx * nx + vy * ny + vz * nz
     k = p[49]
     normal = k * delta - p[50] * vn

@@ -172,7 +172,7 @@ class Simulator:
         self._refresh_aux()
 
     def rest_height(self, x: float, y: float) -> float:
-        """Static equilibrium z [m] of the upright robot at (x, y): ground, water or both."""
+        """Return the static equilibrium z [m] at (x, y): on the ground, floating or both."""
         return rest_height(self.params, self.derived, self.world, x, y)
 
     @property
