@@ -44,9 +44,10 @@ def _uphill(sim, along_y):
 
 @pytest.mark.parametrize('along_y', [False, True])
 def test_static_balance_on_a_slope(along_y):
-    """If the roll torque is M g R sin(alpha), then the robot holds with the pendulum at
+    """If tau = M g R sin(alpha) on a slope, then the robot holds still.
 
-    asin(M R sin(alpha) / (m_r l_OA)); 1.5 x that torque climbs, 0.5 x rolls back.
+    If the roll torque is M g R sin(alpha), then the robot holds with the pendulum at asin(M R
+    sin(alpha) / (m_r l_OA)); 1.5 x that torque climbs, 0.5 x rolls back.
     """
     world = _slope_world(SLOPE, along_y)
     theta_star = math.asin(M * R * math.sin(SLOPE) / (P.m_r * P.l_oa))
@@ -77,9 +78,10 @@ def test_static_balance_on_a_slope(along_y):
 
 
 def test_power_off_roll_down_matches_the_rolling_lagrangian():
-    """If the power is off on a slope, then the robot rolls down with the acceleration of
+    """If the power is off on a slope, then it rolls down as its rolling Lagrangian says.
 
-    the model's own Lagrangian under rolling without slip (no rolling resistance), 1 %.
+    If the power is off on a slope, then the robot rolls down with the acceleration of the model's
+    own Lagrangian under rolling without slip (no rolling resistance), 1 %.
     """
     p = P.with_overrides({'c_rr': 0.0})
     world = _slope_world(SLOPE)
@@ -123,9 +125,10 @@ def test_power_off_roll_down_matches_the_rolling_lagrangian():
 
 
 def test_galilean_invariance_in_a_uniform_current():
-    """If a floating robot starts with the current's velocity, then it moves as the
+    """If a floating robot starts at the current's velocity, then it is Galilean-invariant.
 
-    still-water robot carried by the current (1 %).
+    If a floating robot starts with the current's velocity, then it moves as the still-water robot
+    carried by the current (1 %).
     """
     u = (0.2, 0.1)
     still = simulate(P, world=_water_world(), duration=6.0, rate=10.0, roll_voltage=24.0)
@@ -141,9 +144,10 @@ def test_galilean_invariance_in_a_uniform_current():
 
 
 def test_a_robot_at_rest_drifts_to_the_current_speed():
-    """If the robot floats at rest in a 0.2 m/s current, then it reaches the current's
+    """If the robot floats at rest in a current, then it reaches the current's speed.
 
-    speed (the drag is quadratic: the gap closes as 1/t).
+    If the robot floats at rest in a 0.2 m/s current, then it reaches the current's speed (the drag
+    is quadratic: the gap closes as 1/t).
     """
     r = simulate(P, world=_water_world(current=(0.2, 0.0)), duration=120.0, rate=1.0)
     assert np.all(np.diff(r['x_dot']) > -1e-9)
@@ -153,9 +157,10 @@ def test_a_robot_at_rest_drifts_to_the_current_speed():
 
 
 def test_heave_follows_long_small_waves():
-    """If a long, small wave passes, then the heave follows the surface with the model's own
+    """If a long, small wave passes, then the heave follows the surface.
 
-    linear response (buoyancy stiffness, added mass, heave damping), 5 %.
+    If a long, small wave passes, then the heave follows the surface with the model's own linear
+    response (buoyancy stiffness, added mass, heave damping), 5 %.
     """
     height, period = 0.02, 6.0
     world = _water_world(height=height, period=period)
@@ -186,9 +191,10 @@ def test_heave_follows_long_small_waves():
 
 
 def test_energy_is_continuous_through_the_waterline_and_the_shore():
-    """If the robot drives from shallow water up the beach onto dry land, then the medium
+    """If the robot drives from shallow water onto land, then the energy balance closes.
 
-    goes shore -> land and the energy balance closes (contact and buoyancy terms).
+    If the robot drives from shallow water up the beach onto dry land, then the medium goes shore
+    -> land and the energy balance closes (contact and buoyancy terms).
     """
     world = load_world('beach')
     sim = Simulator(P, world=world)
@@ -229,9 +235,10 @@ def test_start_rests_or_floats(name, expected):
 
 
 def test_penalty_contact_is_stable_and_well_damped():
-    """If the robot is dropped 5 mm onto flat ground, then it settles within 0.1 s, with at
+    """If the robot is dropped 5 mm onto flat ground, then it settles stably.
 
-    most one small rebound, at the same step as every other run (1 ms RK4).
+    If the robot is dropped 5 mm onto flat ground, then it settles within 0.1 s, with at most one
+    small rebound, at the same step as every other run (1 ms RK4).
     """
     sim = Simulator(P, medium='land')
     rest = sim.state[2]
