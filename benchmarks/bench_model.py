@@ -1,7 +1,8 @@
 """Benchmark of the robot model: real-time factor of the compiled and reference paths.
 
 Scenario: water, 16 fins, full throttle on the rolling motor (24 V), RK4 at 1 ms (the
-dynamics node's physics step), one core. Prints one JSON object to stdout.
+dynamics node's physics step), one core; the same in the worlds calm_water, beach (from
+the water onto the sand) and waves. Prints one JSON object to stdout.
 """
 
 import json
@@ -9,6 +10,7 @@ import os
 import time
 
 from ampsphere_sim.model import default_params, Simulator
+from ampsphere_sim.world import load_world
 
 
 def _rtf(backend: str, sim_time: float) -> tuple:
@@ -22,6 +24,17 @@ def _rtf(backend: str, sim_time: float) -> tuple:
     sim.step(sim_time)
     wall = time.perf_counter() - start
     return sim_time / wall, warm
+
+
+def _rtf_world(name: str, sim_time: float = 30.0) -> float:
+    """Real-time factor in a shipped world (16 fins, 24 V roll from the world's start)."""
+    sim = Simulator(default_params().with_overrides({'n_fins': 16}), max_step=1e-3,
+                    world=load_world(name))
+    sim.set_roll_voltage(24.0)
+    sim.step(1e-3)
+    start = time.perf_counter()
+    sim.step(sim_time)
+    return sim_time / (time.perf_counter() - start)
 
 
 def _rtf_per_step(steps: int = 20000) -> float:
@@ -44,6 +57,7 @@ def main() -> None:
     compiled, first_call = _rtf('compiled', 30.0)
     reference, _ = _rtf('reference', 0.2)
     per_step = _rtf_per_step()
+    worlds = {name: _rtf_world(name) for name in ('calm_water', 'beach', 'waves')}
     print(json.dumps({
         'model_rtf': {'value': round(compiled, 1), 'unit': 'x', 'target': '>= 100'},
         'model_rtf_reference': {'value': round(reference, 3), 'unit': 'x',
@@ -52,6 +66,8 @@ def main() -> None:
                                        'target': 'report'},
         'model_rtf_step_1ms_calls': {'value': round(per_step, 1), 'unit': 'x',
                                      'target': 'report (one step(0.001) call per tick)'},
+        **{'model_rtf_%s' % name: {'value': round(rtf, 1), 'unit': 'x', 'target': '>= 100'}
+           for name, rtf in worlds.items()},
         'model_first_call': {'value': round(first_call, 2), 'unit': 's',
                              'target': 'report (numba compile or cache load)'},
     }))

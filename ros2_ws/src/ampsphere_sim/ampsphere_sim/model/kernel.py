@@ -14,6 +14,8 @@ The packed parameter vector ``p`` follows ``layout.PACKED``; the state ``y`` and
 inputs ``u`` follow ``layout``. Without numba the same functions run interpreted.
 """
 
+import math
+
 from ampsphere_sim.model.kernel_bodies import (
     bias_terms,
     gravity,
@@ -35,7 +37,15 @@ from ampsphere_sim.model.kernel_forces import (
 from ampsphere_sim.model.kernel_ground import fin_contact, ground_contact
 from ampsphere_sim.model.kernel_util import HAVE_NUMBA, njit
 from ampsphere_sim.model.layout import A_INDEX, S_ENERGY
-from ampsphere_sim.world.compiled import fluid_velocity_at, surface_at, WF_HAS_WATER, WF_LEVEL
+from ampsphere_sim.world.compiled import (
+    fluid_velocity_at,
+    surface_at,
+    WF_AMPLITUDE,
+    WF_CURRENT_X,
+    WF_CURRENT_Y,
+    WF_HAS_WATER,
+    WF_LEVEL,
+)
 import numpy as np
 
 A_IMM = A_INDEX['immersion']
@@ -102,11 +112,18 @@ def rhs_ws(y, t, p, fins, pts, u, wf, hf, dy, aux, J, W, V, kin, ft):
     b[7] += tau_r - p[11] * y[15]
 
     ft[:] = 0.0
-    eta = surface_at(wf, y[0], y[1], t)
+    calm = wf[WF_AMPLITUDE] == 0.0
+    if calm:  # the same values as surface_at / fluid_velocity_at, without their cos and exp
+        eta = wf[WF_LEVEL] if wf[WF_HAS_WATER] != 0.0 else -math.inf
+    else:
+        eta = surface_at(wf, y[0], y[1], t)
     imm = min(max(eta + R - y[2], 0.0), 2.0 * R)
     aux[A_IMM] = imm
     if imm > 0.0:
-        uf0, uf1, uf2 = fluid_velocity_at(wf, y[0], y[1], y[2] - R + 0.5 * imm, t)
+        if calm:
+            uf0, uf1, uf2 = wf[WF_CURRENT_X], wf[WF_CURRENT_Y], 0.0
+        else:
+            uf0, uf1, uf2 = fluid_velocity_at(wf, y[0], y[1], y[2] - R + 0.5 * imm, t)
         buoyancy(imm, h_still, y[10], uf2, p, ft, e)
         pressure_drag(imm, y[8] - uf0, y[9] - uf1, uf0, uf1, p, ft, e, aux)
         skin_forces(imm, y[8] - uf0, y[9] - uf1, uf0, uf1, kin, p, ft, e)

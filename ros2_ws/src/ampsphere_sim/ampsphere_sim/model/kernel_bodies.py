@@ -21,7 +21,7 @@ K_CP = 18   # cos(psi), sin(psi), cos(phi), sin(phi)
 N_KIN = 22
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def kinematics(y, l_oa, J, kin):
     """Axes, angular velocities (``kin``) and Jacobians ``J`` (Jd, Js, Jr, Ja) of state y.
 
@@ -88,7 +88,7 @@ def kinematics(y, l_oa, J, kin):
         Ja[2, k] = -l_oa * c2
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def mass_matrix(p, J, kin, m_add_h, m_add_v, M, pa, ra):
     """Write the generalised mass matrix M(q) (eq. 32-38 by Kane's partial velocities).
 
@@ -129,7 +129,7 @@ def mass_matrix(p, J, kin, m_add_h, m_add_v, M, pa, ra):
                 M[j, i] += s
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def bias_terms(y, p, J, kin, b):
     """Write b = -h(q, q_d): velocity-product and gyroscopic terms (Kane's form).
 
@@ -194,7 +194,7 @@ def bias_terms(y, p, J, kin, b):
                  + i_s * (Js[0, i] * as0 + Js[1, i] * as1 + Js[2, i] * as2))
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def gravity(p, J, b):
     """Add the generalised force of gravity on the three bodies (eq. 33, 35, 37) to b."""
     mr, g = p[3], p[12]
@@ -204,7 +204,7 @@ def gravity(p, J, b):
     b[2] -= (p[1] + p[2]) * g
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def solve_spd(M, b, out, L):
     """Solve M out = b for a small symmetric positive definite M (Cholesky, L workspace)."""
     n = M.shape[0]

@@ -32,7 +32,7 @@ A_FIN_WET = A_INDEX['fin_wet_area']
 A_DRAG = A_INDEX['pressure_drag']
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def motor(mode, value, omega, power, v_sup, k_t, gear, r_w, i_max, eff):
     """Return (torque, winding current, supply current) of one motor channel."""
     if mode == 0.0:
@@ -48,7 +48,7 @@ def motor(mode, value, omega, power, v_sup, k_t, gear, r_w, i_max, eff):
     return tau, i, i_sup
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def motors_battery(y, p, u):
     """Motors and battery: (tau_l, i_l, isup_l, tau_r, i_r, isup_r, ocv).
 
@@ -68,7 +68,7 @@ def motors_battery(y, p, u):
     return tau_l, i_l, isup_l, tau_r, i_r, isup_r, ocv
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def morsi_alexander(re):
     """Morsi-Alexander sphere C_D (same branches as fluids.drag.Morsi_Alexander)."""
     if re < 0.1:
@@ -88,7 +88,7 @@ def morsi_alexander(re):
     return -1662.5 / re + 5.4167e6 / re ** 2 + 0.5191
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def cap_volume(h, R):
     """Volume [m^3] of a spherical cap of height h (clipped to [0, 2R]) (eq. 19)."""
     h = min(max(h, 0.0), 2.0 * R)
@@ -98,7 +98,7 @@ def cap_volume(h, R):
 ADDED_MASS_FADE = 0.5  # [-] the added mass fades in over immersions 0 .. 0.5 H_0
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def added_mass(h_still, p):
     """Return the added masses (m_h, m_v) [kg] and their z-derivatives [kg/m].
 
@@ -113,7 +113,7 @@ def added_mass(h_still, p):
     return p[16] * f, p[17] * f, p[16] * df_dz, p[17] * df_dz
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def added_mass_bias(y, dmh, dmv, b):
     """Add -h of the z-dependent added mass (Lagrange: dM/dt q_d - 1/2 dM/dz |q_d|^2) to b."""
     xd, yd, zd = y[8], y[9], y[10]
@@ -122,7 +122,7 @@ def added_mass_bias(y, dmh, dmv, b):
     b[2] -= 0.5 * dmv * zd * zd - 0.5 * dmh * (xd * xd + yd * yd)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def buoyancy(hh, h_still, vz, wz, p, ft, e):
     """Buoyancy (eq. 19) of the cap hh under the local surface, and heave damping.
 
@@ -143,7 +143,7 @@ def buoyancy(hh, h_still, vz, wz, p, ft, e):
         e[E_FLUID] += fz * wz
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def pressure_drag(hh, vx, vy, ux, uy, p, ft, e, aux):
     """Pressure resistance of the immersed segment (Morsi-Alexander C_D).
 
@@ -163,7 +163,7 @@ def pressure_drag(hh, vx, vy, ux, uy, p, ft, e, aux):
         e[E_FLUID] += -kd * (vx * ux + vy * uy)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def skin_forces(hh, vx, vy, ux, uy, kin, p, ft, e):
     """Skin forces from the slip of the wetted zone over the water (eq. 21-26), yaw damping.
 
@@ -198,7 +198,7 @@ def skin_forces(hh, vx, vy, ux, uy, kin, p, ft, e):
     e[E_YAW] += -p[19] * ws2 * ws2
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def shell_rotation(y, kin):
     """Rotation matrix (world <- shell) R_z(psi) R_x(phi) R_y(theta + alpha_s), row-major."""
     cp, sp, cf, sf = kin[K_CP], kin[K_CP + 1], kin[K_CP + 2], kin[K_CP + 3]
@@ -209,7 +209,7 @@ def shell_rotation(y, kin):
             -cf * sb, sf, cf * cb)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def fin_forces(y, t, z_surface, kin, fins, p, wf, ft, e, aux):
     """Fins: each strip with its own velocity relative to the water, wetted fraction (eq. 27-30).
 

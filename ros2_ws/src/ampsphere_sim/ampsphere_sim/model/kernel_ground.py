@@ -27,7 +27,7 @@ A_FIN_N = A_INDEX['fin_contact_force']
 WET_BAND = 0.01  # [m] height over which the friction blends from dry to wet at the waterline
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _wet(eta, z):
     """Wet fraction in [0, 1] of a contact at height z under the surface eta (C1 blend)."""
     w = 0.5 + (eta - z) / WET_BAND
@@ -38,7 +38,7 @@ def _wet(eta, z):
     return w * w * (3.0 - 2.0 * w)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _point_contact(delta, vx, vy, vz, nx, ny, nz, mu, p, e):
     """Return the normal + friction force (fx, fy, fz, N) at a contact point moving at v."""
     vn = vx * nx + vy * ny + vz * nz
@@ -56,7 +56,7 @@ def _point_contact(delta, vx, vy, vz, nx, ny, nz, mu, p, e):
     return normal * nx + s * tx, normal * ny + s * ty, normal * nz + s * tz, normal
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def ground_contact(y, eta, kin, p, wf, hf, ft, e, aux):
     """Shell-ground contact at -R n; returns (d, nx, ny, nz): centre-to-ground distance, n.
 
@@ -95,7 +95,7 @@ def ground_contact(y, eta, kin, p, wf, hf, ft, e, aux):
     return d, nx, ny, nz
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux):
     """Penalty contact at every fin outline point below the ground (fins are rigid).
 
