@@ -106,6 +106,9 @@ def test_water_forces(seed, hh):
         (lambda e, a: kf.buoyancy(hh, 0.1, v_rel[2], u_f[2], PK, ft, e),
          lambda ld: dynamics.buoyancy(hh, 0.1, v_rel[2], u_f[2], P, ld),
          ['diss_heave', 'work_fluid']),
+        (lambda e, a: kf.fluid_inertia(hh, 1.3, 0.4, -0.2, qd[0], qd[1], PK, ft, e),
+         lambda ld: dynamics.fluid_inertia(hh, 1.3, np.array([0.4, -0.2]), qd[0:3], P, ld),
+         ['work_fluid']),
         (lambda e, a: kf.pressure_drag(hh, v_rel[0], v_rel[1], u_f[0], u_f[1], PK, ft, e, a),
          lambda ld: dynamics.pressure_drag(hh, v_rel, u_f, P, ld),
          ['diss_pressure', 'work_fluid']),
@@ -157,3 +160,27 @@ def test_ground_and_fin_contact(seed):
     assert aux[A_INDEX['normal_force']] > 0.0
     assert aux[A_INDEX['fin_contact_force']] > 0.0
     assert e[E_INDEX['diss_contact']] <= 0.0
+
+
+@pytest.mark.parametrize('name, x', [('waves', 0.3), ('beach', 4.0), ('river', 0.0),
+                                     ('ramps', 2.0)])
+def test_whole_rhs_in_the_worlds(name, x):
+    """If a random state sits in a shipped world, then compiled and reference rhs agree."""
+    from ampsphere_sim.model.simulator import Simulator
+    rng = np.random.default_rng(7)
+    sim = Simulator(P, world=load_world(name))
+    sim.set_roll_voltage(20.0)
+    sim.set_spin_voltage(-6.0)
+    y = np.zeros(N_STATE)
+    y[0:16] = rng.normal(scale=0.4, size=16)
+    y[0] = x
+    y[3] = -0.4  # leaning onto its fins where there is ground
+    y[2] = sim.rest_height(y[0], y[1]) - 0.002
+    y[16] = 300.0
+    sim._y = y
+    sim.t = 0.37
+    compiled, aux_c = sim.derivative('compiled')
+    reference, aux_r = sim.derivative('reference')
+    scale = np.maximum(np.abs(reference), 1.0)
+    assert np.max(np.abs(compiled - reference) / scale) < 1e-8
+    assert np.max(np.abs(aux_c - aux_r) / np.maximum(np.abs(aux_r), 1.0)) < 1e-8

@@ -246,6 +246,20 @@ def p_h0(params):
 _H0 = {}
 
 
+DT_FLUID = 1e-4  # [s] half-interval of the water acceleration's central difference
+
+
+def fluid_inertia(hh, m_h, a_f, v_o, params, loads):
+    """Horizontal force of the accelerating water (Froude-Krylov + added mass).
+
+    F = (rho V(hh) + m_h) a_water (x, y); its power on the body is fluid work.
+    """
+    k = params.rho_w * geometry.cap_volume(hh, params.radius) + m_h
+    f = np.array([k * a_f[0], k * a_f[1], 0.0])
+    loads.force += f
+    loads.e['work_fluid'] += float(f @ v_o)
+
+
 def pressure_drag(hh, v_rel, u_f, params, loads):
     """Pressure resistance of the immersed segment (Morsi-Alexander C_D).
 
@@ -466,6 +480,12 @@ def reference_rhs(y, t, params, derived, u, world):
         buoyancy(hh, h_still, qd[2], u_f[2], p, loads)
         pressure_drag(hh, v_o - u_f, u_f, p, loads)
         skin_forces(hh, v_o - u_f, u_f, w_s, p, loads)
+        if world.water.waves.height > 0.0:
+            zc = q[2] - R + 0.5 * hh
+            ua, ub = (np.array([float(c) for c in water_velocity(world, q[0], q[1], zc, tt)])
+                      for tt in (t + DT_FLUID, t - DT_FLUID))
+            fluid_inertia(hh, added_mass(q[2], p, derived, world)[0],
+                          (ua - ub) / (2.0 * DT_FLUID), v_o, p, loads)
     elif h_still > 0.0:
         buoyancy(0.0, h_still, qd[2], 0.0, p, loads)
     if eta - q[2] > -derived.fin_reach:

@@ -29,6 +29,7 @@ from ampsphere_sim.model.kernel_forces import (
     added_mass_bias,
     buoyancy,
     fin_forces,
+    fluid_inertia,
     morsi_alexander,
     motors_battery,
     pressure_drag,
@@ -49,6 +50,7 @@ from ampsphere_sim.world.compiled import (
 import numpy as np
 
 A_IMM = A_INDEX['immersion']
+DT_FLUID = 1e-4  # [s] half-interval of the water acceleration's central difference
 
 __all__ = ['fin_table', 'HAVE_NUMBA', 'morsi_alexander', 'rhs', 'rhs_ws', 'rk4_advance',
            'workspace']
@@ -123,7 +125,12 @@ def rhs_ws(y, t, p, fins, pts, u, wf, hf, dy, aux, J, W, V, kin, ft):
         if calm:
             uf0, uf1, uf2 = wf[WF_CURRENT_X], wf[WF_CURRENT_Y], 0.0
         else:
-            uf0, uf1, uf2 = fluid_velocity_at(wf, y[0], y[1], y[2] - R + 0.5 * imm, t)
+            zc = y[2] - R + 0.5 * imm
+            uf0, uf1, uf2 = fluid_velocity_at(wf, y[0], y[1], zc, t)
+            ua0, ua1, _ = fluid_velocity_at(wf, y[0], y[1], zc, t + DT_FLUID)
+            ub0, ub1, _ = fluid_velocity_at(wf, y[0], y[1], zc, t - DT_FLUID)
+            fluid_inertia(imm, m_h, (ua0 - ub0) / (2.0 * DT_FLUID),
+                          (ua1 - ub1) / (2.0 * DT_FLUID), y[8], y[9], p, ft, e)
         buoyancy(imm, h_still, y[10], uf2, p, ft, e)
         pressure_drag(imm, y[8] - uf0, y[9] - uf1, uf0, uf1, p, ft, e, aux)
         skin_forces(imm, y[8] - uf0, y[9] - uf1, uf0, uf1, kin, p, ft, e)

@@ -144,6 +144,19 @@ def buoyancy(hh, h_still, vz, wz, p, ft, e):
 
 
 @njit(cache=True, inline='always')
+def fluid_inertia(hh, m_h, ax, ay, vx, vy, p, ft, e):
+    """Horizontal force of the accelerating water (Froude-Krylov + added mass).
+
+    F = (rho V(hh) + m_h) a_water at the wetted zone's centre; (ax, ay) the water's
+    acceleration, (vx, vy) the centre's velocity (its power is fluid work).
+    """
+    k = p[13] * cap_volume(hh, p[0]) + m_h
+    ft[0] += k * ax
+    ft[1] += k * ay
+    e[E_FLUID] += k * (ax * vx + ay * vy)
+
+
+@njit(cache=True, inline='always')
 def pressure_drag(hh, vx, vy, ux, uy, p, ft, e, aux):
     """Pressure resistance of the immersed segment (Morsi-Alexander C_D).
 
