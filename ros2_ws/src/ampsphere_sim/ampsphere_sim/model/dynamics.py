@@ -306,7 +306,7 @@ def fin_forces(q, v_o, w_s, z_surface, t, params, derived, world, loads):
     """Fins: each strip with its own velocity relative to the water, wetted fraction (eq. 27-30).
 
     ``z_surface`` is the water's height [m] relative to the shell centre (at its x, y); the
-    water's velocity is taken at each strip.
+    water's velocity is taken at each fin's first wet strip (as the kernel).
     """
     st = derived.strips
     if not st.area.size or world.water is None:
@@ -322,7 +322,12 @@ def fin_forces(q, v_o, w_s, z_surface, t, params, derived, world, loads):
     wet = np.clip(0.5 + depth / ext, 0.0, 1.0)
     wet = wet * wet * (3.0 - 2.0 * wet)  # C1 smoothstep over the strip's extent
     pos = q[0:3] + r
-    u_f = np.stack(water_velocity(world, pos[:, 0], pos[:, 1], pos[:, 2], t), axis=1)
+    # The water's velocity at each fin's first wet strip, shared by the fin's strips.
+    at = np.arange(len(wet))
+    for k in range(len(wet)):
+        first = [j for j in range(len(wet)) if st.fin_index[j] == st.fin_index[k] and wet[j] > 0]
+        at[k] = first[0] if first else k
+    u_f = np.stack(water_velocity(world, pos[at, 0], pos[at, 1], pos[at, 2], t), axis=1)
     v = v_o + np.cross(w_s, r) - u_f
     f = healey_force(v, n, st.area * wet, p.rho_w, p.c_lmax, p.c_dmax)
     tq = np.cross(r, f)

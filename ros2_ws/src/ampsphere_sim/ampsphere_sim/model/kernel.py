@@ -57,8 +57,10 @@ __all__ = ['fin_table', 'HAVE_NUMBA', 'morsi_alexander', 'rhs', 'rhs_ws', 'rk4_a
 
 
 def fin_table(strips) -> np.ndarray:
-    """Pack FinStrips into the (K, 12) table: position, normal, tangent, area, radial, width."""
-    table = np.zeros((strips.area.shape[0], 12))
+    """Pack FinStrips into the (K, 13) table: position, normal, tangent, area, radial, width,
+    fin index.
+    """
+    table = np.zeros((strips.area.shape[0], 13))
     if table.shape[0]:
         table[:, 0:3] = strips.position
         table[:, 3:6] = strips.normal
@@ -66,6 +68,7 @@ def fin_table(strips) -> np.ndarray:
         table[:, 9] = strips.area
         table[:, 10] = strips.radial
         table[:, 11] = strips.width
+        table[:, 12] = strips.fin_index
     return table
 
 

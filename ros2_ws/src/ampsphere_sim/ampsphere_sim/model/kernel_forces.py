@@ -227,7 +227,8 @@ def fin_forces(y, t, z_surface, kin, fins, p, wf, ft, e, aux):
     """Fins: each strip with its own velocity relative to the water, wetted fraction (eq. 27-30).
 
     ``z_surface`` is the water's height [m] relative to the shell centre (at the centre's
-    x, y); the water's velocity is taken at each wet strip (the current alone if calm).
+    x, y); the water's velocity is taken at each fin's first wet strip (a fin spans 2.4 cm:
+    k x 2.4 cm = 0.02 rad of wave phase at T = 2 s) and is the current alone if calm.
     """
     nstrip = fins.shape[0]
     if nstrip == 0:
@@ -247,6 +248,7 @@ def fin_forces(y, t, z_surface, kin, fins, p, wf, ft, e, aux):
     uf0 = wf[WF_CURRENT_X]
     uf1 = wf[WF_CURRENT_Y]
     uf2 = 0.0
+    fin_seen = -1.0
     for k in range(nstrip):
         bx = fins[k, 0]
         by = fins[k, 1]
@@ -265,7 +267,8 @@ def fin_forces(y, t, z_surface, kin, fins, p, wf, ft, e, aux):
         rx = r00 * bx + r01 * by + r02 * bz
         ry = r10 * bx + r11 * by + r12 * bz
         c0, c1, c2 = cross(ws0, ws1, ws2, rx, ry, rz)
-        if not calm:
+        if not calm and fins[k, 12] != fin_seen:
+            fin_seen = fins[k, 12]
             uf0, uf1, uf2 = fluid_velocity_at(wf, y[0] + rx, y[1] + ry, y[2] + rz, t)
         v0 = xd + c0 - uf0
         v1 = yd + c1 - uf1
