@@ -57,8 +57,9 @@ __all__ = ['fin_table', 'HAVE_NUMBA', 'morsi_alexander', 'rhs', 'rhs_ws', 'rk4_a
 
 
 def fin_table(strips) -> np.ndarray:
-    """Pack FinStrips into the (K, 13) table: position, normal, tangent, area, radial, width,
-    fin index.
+    """Pack FinStrips into the (K, 13) strip table.
+
+    Columns: position, normal, tangent, area, radial, width, fin index.
     """
     table = np.zeros((strips.area.shape[0], 13))
     if table.shape[0]:
