@@ -250,3 +250,16 @@ def test_penalty_contact_is_stable_and_well_damped():
     assert np.all(np.isfinite(zs))
     assert abs(zs[100]) < 1e-4 and abs(zs[-1]) < 1e-5
     assert np.min(zs) > -0.002  # sinkage while catching the drop stays about 1 mm
+
+
+def test_world_wins_over_medium_and_media_switch_in_place():
+    """If both world and medium are given, then the world wins; set_medium moves the robot."""
+    sim = Simulator(P, medium='land', world=load_world('calm_water'))
+    assert sim.world.name == 'calm_water' and sim.medium == 'water'
+    sim.reset({'x': 2.0, 'y': -1.0})
+    sim.set_medium('land')
+    assert sim.world.name == 'flat_land' and sim.medium == 'land'
+    assert sim.state[0] == 2.0 and sim.state[1] == -1.0
+    assert sim.state[2] == pytest.approx(R - M * G / P.contact_stiffness, rel=1e-9)
+    with pytest.raises(ValueError, match='medium'):
+        Simulator(P, medium='lava')

@@ -452,7 +452,7 @@ def rest_height(params, derived, world, x, y) -> float:
         return f - p.total_mass * p.g
 
     touch = zg + R / n[2]
-    lo = touch - 0.05
+    lo = touch - 0.01 - 2.0 * p.total_mass * p.g / (p.contact_stiffness * n[2] ** 2)
     hi = max(touch, level + R) + 0.01
     return float(brentq(net, lo, hi, xtol=1e-13, rtol=1e-14))
 
