@@ -263,3 +263,19 @@ def test_world_wins_over_medium_and_media_switch_in_place():
     assert sim.state[2] == pytest.approx(R - M * G / P.contact_stiffness, rel=1e-9)
     with pytest.raises(ValueError, match='medium'):
         Simulator(P, medium='lava')
+
+
+def test_energy_is_continuous_rolling_from_land_into_the_water():
+    """If the robot rolls from the dry beach down into deep water, then the books close."""
+    sim = Simulator(P, world=load_world('beach'))
+    sim.reset({'x': 6.5})
+    sim.set_roll_torque(-0.6)
+    media, worst = [], 0.0
+    for _ in range(150):
+        out = sim.step(0.1)
+        if not media or media[-1] != out['medium']:
+            media.append(out['medium'])
+        worst = max(worst, abs(sim.energy_balance()['residual']))
+    assert media == ['land', 'shore', 'water']
+    work = sim.energy_balance()['work_roll_motor']
+    assert work > 10.0 and worst < 1e-4 * work
