@@ -26,15 +26,20 @@ def _rtf(backend: str, sim_time: float) -> tuple:
     return sim_time / wall, warm
 
 
-def _rtf_world(name: str, sim_time: float = 30.0) -> float:
-    """Real-time factor in a shipped world (16 fins, 24 V roll from the world's start)."""
+def _rtf_world(name: str, sim_time: float = 30.0) -> tuple:
+    """Real-time factors (wall, CPU) in a shipped world (16 fins, 24 V roll from its start).
+
+    The CPU-time figure is what one core would give unshared (a loaded machine's wall clock
+    also counts the time the process waits for its core).
+    """
     sim = Simulator(default_params().with_overrides({'n_fins': 16}), max_step=1e-3,
                     world=load_world(name))
     sim.set_roll_voltage(24.0)
     sim.step(1e-3)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     sim.step(sim_time)
-    return sim_time / (time.perf_counter() - start)
+    return (sim_time / (time.perf_counter() - start),
+            sim_time / max(time.process_time() - cpu, 1e-9))
 
 
 def _rtf_per_step(steps: int = 20000) -> float:
@@ -66,7 +71,10 @@ def main() -> None:
                                        'target': 'report'},
         'model_rtf_step_1ms_calls': {'value': round(per_step, 1), 'unit': 'x',
                                      'target': 'report (one step(0.001) call per tick)'},
-        **{'model_rtf_%s' % name: {'value': round(rtf, 1), 'unit': 'x', 'target': '>= 100'}
+        **{'model_rtf_%s' % name: {'value': round(rtf[0], 1), 'unit': 'x', 'target': '>= 100'}
+           for name, rtf in worlds.items()},
+        **{'model_cpu_rtf_%s' % name: {'value': round(rtf[1], 1), 'unit': 'x',
+                                       'target': '>= 100 (CPU time)'}
            for name, rtf in worlds.items()},
         'model_first_call': {'value': round(first_call, 2), 'unit': 's',
                              'target': 'report (numba compile or cache load)'},
