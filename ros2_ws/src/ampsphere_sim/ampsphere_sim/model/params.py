@@ -85,7 +85,8 @@ class ModelParams:
                                   'penalty stiffness of a shell or fin contact (sinkage N/k); '
                                   '> 0, RK4 at 1 ms stable to about 3e6')
     contact_damping: float = _p(1000.0, 'N s/m',
-                                'penalty damping of a contact (0.66 of critical for 5.8 kg)')
+                                'penalty damping of a contact (0.66 of critical for 5.8 kg); '
+                                '>= 0')
     # Rolling motor (24 V brushed DC gear motor through its ESC).
     roll_k_t: float = _p(0.0700, 'N m/A', 'roll motor torque / back-EMF constant (motor side)')
     roll_gear: float = _p(50.0, '-', 'roll gearbox ratio')
