@@ -19,6 +19,9 @@ export ROS_DISTRO=jazzy ROS_VERSION=2 ROS_PYTHON_VERSION=3
 export VIRTUAL_ENV="$_amp_venv"
 case ":$PATH:" in *":$_amp_venv/bin:"*) ;; *) export PATH="$_amp_venv/bin:$PATH" ;; esac
 unset PYTHONHOME
+# The project's ros2 (a subset of ros2cli: tools/shims/ros2) goes LAST on PATH, so that a real
+# ros2cli on the user's PATH is always found first and never shadowed.
+case ":$PATH:" in *":$_amp_root/tools/shims:"*) ;; *) export PATH="$PATH:$_amp_root/tools/shims" ;; esac
 
 # -- ROS prefix: the wheels install share/, lib/, include/ under the venv prefix, which colcon
 #    and ament must see as an underlay.

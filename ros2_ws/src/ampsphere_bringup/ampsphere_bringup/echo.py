@@ -1,4 +1,4 @@
-"""``ampsphere echo TOPIC``: print the messages of a topic, as ``ros2 topic echo`` does.
+"""``ampsphere topic echo TOPIC`` (alias ``echo``): print a topic's messages as ros2 does.
 
 ros2cli has no PyPI wheel, so this is the project's own echo: the type is discovered from the
 graph (or given), the subscription QoS adapts to what the publishers offer, and each message is
@@ -12,9 +12,10 @@ import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from .msgconv import flatten, to_plain, to_yaml
+from .ros2cli.args import add_qos_arguments
+from .ros2cli.graph import executor_for, qos_from_args
 from .rosutil import import_message_type, qos_matching_publishers, ToolError
 
 
@@ -32,10 +33,7 @@ def build_parser(prog):
     parser.add_argument('--no-arr', action='store_true', help='do not print array contents')
     parser.add_argument('--timeout', type=float, default=0.0, metavar='S',
                         help='give up after S seconds without a message (default: wait forever)')
-    parser.add_argument('--qos-reliability', choices=('reliable', 'best_effort'), default=None,
-                        help='subscription reliability (default: adapt to the publishers)')
-    parser.add_argument('--qos-durability', choices=('volatile', 'transient_local'),
-                        default=None, help='subscription durability (default: adapt)')
+    add_qos_arguments(parser, 'subscribe', 'compatible with the publishers')
     return parser
 
 
@@ -80,14 +78,7 @@ def run(args, prog):
     deadline = time.monotonic() + args.timeout if args.timeout else None
     type_name = args.type or _wait_for_type(node, topic, deadline)
     msg_class = import_message_type(type_name)
-    qos = qos_matching_publishers(node, topic)
-    if args.qos_reliability:
-        qos.reliability = (ReliabilityPolicy.RELIABLE if args.qos_reliability == 'reliable'
-                           else ReliabilityPolicy.BEST_EFFORT)
-    if args.qos_durability:
-        qos.durability = (DurabilityPolicy.TRANSIENT_LOCAL
-                          if args.qos_durability == 'transient_local'
-                          else DurabilityPolicy.VOLATILE)
+    qos = qos_from_args(args, qos_matching_publishers(node, topic, depth=100))
     state = {'n': 0, 'last': time.monotonic(), 'writer': None}
 
     def callback(msg):
@@ -107,14 +98,15 @@ def run(args, prog):
         state['n'] += 1
         state['last'] = time.monotonic()
 
-    node.create_subscription(msg_class, topic, callback, QoSProfile(
-        depth=qos.depth, reliability=qos.reliability, durability=qos.durability))
+    node.create_subscription(msg_class, topic, callback, qos)
+    executor = executor_for(node)
     try:
         while rclpy.ok() and not (count and state['n'] >= count):
-            rclpy.spin_once(node, timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)
             if args.timeout and time.monotonic() - state['last'] > args.timeout:
                 raise ToolError(f'no message on {topic} for {args.timeout:g} s')
     finally:
+        executor.shutdown(timeout_sec=0.5)
         node.destroy_node()
     return 0
 

@@ -1,0 +1,198 @@
+"""Thin rclpy glue of the verbs: one hidden node, discovery that settles, QoS from options."""
+
+import contextlib
+import os
+import sys
+import time
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    LivelinessPolicy,
+    QoSPresetProfiles,
+    QoSProfile,
+    ReliabilityPolicy,
+)
+
+from .core import ToolError
+
+POLL = 0.05  # [s] between graph polls
+SETTLE = 0.3  # [s] a listing unchanged this long is complete
+MIN_WAIT = 0.3  # [s] discovery always gets this long before a listing is trusted
+WAITING_NOTE = 0.5  # [s] after this, a verb waiting for an entity says so on stderr
+
+
+@contextlib.contextmanager
+def cli_node(name='_ros2cli'):
+    """Yield a hidden node (name starts with '_') in its own context; always clean up."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = None
+    try:
+        node = rclpy.create_node(f'{name}_{os.getpid()}', context=context,
+                                 start_parameter_services=False, enable_rosout=False)
+        yield node
+    finally:
+        if node is not None:
+            node.destroy_node()
+        context.try_shutdown()
+
+
+def executor_for(node):
+    """Return an executor serving ``node`` (the EventsExecutor where rclpy has it)."""
+    try:
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor(context=node.context)
+    except ImportError:  # pragma: no cover - every Jazzy rclpy has it
+        from rclpy.executors import SingleThreadedExecutor
+        executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    return executor
+
+
+def settled(probe, spin_time):
+    """Return ``probe()`` once it stays the same for SETTLE s (or when spin_time runs out)."""
+    start = time.monotonic()
+    last = probe()
+    changed = start
+    while True:
+        now = time.monotonic()
+        if now - start >= spin_time or (now - start >= min(MIN_WAIT, spin_time)
+                                         and now - changed >= SETTLE and last):
+            return last
+        time.sleep(POLL)
+        value = probe()
+        if value != last:
+            last, changed = value, time.monotonic()
+
+
+def wait_for(probe, timeout, what, node=None):
+    """Poll ``probe()`` until truthy; note on stderr after WAITING_NOTE s; None at timeout.
+
+    ``timeout`` None waits for ever. ``node``, if given, is spun between polls.
+    """
+    start = time.monotonic()
+    noted = False
+    while True:
+        value = probe()
+        if value:
+            return value
+        elapsed = time.monotonic() - start
+        if timeout is not None and elapsed >= timeout:
+            return None
+        if not noted and elapsed >= WAITING_NOTE:
+            sys.stderr.write(f'waiting for {what}...\n')
+            sys.stderr.flush()
+            noted = True
+        if node is not None:
+            rclpy.spin_once(node, timeout_sec=POLL)
+        else:
+            time.sleep(POLL)
+
+
+def node_names(node, include_hidden=False):
+    """Full names of the nodes in the graph, sorted (hidden ones only if asked)."""
+    from .core import full_node_name, is_hidden
+    names = {full_node_name(n, ns) for n, ns in node.get_node_names_and_namespaces()}
+    return sorted(n for n in names if include_hidden or not is_hidden(n))
+
+
+def find_node(node, name, timeout):
+    """Return (namespace, name) of the node ``name`` (absolute), waiting up to ``timeout``."""
+    from .core import absolute_node_name, full_node_name
+
+    wanted = absolute_node_name(name)
+
+    def probe():
+        for n, ns in node.get_node_names_and_namespaces():
+            if full_node_name(n, ns) == wanted:
+                return (ns, n)
+        return None
+
+    found = wait_for(probe, timeout, f'node {wanted}')
+    if found is None:
+        raise ToolError(f"Node not found: '{wanted}'")
+    return found
+
+
+def topic_types(node, topic, timeout, what=None):
+    """Return the types of ``topic`` once it is in the graph (ToolError after ``timeout``)."""
+    def probe():
+        for name, types in node.get_topic_names_and_types():
+            if name == topic and types:
+                return types
+        return None
+
+    types = wait_for(probe, timeout, what or f'topic {topic} to appear')
+    if types is None:
+        raise ToolError(f"Unknown topic '{topic}'")
+    return types
+
+
+def resolve_topic(node, name):
+    try:
+        return node.resolve_topic_name(name)
+    except Exception as exc:  # noqa: B902 - rclpy raises several validation exception types
+        raise ToolError(f"invalid topic name '{name}': {' '.join(str(exc).split())}") from None
+
+
+def resolve_service(node, name):
+    try:
+        return node.resolve_service_name(name)
+    except Exception as exc:  # noqa: B902 - rclpy raises several validation exception types
+        raise ToolError(f"invalid service name '{name}': {' '.join(str(exc).split())}") from None
+
+
+_POLICIES = {
+    'history': (HistoryPolicy, {'system_default': HistoryPolicy.SYSTEM_DEFAULT,
+                                'keep_last': HistoryPolicy.KEEP_LAST,
+                                'keep_all': HistoryPolicy.KEEP_ALL}),
+    'reliability': (ReliabilityPolicy, {'system_default': ReliabilityPolicy.SYSTEM_DEFAULT,
+                                        'reliable': ReliabilityPolicy.RELIABLE,
+                                        'best_effort': ReliabilityPolicy.BEST_EFFORT,
+                                        'best_available': ReliabilityPolicy.BEST_AVAILABLE}),
+    'durability': (DurabilityPolicy, {'system_default': DurabilityPolicy.SYSTEM_DEFAULT,
+                                      'transient_local': DurabilityPolicy.TRANSIENT_LOCAL,
+                                      'volatile': DurabilityPolicy.VOLATILE,
+                                      'best_available': DurabilityPolicy.BEST_AVAILABLE}),
+    'liveliness': (LivelinessPolicy, {'system_default': LivelinessPolicy.SYSTEM_DEFAULT,
+                                      'automatic': LivelinessPolicy.AUTOMATIC,
+                                      'manual_by_topic': LivelinessPolicy.MANUAL_BY_TOPIC,
+                                      'best_available': LivelinessPolicy.BEST_AVAILABLE}),
+}
+
+
+def qos_matching(node, topic, depth=10):
+    """Return a subscription QoS that every current publisher of ``topic`` is compatible with."""
+    infos = node.get_publishers_info_by_topic(topic)
+    reliable = bool(infos) and all(
+        i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
+    transient = bool(infos) and all(
+        i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+    return QoSProfile(
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient
+                    else DurabilityPolicy.VOLATILE))
+
+
+def qos_from_args(args, base):
+    """Apply ``--qos-profile`` and the ``--qos-*`` overrides of ``args`` to ``base``."""
+    qos = base
+    if getattr(args, 'qos_profile', None):
+        key = 'default' if args.qos_profile == 'default' else args.qos_profile
+        qos = QoSPresetProfiles.get_from_short_key(key)
+        qos = QoSProfile(history=qos.history, depth=qos.depth, reliability=qos.reliability,
+                         durability=qos.durability, liveliness=qos.liveliness)
+    for field in ('history', 'reliability', 'durability', 'liveliness'):
+        value = getattr(args, f'qos_{field}', None)
+        if value:
+            setattr(qos, field, _POLICIES[field][1][value])
+    if getattr(args, 'qos_depth', None):
+        qos.depth = args.qos_depth
+    lease = getattr(args, 'qos_liveliness_lease_duration_seconds', None)
+    if lease:
+        qos.liveliness_lease_duration = Duration(seconds=lease)
+    return qos
