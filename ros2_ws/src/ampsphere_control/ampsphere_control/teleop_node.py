@@ -14,11 +14,15 @@ Publishes ``rc/frame`` (ampsphere_msgs/RcFrame) at ``frame_rate_hz`` with its
 
 import math
 import os
+import shutil
+import signal
 import sys
 import threading
 import time
 
 from ament_index_python.packages import get_package_share_directory, PackageNotFoundError
+from ampsphere_control.channels import CH_ROLL, CH_SPIN
+from ampsphere_control.teleop.display import DISPLAY_PARAMETERS, render, StatusArea, Telemetry
 from ampsphere_control.teleop.keyboard import help_text, KEYBOARD_PARAMETERS, KeyboardPilot
 from ampsphere_control.teleop.mission import (
     apply_sample,
@@ -33,7 +37,7 @@ from ampsphere_control.teleop.transmitter import (
     TRANSMITTER_PARAMETERS,
     TransmitterConfig,
 )
-from ampsphere_msgs.msg import RcFrame, ReceiverStatus
+from ampsphere_msgs.msg import RcFrame, ReceiverStatus, RobotState
 from ampsphere_ros.clock import (
     make_executor,
     NodeClock,
@@ -59,8 +63,8 @@ NODE_PARAMETERS = (
     ParamSpec('setpoint_repeat', 1.0, 's', 'mission setpoints are re-sent at least this often'),
     realtime_priority_spec(0, 'transmitter'),
 )
-ALL_PARAMETERS = (TRANSMITTER_PARAMETERS + KEYBOARD_PARAMETERS + MISSION_PARAMETERS
-                  + NODE_PARAMETERS)
+ALL_PARAMETERS = (TRANSMITTER_PARAMETERS + KEYBOARD_PARAMETERS + DISPLAY_PARAMETERS
+                  + MISSION_PARAMETERS + NODE_PARAMETERS)
 
 
 def missions_dir():
@@ -191,19 +195,77 @@ class TeleopNode(Node):
 
     def run_keyboard(self, executor):
         pilot = KeyboardPilot.from_params(self.tx, self.p)
+        display = StatusArea(sys.stdout, self.p['display_rate_hz'],
+                             self.p['display_plain_period'])
+        telemetry = PilotTelemetry(self) if display.enabled else None
         sys.stderr.write(help_text() + '\n')
+
+        def on_tick(now):
+            if display.due():
+                names = {CH_ROLL: 'roll', CH_SPIN: 'spin'}
+                lines = render(self.tx.channels_us, telemetry.read(),
+                               {names[ch]: v for ch, v in pilot.scales.items()})
+                display.draw(lines, shutil.get_terminal_size().columns)
+
         spinner = threading.Thread(target=executor.spin, daemon=True)
         spinner.start()
+        # SIGTERM / SIGHUP end the loop like Ctrl-C, so that the terminal is restored.
+        previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGTERM,
+                                                                     signal.SIGHUP)}
         try:
             with cbreak(sys.stdin):
                 run_keyboard(pilot, make_key_reader(sys.stdin), self.now, self.publish_frame,
-                             should_stop=lambda: not rclpy.ok())
+                             should_stop=lambda: not rclpy.ok(), on_tick=on_tick)
         finally:
+            display.close()
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+            if telemetry is not None:
+                telemetry.destroy()
             # Stop the spinning thread before the node and the context go: a thread left
             # inside the executor's wait at interpreter exit aborts the process (SIGABRT,
             # "terminate called without an active exception").
             executor.shutdown(timeout_sec=2.0)
             spinner.join(timeout=2.0)
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+class PilotTelemetry:
+    """The receiver's status and the robot's state, read on demand for the pilot's display."""
+
+    def __init__(self, node):
+        self._status = LatestMessage(node, ReceiverStatus, 'receiver/status', LATEST)
+        self._state = LatestMessage(node, RobotState, 'state', LATEST)
+        self._seen = {}  # reader -> (count, monotonic time of the last new message)
+
+    def _age(self, reader):
+        msg = reader.take()
+        now = time.monotonic()
+        count, when = self._seen.get(reader, (0, None))
+        if reader.count != count:
+            self._seen[reader] = (reader.count, now)
+            when = now
+        return msg, (None if when is None else now - when)
+
+    def read(self):
+        status, status_age = self._age(self._status)
+        state, state_age = self._age(self._state)
+        t = Telemetry(status_age=status_age, state_age=state_age)
+        if status is not None:
+            t.link_ok, t.failsafe, t.mode = status.link_ok, status.failsafe, status.mode
+            t.frame_rate_hz, t.video_link_ok = status.frame_rate_hz, status.video_link_ok
+            t.distance = status.distance_to_transmitter
+        if state is not None:
+            t.speed, t.heading = state.speed, state.psi
+            t.battery_voltage = state.battery_voltage
+        return t
+
+    def destroy(self):
+        self._status.destroy()
+        self._state.destroy()
 
 
 def main(args=None):

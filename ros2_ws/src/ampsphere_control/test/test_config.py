@@ -11,6 +11,7 @@ from ampsphere_control.loops import (
 from ampsphere_control.rc.esc import ESC_PARAMETERS, EscConfig
 from ampsphere_control.rc.receiver import RECEIVER_PARAMETERS, ReceiverConfig
 from ampsphere_control.rc.servo import SERVO_PARAMETERS, ServoConfig
+from ampsphere_control.teleop.display import DISPLAY_PARAMETERS
 from ampsphere_control.teleop.keyboard import KEYBOARD_PARAMETERS, KeyboardPilot
 from ampsphere_control.teleop.mission import MISSION_PARAMETERS
 from ampsphere_control.teleop.transmitter import (
@@ -28,7 +29,8 @@ FILES = {
     'esc.yaml': ESC_PARAMETERS,
     'roll_pid.yaml': ROLL_LOOP_PARAMETERS,
     'spin_pid.yaml': SPIN_LOOP_PARAMETERS,
-    'teleop.yaml': TRANSMITTER_PARAMETERS + KEYBOARD_PARAMETERS + MISSION_PARAMETERS,
+    'teleop.yaml': (TRANSMITTER_PARAMETERS + KEYBOARD_PARAMETERS + DISPLAY_PARAMETERS
+                    + MISSION_PARAMETERS),
 }
 
 

@@ -50,12 +50,13 @@ def make_key_reader(stream: TextIO) -> Callable[[float], Optional[str]]:
 def run_keyboard(pilot: KeyboardPilot, read_key: Callable[[float], Optional[str]],
                  clock: Callable[[], float], publish: Callable[[RcFrameData], None], *,
                  should_stop: Callable[[], bool] = lambda: False,
-                 on_key: Callable[[str, KeyAction], None] = lambda key, action: None):
+                 on_key: Callable[[str, KeyAction], None] = lambda key, action: None,
+                 on_tick: Callable[[float], None] = lambda now: None):
     """
     Read keys and publish frames until a QUIT key or ``should_stop()``; always end neutral.
 
-    Each pass waits up to one frame period for a key, applies it, runs the spring return and
-    publishes a frame when one is due.
+    Each pass waits up to one frame period for a key, applies it, runs the spring return,
+    publishes a frame when one is due and calls ``on_tick(now)`` (the pilot's display).
     """
     tx = pilot.transmitter
     try:
@@ -71,6 +72,7 @@ def run_keyboard(pilot: KeyboardPilot, read_key: Callable[[float], Optional[str]
             pilot.update(now)
             if tx.due(now):
                 publish(tx.frame(now))
+            on_tick(now)
     finally:
         tx.neutral()
         publish(tx.frame(clock()))
