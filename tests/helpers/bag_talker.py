@@ -2,8 +2,9 @@
 
 Each ``--pub NAME:KIND:RATE:COUNT`` adds a publisher (KIND: ``string`` std_msgs/String,
 ``imu`` sensor_msgs/Imu, ``rcframe`` ampsphere_msgs/RcFrame, ``state``
-ampsphere_msgs/RobotState, ``uint64`` std_msgs/UInt64 serialized by hand, the cheapest). Message
-``i`` carries ``i`` (String data, Imu/RobotState header.frame_id, RcFrame sequence, UInt64 data),
+ampsphere_msgs/RobotState, ``tf`` tf2_msgs/TFMessage, ``uint64`` std_msgs/UInt64 serialized by hand, the cheapest). Message
+``i`` carries ``i`` (String data, Imu/RobotState header.frame_id, RcFrame sequence, UInt64 data,
+TFMessage child_frame_id ``base_link_i``),
 so a reader can check for gaps. The helper first waits until every publisher has
 ``--wait-subs`` matched subscriptions (then ``--settle`` seconds for the other side's discovery
 to finish), prints ``READY``, publishes on schedule (message ``i`` of a topic at
@@ -80,6 +81,19 @@ def _factory(kind):
             msg.battery_voltage = 7.4
             return msg
         return RobotState, make
+    if kind == 'tf':
+        from geometry_msgs.msg import TransformStamped
+        from tf2_msgs.msg import TFMessage
+
+        def make(i, node):
+            t = TransformStamped()
+            t.header.stamp = node.get_clock().now().to_msg()
+            t.header.frame_id = 'odom'
+            t.child_frame_id = f'base_link_{i}'
+            t.transform.translation.x = 0.01 * i
+            t.transform.rotation.w = 1.0
+            return TFMessage(transforms=[t])
+        return TFMessage, make
     raise SystemExit(f'unknown kind {kind!r}')
 
 

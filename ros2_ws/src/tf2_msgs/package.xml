@@ -1,0 +1,26 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>tf2_msgs</name>
+  <version>0.36.4</version>
+  <description>tf2_msgs (messages of the transform library), built from the upstream Jazzy
+    interface definitions of ros2/geometry2 where no installed tf2_msgs exists; see NOTICE.</description>
+  <maintainer email="dev@ampsphere.invalid">ampsphere developers (this build only)</maintainer>
+  <license>BSD-3-Clause</license>
+  <author>Eitan Marder-Eppstein</author>
+  <author email="tfoote@osrfoundation.org">Tully Foote</author>
+
+  <buildtool_depend>ament_cmake</buildtool_depend>
+  <buildtool_depend>rosidl_default_generators</buildtool_depend>
+
+  <depend>builtin_interfaces</depend>
+  <depend>geometry_msgs</depend>
+
+  <exec_depend>rosidl_default_runtime</exec_depend>
+
+  <member_of_group>rosidl_interface_packages</member_of_group>
+
+  <export>
+    <build_type>ament_cmake</build_type>
+  </export>
+</package>
