@@ -104,7 +104,7 @@ def test_definitions_are_upstreams(pkg, upstream):
 
 
 def test_tf_message_type_hash_is_jazzys():
-    """rosbags' own Jazzy type store computes the same RIHS01 hash as the built package."""
+    """Rosbags' own Jazzy type store computes the same RIHS01 hash as the built package."""
     import json
 
     from rosbags.typesys import get_typestore, Stores

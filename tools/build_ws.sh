@@ -56,6 +56,21 @@ for pkg in "${FALLBACK_PACKAGES[@]}"; do
   fi
 done
 
+# Fast path: nothing under src/ touched since the last complete check (a file's or a folder's
+# mtime; a deleted file changes its folder's) and every package installed: up to date.
+stamp="$hashdir/.checked"
+if [ -z "$plan" ] && [ -f "$stamp" ] && [ -z "$(find "$ws/src" -newer "$stamp" -print -quit)" ]; then
+  complete=1
+  for dir in "$ws"/src/*/; do
+    pkg="$(basename "$dir")"
+    [ -f "$dir/package.xml" ] && [ -z "${from_system[$pkg]:-}" ] && [ ! -d "$ws/install/$pkg" ] \
+      && complete=
+  done
+  if [ -n "$complete" ]; then say "build: workspace up to date"; exit 0; fi
+fi
+check_start="$(mktemp)"   # mtime of this check's start: files edited during it count next time
+trap 'rm -f "$check_start"' EXIT
+
 changed=()
 declare -A hashes
 for dir in "$ws"/src/*/; do
@@ -73,6 +88,7 @@ if [ -n "$plan" ]; then
   exit 0
 fi
 if [ ${#changed[@]} -eq 0 ]; then
+  mkdir -p "$hashdir" && touch -r "$check_start" "$stamp"
   say "build: workspace up to date"
   exit 0
 fi
@@ -93,4 +109,5 @@ if ! colcon build --packages-select "${changed[@]}" \
 fi
 mkdir -p "$hashdir"
 for pkg in "${changed[@]}"; do echo "${hashes[$pkg]}" >"$hashdir/$pkg"; done
+touch -r "$check_start" "$stamp"
 say "build: done"

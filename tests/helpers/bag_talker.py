@@ -2,13 +2,13 @@
 
 Each ``--pub NAME:KIND:RATE:COUNT`` adds a publisher (KIND: ``string`` std_msgs/String,
 ``imu`` sensor_msgs/Imu, ``rcframe`` ampsphere_msgs/RcFrame, ``state``
-ampsphere_msgs/RobotState, ``tf`` tf2_msgs/TFMessage, ``uint64`` std_msgs/UInt64 serialized by hand, the cheapest). Message
-``i`` carries ``i`` (String data, Imu/RobotState header.frame_id, RcFrame sequence, UInt64 data,
-TFMessage child_frame_id ``base_link_i``),
-so a reader can check for gaps. The helper first waits until every publisher has
-``--wait-subs`` matched subscriptions (then ``--settle`` seconds for the other side's discovery
-to finish), prints ``READY``, publishes on schedule (message ``i`` of a topic at
-``t0 + i / RATE``; a late loop catches up) and prints one JSON line
+ampsphere_msgs/RobotState, ``tf`` tf2_msgs/TFMessage, ``uint64`` std_msgs/UInt64 serialized by
+hand, the cheapest). Message ``i`` carries ``i`` (String data, Imu/RobotState header.frame_id,
+RcFrame sequence, UInt64 data, TFMessage child_frame_id ``base_link_i``), so a reader can check
+for gaps. The helper first waits until every publisher has ``--wait-subs`` matched
+subscriptions (then ``--settle`` seconds for the other side's discovery to finish), prints
+``READY``, publishes on schedule (message ``i`` of a topic at ``t0 + i / RATE``; a late loop
+catches up) and prints one JSON line
 ``{"sent": {topic: n}, "elapsed_s": ..., "rate": {topic: achieved msg/s}}``. With
 ``--linger`` it waits that long afterwards so reliable data can be delivered before the
 process exits.

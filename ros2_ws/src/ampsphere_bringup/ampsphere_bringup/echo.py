@@ -15,8 +15,10 @@ from rclpy.executors import ExternalShutdownException
 
 from .msgconv import flatten, to_plain, to_yaml
 from .ros2cli.args import add_qos_arguments
-from .ros2cli.graph import executor_for, qos_from_args
+from .ros2cli.graph import qos_from_args, TopicReader
 from .rosutil import import_message_type, qos_matching_publishers, ToolError
+
+POLL_PERIOD = 0.005  # [s] between takes of what arrived
 
 
 def build_parser(prog):
@@ -78,7 +80,7 @@ def run(args, prog):
     deadline = time.monotonic() + args.timeout if args.timeout else None
     type_name = args.type or _wait_for_type(node, topic, deadline)
     msg_class = import_message_type(type_name)
-    qos = qos_from_args(args, qos_matching_publishers(node, topic, depth=100))
+    qos = qos_from_args(args, qos_matching_publishers(node, topic, depth=1000))
     state = {'n': 0, 'last': time.monotonic(), 'writer': None}
 
     def callback(msg):
@@ -94,19 +96,23 @@ def run(args, prog):
             sys.stdout.write(f'{plain}\n---\n')
         else:
             sys.stdout.write(to_yaml(plain, no_arr=args.no_arr) + '---\n')
-        sys.stdout.flush()
         state['n'] += 1
         state['last'] = time.monotonic()
 
-    node.create_subscription(msg_class, topic, callback, qos)
-    executor = executor_for(node)
+    # Polled, not served by an executor: no callback per message, so 1 kHz topics keep up.
+    reader = TopicReader(node, msg_class, topic, qos)
     try:
         while rclpy.ok() and not (count and state['n'] >= count):
-            executor.spin_once(timeout_sec=0.1)
+            time.sleep(POLL_PERIOD)
+            for msg, _ in reader.take_all():
+                callback(msg)
+                if count and state['n'] >= count:
+                    break
+            sys.stdout.flush()
             if args.timeout and time.monotonic() - state['last'] > args.timeout:
                 raise ToolError(f'no message on {topic} for {args.timeout:g} s')
     finally:
-        executor.shutdown(timeout_sec=0.5)
+        reader.destroy()
         node.destroy_node()
     return 0
 

@@ -9,7 +9,7 @@ QOS_HISTORY = ('system_default', 'keep_last', 'keep_all')
 QOS_RELIABILITY = ('system_default', 'reliable', 'best_effort', 'best_available')
 QOS_DURABILITY = ('system_default', 'transient_local', 'volatile', 'best_available')
 QOS_LIVELINESS = ('system_default', 'automatic', 'manual_by_topic', 'best_available')
-DEFAULT_SPIN_TIME = 1.0  # [s] longest wait for the graph to settle (discovery)
+DEFAULT_SPIN_TIME = 1.5  # [s] longest wait for the graph to settle (discovery)
 
 
 class Parser(argparse.ArgumentParser):
@@ -54,10 +54,11 @@ def nonnegative_float(text):
     return value
 
 
-def add_spin_time(parser, default=DEFAULT_SPIN_TIME):
-    parser.add_argument('--spin-time', type=nonnegative_float, default=default, metavar='S',
-                        help='wait up to S seconds for discovery to settle '
-                             f'(default: {default:g})')
+def add_spin_time(parser):
+    parser.add_argument('--spin-time', type=nonnegative_float, default=None, metavar='S',
+                        help='spin S seconds for discovery before answering (default: answer '
+                             'as soon as discovery settles, within '
+                             f'{DEFAULT_SPIN_TIME:g} s)')
 
 
 def add_qos_arguments(parser, what, default_profile):

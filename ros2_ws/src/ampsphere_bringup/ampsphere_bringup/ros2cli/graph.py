@@ -16,12 +16,58 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
+from .args import DEFAULT_SPIN_TIME
 from .core import ToolError
 
 POLL = 0.05  # [s] between graph polls
-SETTLE = 0.3  # [s] a listing unchanged this long is complete
-MIN_WAIT = 0.3  # [s] discovery always gets this long before a listing is trusted
+SETTLE = 0.6  # [s] a listing unchanged this long is complete
+MIN_WAIT = 0.5  # [s] discovery always gets this long before a listing is trusted
 WAITING_NOTE = 0.5  # [s] after this, a verb waiting for an entity says so on stderr
+
+
+class TopicReader:
+    """A subscription polled without an executor.
+
+    :meth:`take_all` returns every message since the last take, with its middleware info
+    (``received_timestamp``, ``publication_sequence_number``, ...).
+
+    No callback per message: a take costs a few microseconds, so 1 kHz topics keep up, and the
+    receipt stamps keep the timing whenever the poll happens (the reader keeps ``depth``).
+    """
+
+    def __init__(self, node, msg_type, topic, qos, raw=False):
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+        from rclpy.type_support import check_is_valid_msg_type
+        check_is_valid_msg_type(msg_type)
+        self.msg_type = msg_type
+        self.raw = bool(raw)
+        with node.handle:
+            self._handle = _rclpy.Subscription(node.handle, msg_type, topic,
+                                               qos.get_c_qos_profile())
+
+    def take_all(self):
+        """Return [(message or bytes, info dict)] received since the last call, oldest first."""
+        out = []
+        while True:
+            taken = self._handle.take_message(self.msg_type, self.raw)
+            if taken is None:
+                return out
+            out.append(taken)
+
+    def destroy(self):
+        self._handle.destroy_when_not_in_use()
+
+
+def spin_until(node, future, timeout):
+    """Serve ``node`` until ``future`` is done or ``timeout`` [s] passed (None: for ever)."""
+    from rclpy.executors import SingleThreadedExecutor
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        executor.spin_until_future_complete(future, timeout_sec=timeout)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown(timeout_sec=0.1)
 
 
 @contextlib.contextmanager
@@ -52,20 +98,48 @@ def executor_for(node):
     return executor
 
 
-def settled(probe, spin_time):
-    """Return ``probe()`` once it stays the same for SETTLE s (or when spin_time runs out)."""
+def settled(node, probe, spin_time):
+    """Return ``probe()`` once discovery has settled, or after ``spin_time`` [s] if given.
+
+    Settled: another node than ours is known and neither the set of nodes nor ``probe()``
+    changed for SETTLE s (and at least MIN_WAIT s passed), at most DEFAULT_SPIN_TIME s. Without
+    a daemon caching the graph, this is what a listing has to wait for; on a busy machine
+    discovery takes longer, and an explicit ``spin_time`` (``--spin-time``) spins that long.
+    """
+    explicit = spin_time is not None
+    spin_time = spin_time if explicit else DEFAULT_SPIN_TIME
+    def snapshot():
+        return (sorted(node.get_node_names_and_namespaces()), probe())
+
+    own = 1  # our own node is always in the list
     start = time.monotonic()
-    last = probe()
+    last = snapshot()
     changed = start
     while True:
         now = time.monotonic()
-        if now - start >= spin_time or (now - start >= min(MIN_WAIT, spin_time)
-                                         and now - changed >= SETTLE and last):
-            return last
+        if now - start >= spin_time or (not explicit and now - start >= MIN_WAIT
+                                         and now - changed >= SETTLE and len(last[0]) > own):
+            return last[1]
         time.sleep(POLL)
-        value = probe()
+        value = snapshot()
         if value != last:
             last, changed = value, time.monotonic()
+
+
+def _endpoint_nodes_known(node, nodes):
+    """Return True if the node of every topic endpoint in the graph is among ``nodes``."""
+    known = {(ns, name) for name, ns in nodes}
+    for topic, _ in node.get_topic_names_and_types():
+        for info in (node.get_publishers_info_by_topic(topic)
+                     + node.get_subscriptions_info_by_topic(topic)):
+            if (info.node_namespace, info.node_name) not in known:
+                return False
+    return True
+
+
+def patience(spin_time, at_least):
+    """How long a verb waits for one entity: ``--spin-time`` if longer, else ``at_least``."""
+    return max(spin_time or 0.0, at_least)
 
 
 def wait_for(probe, timeout, what, node=None):

@@ -4,6 +4,7 @@ Exit codes as ros2cli's: 0 ok, 1 not found / failed (one line on stderr), 2 usag
 """
 
 import importlib
+import os
 import sys
 
 from .args import Parser
@@ -46,10 +47,14 @@ def family_main(family, argv, prog):
     except ToolError as exc:
         sys.stderr.write(f'{prog} {args.verb}: error: {exc}\n')
         return EXIT_FAILED
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, BrokenPipeError):
         return 0
-    except BrokenPipeError:
-        return 0
+    except Exception as exc:  # noqa: B902 - a user never sees a traceback (AMPSPHERE_DEBUG=1 does)
+        if os.environ.get('AMPSPHERE_DEBUG'):
+            raise
+        detail = ' '.join(str(exc).split()) or type(exc).__name__
+        sys.stderr.write(f'{prog} {args.verb}: error: {type(exc).__name__}: {detail}\n')
+        return EXIT_FAILED
 
 
 def _entry(family):

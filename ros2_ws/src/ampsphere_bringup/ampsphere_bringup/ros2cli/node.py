@@ -23,7 +23,7 @@ def add_parsers(sub):
 
 def run_list(args):
     with graph.cli_node() as node:
-        names = graph.settled(lambda: graph.node_names(node, args.all), args.spin_time)
+        names = graph.settled(node, lambda: graph.node_names(node, args.all), args.spin_time)
         if args.count_nodes:
             print(len(names))
         else:
@@ -50,7 +50,7 @@ def _split_actions(services, include_hidden):
 def run_info(args):
     wanted = absolute_node_name(args.node_name)
     with graph.cli_node() as node:
-        ns, name = graph.find_node(node, wanted, max(args.spin_time, 2.0))
+        ns, name = graph.find_node(node, wanted, graph.patience(args.spin_time, 2.0))
         # Endpoints arrive after the node itself: wait until the lists settle.
 
         def probe():
@@ -60,7 +60,7 @@ def run_info(args):
                     node.get_client_names_and_types_by_node(name, ns))
 
         try:
-            subs, pubs, servers, clients = graph.settled(probe, args.spin_time)
+            subs, pubs, servers, clients = graph.settled(node, probe, args.spin_time)
         except Exception as exc:  # noqa: B902 - rclpy raises NodeNameNonExistentError & co
             raise ToolError(f"Unable to find node '{wanted}': {exc}") from None
         servers, action_servers = _split_actions(servers, args.include_hidden)

@@ -4,7 +4,6 @@ import re
 import sys
 
 from rcl_interfaces.msg import Parameter, ParameterValue
-import rclpy
 from rclpy.parameter_client import AsyncParameterClient
 
 from . import core, graph
@@ -115,7 +114,7 @@ class _Client:
                             f'node {target}')
 
     def call(self, future, what):
-        rclpy.spin_until_future_complete(self.node, future, timeout_sec=CALL_TIMEOUT)
+        graph.spin_until(self.node, future, CALL_TIMEOUT)
         if not future.done():
             raise ToolError(f'{what} of node {self.target}: no answer in {CALL_TIMEOUT:g} s')
         if future.exception() is not None or future.result() is None:
@@ -148,7 +147,7 @@ def _target(node, args):
 
 def run_list(args):
     with graph.cli_node() as node:
-        names = graph.settled(lambda: graph.node_names(node, args.include_hidden_nodes),
+        names = graph.settled(node, lambda: graph.node_names(node, args.include_hidden_nodes),
                               args.spin_time)
         if args.node_name:
             wanted = core.absolute_node_name(args.node_name)

@@ -62,7 +62,7 @@ def _services(node, include_hidden):
 
 def run_list(args):
     with graph.cli_node() as node:
-        listing = graph.settled(lambda: _services(node, args.include_hidden_services),
+        listing = graph.settled(node, lambda: _services(node, args.include_hidden_services),
                                 args.spin_time)
         if args.count_services:
             print(len(listing))
@@ -78,7 +78,8 @@ def run_type(args):
         def probe():
             return dict(node.get_service_names_and_types()).get(name)
 
-        types = graph.wait_for(probe, max(args.spin_time, WAIT_SERVICE), f'service {name}')
+        types = graph.wait_for(probe, graph.patience(args.spin_time, WAIT_SERVICE),
+                               f'service {name}')
         if not types:
             raise ToolError(f"Unknown service '{name}'")
         for t in types:
@@ -89,7 +90,7 @@ def run_type(args):
 def run_find(args):
     wanted = '/'.join(split_type(args.service_type, 'srv'))
     with graph.cli_node() as node:
-        listing = graph.settled(lambda: _services(node, args.include_hidden_services),
+        listing = graph.settled(node, lambda: _services(node, args.include_hidden_services),
                                 args.spin_time)
         names = [n for n, types in listing if wanted in types]
         if args.count_services:
@@ -129,7 +130,7 @@ def run_call(args):
             print(f'requester: making request: {request!r}\n', flush=True)
             last = time.monotonic()
             future = client.call_async(request)
-            rclpy.spin_until_future_complete(node, future, timeout_sec=args.timeout)
+            graph.spin_until(node, future, args.timeout)
             if not future.done():
                 raise ToolError(f'no response from {args.service_name} within '
                                 f'{args.timeout:g} s')

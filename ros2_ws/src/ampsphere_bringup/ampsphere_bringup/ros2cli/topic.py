@@ -28,6 +28,7 @@ from .stats import (
 from .values import message_class, parse_values, set_message_fields
 
 WAIT_TOPIC = 2.0  # [s] a verb about one topic waits this long for it to appear
+POLL_PERIOD = 0.01  # [s] hz, bw and delay take what arrived this often (stamps keep timing)
 
 
 def add_parsers(sub):
@@ -125,7 +126,7 @@ def _names_and_types(node, include_hidden):
 
 def run_list(args):
     with graph.cli_node() as node:
-        listing = graph.settled(lambda: _names_and_types(node, args.include_hidden_topics),
+        listing = graph.settled(node, lambda: _names_and_types(node, args.include_hidden_topics),
                                 args.spin_time)
         if args.count_topics:
             print(len(listing))
@@ -142,9 +143,9 @@ def run_list(args):
 def run_info(args):
     with graph.cli_node() as node:
         topic = graph.resolve_topic(node, args.topic_name)
-        types = graph.topic_types(node, topic, max(args.spin_time, WAIT_TOPIC))
+        types = graph.topic_types(node, topic, graph.patience(args.spin_time, WAIT_TOPIC))
         # Endpoints keep arriving for a moment after the topic's first one.
-        graph.settled(lambda: (node.count_publishers(topic), node.count_subscribers(topic)),
+        graph.settled(node, lambda: (node.count_publishers(topic), node.count_subscribers(topic)),
                       args.spin_time)
         end = '\n\n' if args.verbose else '\n'
         out = [f'Type: {types[0] if len(types) == 1 else types}',
@@ -161,7 +162,7 @@ def run_info(args):
 def run_type(args):
     with graph.cli_node() as node:
         topic = graph.resolve_topic(node, args.topic_name)
-        for t in graph.topic_types(node, topic, max(args.spin_time, WAIT_TOPIC)):
+        for t in graph.topic_types(node, topic, graph.patience(args.spin_time, WAIT_TOPIC)):
             print(t)
     return 0
 
@@ -170,7 +171,7 @@ def run_find(args):
     from .core import split_type
     wanted = '/'.join(split_type(args.topic_type))
     with graph.cli_node() as node:
-        listing = graph.settled(lambda: _names_and_types(node, args.include_hidden_topics),
+        listing = graph.settled(node, lambda: _names_and_types(node, args.include_hidden_topics),
                                 args.spin_time)
         names = [n for n, types in listing if wanted in types]
         if args.count_topics:
@@ -182,20 +183,21 @@ def run_find(args):
 
 
 def _measure(args, make_callback, report, raw):
-    """Subscribe to the topic, feed ``make_callback``'s callback, print ``report()``."""
+    """Read the topic, feed ``make_callback``'s callback, print ``report()``."""
     with graph.cli_node() as node:
         topic = graph.resolve_topic(node, args.topic_name)
         types = graph.topic_types(node, topic, None, f'topic {topic} to be published')
         cls = message_class(types[0])
-        qos = graph.qos_matching(node, topic, depth=1000)
+        reader = graph.TopicReader(node, cls, topic, graph.qos_matching(node, topic, depth=5000),
+                                   raw=raw)
         callback = make_callback(node, topic)
-        node.create_subscription(cls, topic, callback, qos, raw=raw)
-        executor = graph.executor_for(node)
         started = time.monotonic()
         last_print = started
         try:
             while rclpy.ok(context=node.context):
-                executor.spin_once(timeout_sec=0.05)
+                time.sleep(POLL_PERIOD)
+                for msg, info in reader.take_all():
+                    callback(msg, info)
                 now = time.monotonic()
                 if args.duration is not None and now - started >= args.duration:
                     break
@@ -207,7 +209,7 @@ def _measure(args, make_callback, report, raw):
                     if text:
                         print(text, flush=True)
         finally:
-            executor.shutdown(timeout_sec=0.5)
+            reader.destroy()
         text = report()
         if args.duration is not None or args.messages is not None:
             if not text:
@@ -217,11 +219,14 @@ def _measure(args, make_callback, report, raw):
 
 
 class _Counter:
-    def __init__(self, func):
+    def __init__(self, func, limit=None):
         self.func = func
         self.count = 0
+        self.limit = limit
 
     def __call__(self, msg, info):
+        if self.limit is not None and self.count >= self.limit:
+            return  # the messages after the N asked for are not counted
         self.count += 1
         self.func(msg, info)
 
@@ -242,7 +247,7 @@ def run_hz(args):
         def on_message(msg, info):
             if check is None or check(msg):
                 window.add(info['received_timestamp'])
-        return _Counter(on_message)
+        return _Counter(on_message, args.messages)
 
     def report():
         result = window.result()
@@ -258,7 +263,8 @@ def run_bw(args):
     def make(node, topic):
         state['clock'] = node.get_clock()
         print(f'Subscribed to [{topic}]', flush=True)
-        return _Counter(lambda data, info: window.add(info['received_timestamp'], len(data)))
+        return _Counter(lambda data, info: window.add(info['received_timestamp'], len(data)),
+                        args.messages)
 
     def report():
         result = window.result(time.time_ns())
@@ -276,7 +282,7 @@ def run_delay(args):
             if header is None:
                 raise ToolError(f'{topic}: msg does not have header')
             window.add(Time.from_msg(header.stamp).nanoseconds, info['received_timestamp'])
-        return _Counter(on_message)
+        return _Counter(on_message, args.messages)
 
     def report():
         result = window.result()
