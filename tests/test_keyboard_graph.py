@@ -3,11 +3,14 @@
 The transmitter runs as a user runs it, in a terminal (a pty here, so no tmux is needed):
 raising the throw ('r') and holding 'w' drives the roll ESC forward and moves the robot;
 releasing it centres the stick; 'Q' quits with neutral frames and gives the terminal back
-in its original mode.
+in its original mode. Meanwhile the pilot's status area is redrawn in place (cursor up over
+its lines, never scrolling) with the sticks and the telemetry; with stdout not a terminal it
+is plain lines.
 """
 
 import os
 import pty
+import re
 import subprocess
 import termios
 import time
@@ -90,3 +93,51 @@ def test_keyboard_teleop_in_a_terminal_drives_the_robot_and_quits_neutral(proces
     assert 'roll forward' in text  # the key help was shown
     assert 'terminate called' not in text and 'Traceback' not in text
     assert after[3] == before[3]  # local modes (ICANON, ECHO) restored
+    check_status_area(text)
+
+
+STATUS_LINES = 5  # sticks, mode + link, robot, range, throw
+
+
+def check_status_area(text):
+    """Check that the status area was drawn many times, each over the last, with telemetry."""
+    draws = text.count('CH1 roll ')
+    assert draws >= 5, text[-2000:]
+    assert text.count(f'\x1b[{STATUS_LINES}F') == draws - 1  # in place: cursor up, no scroll
+    assert 'CH1 roll 2000 us +100 %' in text  # 'w' held at full throw
+    assert re.search(r'CH2 spin 1500 us +\+0 %', text)
+    assert 'link OK' in text and 'receiver in MANUAL' in text
+    assert re.search(r'speed [+-]\d\.\d\d m/s +heading +[+-]\d+\.\d deg ENU +battery '
+                     r'\d+\.\d V', text), text[-2000:]
+    assert re.search(r'transmitter \d+\.\d m away +video OK', text)
+    assert 'roll 100 %' in text  # the throw after 'rrrrr'
+    assert text.rstrip('\r\n').endswith('\x1b[?25h') or '\x1b[?25h' in text[-200:]
+
+
+def test_status_lines_are_plain_when_stdout_is_not_a_terminal(processes):
+    master, slave = pty.openpty()
+    try:
+        graph = Graph(processes, '--medium', 'land')
+        teleop = subprocess.Popen([AMPSPHERE, 'teleop', '--set', 'display_plain_period=0.5'],
+                                  cwd=ROOT, stdin=slave,
+                                  stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                  start_new_session=True, close_fds=True, text=True)
+        processes.started.append(teleop)
+        lines = []
+        deadline = time.monotonic() + STARTUP_TIMEOUT
+        while not any('link OK' in line for line in lines):
+            assert time.monotonic() < deadline, lines[-5:]
+            line = teleop.stdout.readline()
+            assert line, 'teleop closed its output'
+            lines.append(line)
+        os.write(master, b'Q')
+        rest, _ = teleop.communicate(timeout=60)
+        assert teleop.returncode == 0
+        assert graph.proc.poll() is None, graph.log()
+    finally:
+        os.close(master)
+        os.close(slave)
+    text = ''.join(lines) + rest
+    assert '\x1b' not in text
+    status = [line for line in text.splitlines() if line.startswith('CH1 roll')]
+    assert status and all(' | ' in line and 'battery' in line for line in status[-1:])

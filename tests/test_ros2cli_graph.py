@@ -1,0 +1,251 @@
+"""The ros2-style verbs against one running graph (``./ampsphere up --medium land``).
+
+One graph serves every check, to save CPU. Listings get ``--spin-time`` so that discovery on
+this shared machine is complete (the verbs' timing is a benchmark, not a test). Output shapes
+are those ros2cli documents: ``/name [pkg/msg/Type]``, rclpy's endpoint blocks for ``info -v``,
+``Double value is: X``, ``Set parameter successful`` / ``Setting parameter failed: REASON``,
+``requester: making request:`` then ``response:``.
+"""
+
+import json
+import os
+from pathlib import Path
+import re
+import subprocess
+import sys
+
+from graphtools import AMPSPHERE, Processes, ROOT, run_cli, wait_for
+from helpers.graph_probe import channels, GraphProbe
+import pytest
+from test_graph_behaviour import engage_auto, Graph, RUN_TIMEOUT
+
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+NS = '/ampsphere'
+SPIN = ('--spin-time', '8')
+HELPERS = Path(__file__).resolve().parent / 'helpers'
+
+
+def readme_topics():
+    """{absolute topic: type} of the README's topic table (rows `name` | pkg/Type | ...)."""
+    text = (ROOT / 'README.md').read_text()
+    table = text.split('| topic | type |', 1)[1].split('\n\n', 1)[0]
+    out = {}
+    for row in table.splitlines()[2:]:
+        cells = [c.strip() for c in row.strip('|').split('|')]
+        names = re.findall(r'`([^`]+)`', cells[0])
+        pkg, name = cells[1].split('/')
+        for topic in names:
+            if 'only in fast mode' in cells[3]:
+                continue
+            full = topic if topic.startswith('/') else f'{NS}/{topic}'
+            out[full] = f'{pkg}/msg/{name}'
+    return out
+
+
+@pytest.fixture(scope='module')
+def graph():
+    procs = Processes()
+    try:
+        g = Graph(procs, '--medium', 'land')
+        with GraphProbe(sim_time=False, record=('state', 'status')) as probe:
+            wait_for(lambda: probe.states, RUN_TIMEOUT, message='the robot state')
+            yield g, probe, procs
+    finally:
+        procs.reap()
+
+
+def cli(*args, timeout=120, **kw):
+    return run_cli(*args, timeout=timeout, **kw)
+
+
+def test_topic_list_shows_every_readme_topic_with_its_type(graph):
+    expected = readme_topics()
+    assert len(expected) == 17  # the table less /clock (fast mode only)
+    proc = cli('topic', 'list', '-t', *SPIN)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert all(re.fullmatch(r'/\S+ \[[\w/, ]+\]', line) for line in lines), lines
+    listed = dict(line.split(' ', 1) for line in lines)
+    for topic, msg_type in expected.items():
+        assert listed.get(topic) == f'[{msg_type}]', (topic, msg_type, lines)
+    plain = cli('topic', 'list', *SPIN).stdout.split()
+    assert set(expected) <= set(plain)
+    count = cli('topic', 'list', '-c', *SPIN)
+    assert int(count.stdout) >= len(expected)
+
+
+def _endpoints(text):
+    """Split ``topic info -v`` output into endpoint blocks {field: value}."""
+    blocks = []
+    for chunk in text.split('\n\n'):
+        if chunk.startswith('Node name:'):
+            fields = dict(re.findall(r'^ *([^:\n]+): (.*)$', chunk, re.M))
+            blocks.append(fields)
+    return blocks
+
+
+def test_topic_info_verbose_shows_the_documented_qos(graph):
+    # README: the receiver subscribes rc/frame best effort; setpoint/speed is reliable,
+    # volatile, depth 10 at roll_pid.
+    proc = cli('topic', 'info', '-v', f'{NS}/rc/frame', *SPIN)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith('Type: ampsphere_msgs/msg/RcFrame\n\nPublisher count: ')
+    (receiver,) = [b for b in _endpoints(proc.stdout) if b['Node name'] == 'receiver']
+    assert receiver['Endpoint type'] == 'SUBSCRIPTION'
+    assert receiver['Reliability'] == 'BEST_EFFORT' and receiver['Durability'] == 'VOLATILE'
+    assert receiver['Topic type hash'].startswith('RIHS01_')
+    proc = cli('topic', 'info', '-v', f'{NS}/setpoint/speed', *SPIN)
+    (pid,) = [b for b in _endpoints(proc.stdout) if b['Node name'] == 'roll_pid']
+    assert (pid['Reliability'], pid['Durability']) == ('RELIABLE', 'VOLATILE')
+    assert pid['Deadline'] == 'Infinite' and pid['Liveliness lease duration'] == 'Infinite'
+    short = cli('topic', 'info', f'{NS}/state', *SPIN)
+    assert re.fullmatch(r'Type: ampsphere_msgs/msg/RobotState\nPublisher count: 1\n'
+                        r'Subscription count: \d+\n', short.stdout), short.stdout
+    missing = cli('topic', 'info', '/no/such/topic')
+    assert missing.returncode == 1 and "Unknown topic '/no/such/topic'" in missing.stderr
+    assert len(missing.stderr.strip().splitlines()) <= 2  # the waiting note, the error
+
+
+def test_type_find_node_and_service_listings(graph):
+    assert cli('topic', 'type', f'{NS}/odom', *SPIN).stdout == 'nav_msgs/msg/Odometry\n'
+    found = cli('topic', 'find', 'ampsphere_msgs/msg/EscState', *SPIN).stdout.split()
+    assert found == [f'{NS}/esc/roll', f'{NS}/esc/spin']
+    nodes = cli('node', 'list', *SPIN).stdout.split()
+    assert {f'{NS}/{n}' for n in ('dynamics', 'receiver', 'roll_pid', 'spin_pid')} <= set(nodes)
+    assert not [n for n in nodes if n.rsplit('/', 1)[-1].startswith('_')]
+    info = cli('node', 'info', f'{NS}/receiver', *SPIN).stdout
+    sections = re.findall(r'^  (\w[\w ]+):$', info, re.M)
+    assert sections == ['Subscribers', 'Publishers', 'Service Servers', 'Service Clients',
+                        'Action Servers', 'Action Clients']
+    assert f'    {NS}/rc/frame: ampsphere_msgs/msg/RcFrame' in info
+    assert f'    {NS}/power: std_srvs/srv/SetBool' in info
+    services = cli('service', 'list', '-t', *SPIN).stdout.splitlines()
+    assert f'{NS}/reset_simulation [std_srvs/srv/Trigger]' in services
+    assert f'{NS}/step_simulation [ampsphere_msgs/srv/StepSimulation]' in services
+    assert cli('service', 'type', f'{NS}/power', *SPIN).stdout == 'std_srvs/srv/SetBool\n'
+    triggers = cli('service', 'find', 'std_srvs/srv/Trigger', *SPIN).stdout.split()
+    assert {f'{NS}/reset_simulation', f'{NS}/pause_simulation'} <= set(triggers)
+
+
+def test_hz_of_state_reads_100_hz(graph):
+    # 1001 messages: 1000 intervals of the middleware's receipt stamps, 10 s of real time.
+    proc = cli('topic', 'hz', f'{NS}/state', '--messages', '1001', timeout=180)
+    assert proc.returncode == 0, proc.stderr
+    match = re.fullmatch(r'average rate: (\d+\.\d{3})\n\tmin: \d+\.\d{3}s max: \d+\.\d{3}s '
+                         r'std dev: \d+\.\d{5}s window: (\d+)\n', proc.stdout)
+    assert match, proc.stdout
+    print(f'topic hz state: {match.group(1)} Hz over {match.group(2)} intervals')
+    assert int(match.group(2)) == 1000
+    assert float(match.group(1)) == pytest.approx(100.0, rel=0.01)
+
+
+def test_hz_agrees_with_a_1khz_publisher_and_loses_nothing(graph):
+    """The talker reports its own achieved rate; hz's reading must agree within 1 %."""
+    _, _, procs = graph
+    hz = procs.start([AMPSPHERE, 'topic', 'hz', '/cli_khz', '--messages', '2001',
+                      '--window', '5000'])
+    talker = procs.start([sys.executable, str(HELPERS / 'bag_talker.py'),
+                          '--pub', '/cli_khz:uint64:1000:2001', '--wait-subs', '1',
+                          '--settle', '1.0', '--best-effort'])
+    out, err = talker.communicate(timeout=180)
+    assert talker.returncode == 0, err
+    report = json.loads([line for line in out.splitlines() if line.startswith('{')][-1])
+    out, err = hz.communicate(timeout=120)
+    assert hz.returncode == 0, err
+    rate = float(re.match(r'average rate: (\d+\.\d+)', out).group(1))
+    window = int(re.search(r'window: (\d+)', out).group(1))
+    sent = report['rate']['/cli_khz']
+    print(f'1 kHz talker: achieved {sent:.2f} msg/s, topic hz {rate:.3f} Hz, window {window}')
+    assert window == 2000  # every message counted: none lost
+    assert rate == pytest.approx(sent, rel=0.01)
+
+
+def test_param_get_set_describe_refuse_and_round_trip(graph, tmp_path):
+    timeout = ('--timeout', '30')
+    get = cli('param', 'get', f'{NS}/receiver', 'failsafe_timeout', *timeout)
+    assert get.returncode == 0 and get.stdout == 'Double value is: 1.0\n', get.stderr
+    desc = cli('param', 'describe', f'{NS}/roll_pid', 'kp', *timeout).stdout.splitlines()
+    assert desc[:2] == ['Parameter name: kp', '  Type: double']
+    assert desc[2].startswith('  Description: [') and desc[3] == '  Constraints:'
+    refused = cli('param', 'set', f'{NS}/roll_pid', 'kp', '-5.0', *timeout)
+    assert refused.returncode == 1
+    assert refused.stderr.strip().splitlines()[-1] == \
+        'Set parameter failed: kp must be >= 0, got -5.0'
+    listing = cli('param', 'list', f'{NS}/roll_pid', *SPIN).stdout.splitlines()
+    assert '  kp' in listing and all(line.startswith('  ') for line in listing)
+    dump_file = tmp_path / 'roll_pid.yaml'
+    dumped = cli('param', 'dump', f'{NS}/roll_pid', '-o', str(dump_file), *timeout)
+    assert dumped.returncode == 0, dumped.stderr
+    assert dump_file.read_text().startswith(f'{NS}/roll_pid:\n  ros__parameters:\n')
+    original = cli('param', 'get', f'{NS}/roll_pid', 'kp', '--hide-type', *timeout).stdout
+    changed = cli('param', 'set', f'{NS}/roll_pid', 'kp', '0.123', *timeout)
+    assert changed.stdout == 'Set parameter successful\n', changed.stderr
+    assert cli('param', 'get', f'{NS}/roll_pid', 'kp', *timeout).stdout == \
+        'Double value is: 0.123\n'
+    loaded = cli('param', 'load', f'{NS}/roll_pid', str(dump_file), *timeout)
+    assert loaded.returncode == 0, loaded.stderr
+    assert 'Set parameter kp successful' in loaded.stdout.splitlines()
+    assert cli('param', 'get', f'{NS}/roll_pid', 'kp', '--hide-type', *timeout).stdout == \
+        original
+    # The stdout form of dump is the same file.
+    assert cli('param', 'dump', f'{NS}/roll_pid', *timeout).stdout == dump_file.read_text()
+    missing = cli('param', 'get', '/no_node', 'x', '--timeout', '1')
+    assert missing.returncode == 1 and "Node not found: '/no_node'" in missing.stderr
+
+
+def test_dumped_file_is_a_params_file_for_a_node(graph, tmp_path):
+    """The dump is what a node's --params-file reads: a roll_pid started with it has kp."""
+    dump_file = tmp_path / 'rp.yaml'
+    proc = cli('param', 'dump', f'{NS}/roll_pid', '-o', str(dump_file), '--timeout', '30')
+    assert proc.returncode == 0, proc.stderr
+    text = re.sub(r'^    kp: .*$', '    kp: 0.777', dump_file.read_text(), count=1, flags=re.M)
+    dump_file.write_text(text.replace(f'{NS}/roll_pid:', '/cli_test/roll_pid:', 1))
+    _, _, procs = graph
+    node = procs.start([AMPSPHERE, 'exec', 'ros2_ws/install/ampsphere_control/lib/'
+                        'ampsphere_control/roll_pid', '--ros-args', '-r', '__ns:=/cli_test',
+                        '--params-file', str(dump_file)])
+    get = cli('param', 'get', '/cli_test/roll_pid', 'kp', '--timeout', '60')
+    assert get.stdout == 'Double value is: 0.777\n', (get.stderr, node.poll())
+
+
+def test_pub_twist_moves_the_robot_in_auto_and_reset_puts_it_back(graph):
+    _, probe, procs = graph
+    engage_auto(probe)
+    x0 = probe.states[-1].x
+    pub = procs.start([AMPSPHERE, 'topic', 'pub', '-r', '10', f'{NS}/cmd_vel',
+                       'geometry_msgs/msg/Twist', '{linear: {x: 0.3}}'])
+    try:
+        wait_for(lambda: probe.states[-1].x > x0 + 0.2, RUN_TIMEOUT,
+                 message='the robot rolling forward on cmd_vel')
+    finally:
+        pub.terminate()
+    out, _ = pub.communicate(timeout=30)
+    assert out.startswith('publisher: beginning loop\npublishing #1: '
+                          'geometry_msgs.msg.Twist(linear=geometry_msgs.msg.Vector3(x=0.3')
+    probe.transmit(channels(mode='manual'))
+    call = cli('service', 'call', f'{NS}/reset_simulation', 'std_srvs/srv/Trigger')
+    assert call.returncode == 0, call.stderr
+    assert 'requester: making request: std_srvs.srv.Trigger_Request()\n\nresponse:\n' \
+           'std_srvs.srv.Trigger_Response(success=True' in call.stdout
+    wait_for(lambda: abs(probe.states[-1].x) < 1e-3 and abs(probe.states[-1].y) < 1e-3,
+             RUN_TIMEOUT, message='the robot back at the start')
+    bad = cli('service', 'call', f'{NS}/reset_simulation', 'std_srvs/srv/NoSuch')
+    assert bad.returncode == 1 and 'The passed service type is invalid' in bad.stderr
+
+
+def test_echo_and_its_topic_echo_alias(graph):
+    for verb in (('echo',), ('topic', 'echo')):
+        proc = cli(*verb, f'{NS}/state', '--once', '--field', 'battery_voltage')
+        assert proc.returncode == 0, proc.stderr
+        value, sep = proc.stdout.splitlines()
+        assert 20.0 < float(value) < 30.0 and sep == '---'
+
+
+def test_the_ros2_command_serves_the_same_output(graph):
+    env_cmd = ['bash', '-c', 'source tools/env.sh && ros2 node list --spin-time 8']
+    via_env = subprocess.run(env_cmd, cwd=ROOT, capture_output=True, text=True, timeout=120,
+                             env=dict(os.environ), check=False)
+    via_exec = cli('exec', 'ros2', 'node', 'list', *SPIN)
+    ours = cli('node', 'list', *SPIN)
+    assert via_env.returncode == via_exec.returncode == 0, via_env.stderr + via_exec.stderr
+    assert set(via_env.stdout.split()) == set(via_exec.stdout.split()) == set(ours.stdout.split())
