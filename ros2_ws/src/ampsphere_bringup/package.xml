@@ -9,6 +9,8 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosidl_adapter</exec_depend>
   <exec_depend>ampsphere_msgs</exec_depend>
   <exec_depend>ampsphere_sim</exec_depend>
   <exec_depend>ampsphere_control</exec_depend>

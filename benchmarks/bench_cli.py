@@ -1,0 +1,144 @@
+"""Benchmark: ``topic hz`` and ``topic echo`` at 1 kHz, beside a raw rclpy subscriber.
+
+One talker (tests/helpers/bag_talker.py) publishes std_msgs/UInt64 0, 1, 2, ... at 1 kHz, best
+effort (a reader that falls behind loses samples, none are resent), to three readers started
+first: a plain rclpy subscriber (``rclpy.spin``, one callback per message: the baseline),
+``ampsphere topic hz --messages N`` and ``ampsphere topic echo --field data --count N``.
+
+Figures (one JSON object on stdout):
+
+* ``cli_hz_1khz_rate_hz``: what ``topic hz`` reads, and ``cli_hz_1khz_error_percent`` against
+  the rate the talker itself achieved; ``cli_hz_1khz_lost`` (messages it did not count).
+* ``cli_echo_1khz_lost`` / ``raw_sub_1khz_lost``: messages of the N the echo did not print /
+  the raw subscriber did not get.
+* ``cli_topic_list_s`` / ``cli_node_list_s``: wall time of ``ampsphere topic list`` and
+  ``node list`` with the talker as the graph (process start, discovery and answer).
+
+Runs in its own ROS_DOMAIN_ID with LOCALHOST discovery. ``BENCH_CLI_MESSAGES`` (default 10000,
+10 s) sets N.
+"""
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+from ampsphere_bringup.domain import claim_domain_id
+
+ROOT = Path(__file__).resolve().parent.parent
+AMPSPHERE = str(ROOT / 'ampsphere')
+TALKER = [sys.executable, str(ROOT / 'tests' / 'helpers' / 'bag_talker.py')]
+N = int(os.environ.get('BENCH_CLI_MESSAGES', '10000'))
+TOPIC = '/bench_cli_khz'
+
+RAW_SUBSCRIBER = """
+import json, sys, time
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import UInt64
+n = int(sys.argv[1])
+rclpy.init()
+node = rclpy.create_node('raw_sub')
+seen = set()
+node.create_subscription(UInt64, sys.argv[2], lambda m: seen.add(m.data),
+                         QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT))
+deadline = None
+while rclpy.ok() and len(seen) < n:
+    rclpy.spin_once(node, timeout_sec=0.1)
+    if seen and deadline is None:
+        deadline = time.monotonic() + n / 1000.0 + 10.0
+    if deadline is not None and time.monotonic() > deadline:
+        break
+print(json.dumps({'received': len(seen & set(range(n)))}))
+"""
+
+
+def start(args):
+    return subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+
+
+def finish(proc, timeout):
+    try:
+        return proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            return proc.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            return proc.communicate()
+
+
+def timed(*args):
+    t0 = time.monotonic()
+    subprocess.run([AMPSPHERE, *args], cwd=ROOT, capture_output=True, timeout=120, check=False)
+    return time.monotonic() - t0
+
+
+def main():
+    os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id())
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='bench_cli_roslog_'))
+    procs = []
+    try:
+        raw = start([sys.executable, '-c', RAW_SUBSCRIBER, str(N), TOPIC])
+        hz = start([AMPSPHERE, 'topic', 'hz', TOPIC, '--messages', str(N), '--window', str(N)])
+        echo = start([AMPSPHERE, 'topic', 'echo', TOPIC, 'std_msgs/msg/UInt64', '--field',
+                      'data', '--count', str(N), '--qos-reliability', 'best_effort'])
+        procs += [raw, hz, echo]
+        talker = start(TALKER + ['--pub', f'{TOPIC}:uint64:1000:{N}', '--wait-subs', '3',
+                                 '--settle', '2.0', '--best-effort', '--depth', '1000',
+                                 '--linger', '2.0'])
+        procs.append(talker)
+        # Verb timings while the talker runs (it is the graph they see).
+        time.sleep(3.0)
+        list_s = timed('topic', 'list')
+        node_s = timed('node', 'list')
+        out, err = finish(talker, N / 1000.0 + 120)
+        sent = json.loads([ln for ln in out.splitlines() if ln.startswith('{')][-1])
+        achieved = sent['rate'][TOPIC]
+        timeout = 30
+        raw_out, _ = finish(raw, timeout)
+        hz_out, hz_err = finish(hz, timeout)
+        echo_out, _ = finish(echo, timeout)
+    finally:
+        for proc in procs:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.communicate()
+    raw_received = json.loads(raw_out.strip().splitlines()[-1])['received']
+    rate = window = None
+    for line in hz_out.splitlines():
+        if line.startswith('average rate:'):
+            rate = float(line.split(':')[1])
+        if 'window:' in line:
+            window = int(line.rsplit(':', 1)[1])
+    printed = {int(v) for v in echo_out.split() if v.isdigit()}
+    figures = {
+        'cli_hz_1khz_rate_hz': {'value': rate if rate is not None else float('nan'),
+                                'unit': 'Hz', 'target': '1000 (what the talker achieved)'},
+        'cli_hz_1khz_error_percent': {
+            'value': 100.0 * (rate / achieved - 1.0) if rate else float('nan'), 'unit': '%',
+            'target': 'within +-1'},
+        'cli_hz_1khz_lost': {'value': (N - 1 - window) if window is not None else N,
+                             'unit': 'msgs', 'target': '0'},
+        'cli_echo_1khz_lost': {'value': N - len(printed & set(range(N))), 'unit': 'msgs',
+                               'target': '0 (raw rclpy subscriber: see raw_sub_1khz_lost)'},
+        'raw_sub_1khz_lost': {'value': N - raw_received, 'unit': 'msgs',
+                              'target': 'baseline'},
+        'cli_topic_list_s': {'value': list_s, 'unit': 's', 'target': '< 2 on a quiet machine'},
+        'cli_node_list_s': {'value': node_s, 'unit': 's', 'target': '< 2 on a quiet machine'},
+    }
+    if rate is None:
+        sys.stderr.write(f'topic hz printed no rate: {hz_err[-500:]}\n')
+    print(json.dumps(figures))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
