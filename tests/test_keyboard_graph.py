@@ -125,7 +125,7 @@ def test_status_lines_are_plain_when_stdout_is_not_a_terminal(processes):
         processes.started.append(teleop)
         lines = []
         deadline = time.monotonic() + STARTUP_TIMEOUT
-        while not any('link OK' in line for line in lines):
+        while not any('link OK' in line and 'battery' in line for line in lines):
             assert time.monotonic() < deadline, lines[-5:]
             line = teleop.stdout.readline()
             assert line, 'teleop closed its output'
@@ -140,4 +140,4 @@ def test_status_lines_are_plain_when_stdout_is_not_a_terminal(processes):
     text = ''.join(lines) + rest
     assert '\x1b' not in text
     status = [line for line in text.splitlines() if line.startswith('CH1 roll')]
-    assert status and all(' | ' in line and 'battery' in line for line in status[-1:])
+    assert status and ' | ' in status[-1] and 'battery' in status[-1]

@@ -241,8 +241,19 @@ def run_load(args):
     with graph.cli_node() as node:
         target = _target(node, args)
         values = core.parameter_file_values(text, target, not args.no_use_wildcard)
-        items = list(values.items())
-        results = _Client(node, target).set(items)
+        client = _Client(node, target)
+        # A dump holds the node's read-only parameters too (only settable at start-up, as a
+        # --params-file): skip those the file does not change, so that dump -> load is clean.
+        names = list(values)
+        read_only = {d.name for d in client.describe(names) if d.read_only}
+        current = dict(zip(names, client.get(names))) if read_only else {}
+        items = []
+        for name in names:
+            if name in read_only and from_parameter_value(current[name])[1] == values[name]:
+                print(f'Set parameter {name} skipped: read-only, value unchanged')
+            else:
+                items.append((name, values[name]))
+        results = client.set(items) if items else []
         printed = [_print_result(r, f'Set parameter {name}')
                    for (name, _), r in zip(items, results)]  # every result, then the verdict
         ok = all(printed)
