@@ -218,3 +218,18 @@ def test_every_verb_has_help(family, verbs, capsys):
             family_main(family, [verb, '--help'], f'ros2 {family}')
         assert info.value.code == 0
         assert f'usage: ros2 {family} {verb}' in capsys.readouterr().out
+
+
+def test_interface_show_rcframe_prints_its_definition():
+    from graphtools import ROOT, run_cli
+    definition = (ROOT / 'ros2_ws' / 'src' / 'ampsphere_msgs' / 'msg' / 'RcFrame.msg').read_text()
+    proc = run_cli('interface', 'show', 'ampsphere_msgs/msg/RcFrame')
+    assert proc.returncode == 0, proc.stderr
+    top = [line for line in proc.stdout.splitlines() if not line.startswith('\t')]
+    assert top == definition.rstrip('\n').splitlines()  # every line, comments included
+    assert '\tbuiltin_interfaces/Time stamp' in proc.stdout.splitlines()  # Header expanded
+    assert '\t\tint32 sec' in proc.stdout.splitlines()
+    bare = run_cli('interface', 'show', '--no-comments', 'ampsphere_msgs/msg/RcFrame').stdout
+    assert '#' not in bare and 'uint16[9] channels_us' in bare.splitlines()
+    missing = run_cli('interface', 'show', 'ampsphere_msgs/msg/Nothing')
+    assert missing.returncode == 1 and len(missing.stderr.strip().splitlines()) == 1
