@@ -18,12 +18,14 @@ def test_my_pilot_example_drives_the_roll_esc(processes):
         if proc.returncode != 0:
             return None
         value = float(proc.stdout.split('\n')[0])
-        return value if value > 5.0 else None
+        # The ESC slews to the stick over slew_time: a sample on the ramp is lower. A voltage
+        # that never reaches 10 V times out the wait, which fails the test as it should.
+        return value if value > 10.0 else None
 
     voltage = wait_for(forward_voltage, timeout=90, interval=0.5,
                        message='a forward voltage on esc/roll')
     # 60 % stick on a 24 V (nominal) supply, after the slew limit: about 14 V.
-    assert 10.0 < voltage < 16.0
+    assert voltage < 16.0
     speed = run_cli('echo', '/ampsphere/state', '--once', '--field', 'speed', '--timeout', '20')
     assert speed.returncode == 0, speed.stderr
     assert up.poll() is None
