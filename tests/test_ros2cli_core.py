@@ -233,3 +233,24 @@ def test_interface_show_rcframe_prints_its_definition():
     assert '#' not in bare and 'uint16[9] channels_us' in bare.splitlines()
     missing = run_cli('interface', 'show', 'ampsphere_msgs/msg/Nothing')
     assert missing.returncode == 1 and len(missing.stderr.strip().splitlines()) == 1
+
+
+def test_every_qos_option_value_makes_a_profile():
+    import argparse
+
+    from ampsphere_bringup.ros2cli import args as cli_args
+    from ampsphere_bringup.ros2cli.graph import qos_from_args
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    for profile in cli_args.QOS_PROFILES:
+        qos = qos_from_args(argparse.Namespace(qos_profile=profile), QoSProfile(depth=10))
+        assert qos.depth >= 0
+    ns = argparse.Namespace(qos_profile=None, qos_reliability='best_effort',
+                            qos_durability='transient_local', qos_depth=7, qos_history=None,
+                            qos_liveliness='automatic',
+                            qos_liveliness_lease_duration_seconds=2.5)
+    qos = qos_from_args(ns, QoSProfile(depth=10))
+    assert (qos.reliability, qos.durability, qos.depth) == (
+        ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.TRANSIENT_LOCAL, 7)
+    assert qos.liveliness_lease_duration.nanoseconds == 2_500_000_000
+    for choices in (cli_args.QOS_HISTORY, cli_args.QOS_RELIABILITY, cli_args.QOS_DURABILITY):
+        assert 'system_default' in choices

@@ -2,9 +2,8 @@
 
 import argparse
 
-QOS_PROFILES = ('system_default', 'sensor_data', 'services_default', 'parameters',
-                'parameter_events', 'action_status_default', 'rosbag2_storage_default',
-                'default')
+QOS_PROFILES = ('default', 'system_default', 'sensor_data', 'services_default', 'parameters',
+                'parameter_events', 'action_status_default', 'best_available')
 QOS_HISTORY = ('system_default', 'keep_last', 'keep_all')
 QOS_RELIABILITY = ('system_default', 'reliable', 'best_effort', 'best_available')
 QOS_DURABILITY = ('system_default', 'transient_local', 'volatile', 'best_available')

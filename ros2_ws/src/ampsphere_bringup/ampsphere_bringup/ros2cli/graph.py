@@ -256,8 +256,7 @@ def qos_from_args(args, base):
     """Apply ``--qos-profile`` and the ``--qos-*`` overrides of ``args`` to ``base``."""
     qos = base
     if getattr(args, 'qos_profile', None):
-        key = 'default' if args.qos_profile == 'default' else args.qos_profile
-        qos = QoSPresetProfiles.get_from_short_key(key)
+        qos = QoSPresetProfiles.get_from_short_key(args.qos_profile)
         qos = QoSProfile(history=qos.history, depth=qos.depth, reliability=qos.reliability,
                          durability=qos.durability, liveliness=qos.liveliness)
     for field in ('history', 'reliability', 'durability', 'liveliness'):
