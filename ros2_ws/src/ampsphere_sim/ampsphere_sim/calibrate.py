@@ -32,9 +32,9 @@ from scipy.optimize import least_squares
 LOG = logging.getLogger(__name__)
 
 FITTED = ('roll_k_t', 'c_traction', 'c_d_scale', 'fin_height')
-START = (0.070, 0.08, 0.6, 0.06)
-LOWER = (0.04, 0.0, 0.2, 0.02)
-UPPER = (0.12, 0.5, 1.5, 0.10)
+START = (0.0235, 0.08, 0.6, 0.06)
+LOWER = (0.015, 0.0, 0.2, 0.02)
+UPPER = (0.035, 0.5, 1.5, 0.10)
 TARGETS = {'v_land': 0.60, 'v_water_fins': 0.42, 'fins_over_bare': 1.05,
            't_fins': 5.0, 't_bare': 12.0}
 ESC_SLEW = 0.5  # [s] the ESC's default slew time from neutral to full duty (esc.yaml)

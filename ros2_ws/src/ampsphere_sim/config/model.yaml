@@ -1,5 +1,5 @@
 # Default parameters of the ampsphere model: output of `python -m ampsphere_sim.calibrate --write`.
-# Fitted: roll_k_t, c_traction, c_d_scale, fin_height; objective 0.250257.
+# Roll motor and battery of docs/model.md Section 5; recalibration pending (roll_k_t set by hand).
 model:
   radius: 0.175  # [m] shell radius R (diameter 350 mm)
   m_s: 1.6  # [kg] shell with its fins
@@ -39,20 +39,20 @@ model:
   v_creep: 0.05  # [m/s] creep speed regularising ground friction
   omega_creep: 0.05  # [rad/s] creep rate regularising rolling resistance
   pivot_creep: 0.005  # [rad/s] creep yaw rate regularising pivot friction (static-like below it)
-  roll_k_t: 0.050527326971441834  # [N m/A] roll motor torque / back-EMF constant (motor side)
-  roll_gear: 50.0  # [-] roll gearbox ratio
-  roll_r_w: 90.0  # [ohm] roll motor winding resistance
-  roll_i_max: 1.0  # [A] roll ESC current limit
-  roll_eff: 0.8  # [-] roll gearbox efficiency
+  roll_k_t: 0.0235  # [N m/A] roll motor torque / back-EMF constant (motor side)
+  roll_gear: 300.0  # [-] roll reduction ratio, motor to main axis
+  roll_r_w: 8.0  # [ohm] roll motor winding resistance
+  roll_i_max: 0.45  # [A] roll ESC current limit (sets the torque limit)
+  roll_eff: 0.49  # [-] roll gear train efficiency
   spin_k_t: 0.02  # [N m/A] spin motor torque / back-EMF constant (motor side)
   spin_gear: 20.0  # [-] spin gearbox ratio
   spin_r_w: 6.0  # [ohm] spin motor winding resistance
   spin_i_max: 1.5  # [A] spin ESC current limit
   spin_eff: 0.8  # [-] spin gearbox efficiency
-  battery_v_full: 25.2  # [V] open-circuit voltage when full
-  battery_v_empty: 21.0  # [V] open-circuit voltage when empty
-  battery_capacity: 0.45  # [A h] usable capacity
-  battery_r_int: 0.15  # [ohm] internal resistance
+  battery_v_full: 25.2  # [V] open-circuit voltage when full (6 x 4.20 V)
+  battery_v_empty: 21.0  # [V] open-circuit voltage when empty (6 x 3.50 V)
+  battery_capacity: 0.4  # [A h] usable capacity (full to empty)
+  battery_r_int: 0.15  # [ohm] internal resistance of the pack and its wiring
   base_current: 0.35  # [A] receiver, camera, video link and BEC draw
   servo_slew: 5.236  # [rad/s] servo slew rate (60 deg in 0.2 s)
   servo_limit: 1.5708  # [rad] servo travel each side of centre

@@ -84,7 +84,8 @@ def test_rk4_converges_under_step_halving():
 
 
 @pytest.mark.parametrize('overrides', [
-    {'radius': 0.15, 'm_r': 1.0, 'l_oa': 0.06},
+    # A lighter pendulum (m_r g l_OA = 0.59 N m) gets an ESC current limit set for it.
+    {'radius': 0.15, 'm_r': 1.0, 'l_oa': 0.06, 'roll_i_max': 0.15},
     {'radius': 0.22, 'm_r': 3.0, 'm_s': 2.5},
     {'m_r': 1.5, 'n_fins': 8},
     {'n_fins': 24, 'fin_shape': 'rectangle'},

@@ -25,18 +25,19 @@ def test_spin_pulse_turns_the_robot_on_land_and_a_slow_stop_keeps_the_heading():
 
 
 def test_rolling_and_spinning_curve_past_the_fin_contact_curvature():
-    """If the robot rolls at 24 V and the spin motor gets 12 V, then the curve flags the fins.
+    """If the robot rolls at 24 V and the spin motor gets 24 V, then the curve flags the fins.
 
     Rolling without pivoting on a main axis leaned by phi turns the heading at
     -omega_shell sin(phi), so the fins reach the ground above kappa = sin(21.4 deg) / R =
-    2.09 1/m. Measured: peak 4.4 1/m (radius 0.23 m) at 0.38 m/s, lean 29.1 deg,
-    heading change -2.2 rad in 3 s.
+    2.09 1/m. Measured with the 300:1 roll drive (0.73 m/s at 3 s, the start's rocking):
+    peak 5.4 1/m (radius 0.19 m), 1.8 s above the threshold, lean 58 deg, heading change
+    -3.7 rad in 3 s (12 V: peak 1.96 1/m, lean 41 deg, fins touch).
     """
     sim = Simulator(medium='land')
     sim.set_roll_voltage(24.0)
     sim.step(3.0)
     psi0 = sim.output()['psi']
-    sim.set_spin_voltage(12.0)
+    sim.set_spin_voltage(24.0)
     kappa, touch = [], False
     for _ in range(300):
         sim.step(0.01)

@@ -11,6 +11,8 @@ inputs ``u`` follow ``layout``. Without numba the same functions run interpreted
 
 import math
 
+from ampsphere_sim.model.battery import ocv_compiled
+from ampsphere_sim.model.motors import CURRENT_LIMIT_SHARPNESS as LIMIT_N
 import numpy as np
 
 try:  # pragma: no cover - exercised implicitly when numba is installed
@@ -101,7 +103,7 @@ def _motor(mode, value, omega, power, v_sup, k_t, gear, r_w, i_max, eff):
     else:
         v_term = min(max(value, -v_sup), v_sup) * power
         i = (v_term - k_t * gear * omega) / r_w
-        i = min(max(i, -i_max), i_max)
+        i = i / (1.0 + (abs(i) / i_max) ** LIMIT_N) ** (1.0 / LIMIT_N)  # motors.limit_current
         tau = eff * gear * k_t * i
     i_sup = v_term * i / v_sup if v_sup > 0.0 else 0.0
     return tau, i, i_sup
@@ -288,7 +290,7 @@ def rhs_ws(y, p, fins, u, medium, dy, aux, J, W, V):
     # Generalised forces: gravity, motors, internal damping.
     soc = 1.0 - y[16] / p[45]
     soc = min(max(soc, 0.0), 1.0)
-    ocv = p[44] + (p[43] - p[44]) * soc
+    ocv = ocv_compiled(soc, p[43], p[44])
     v_sup = ocv - p[46] * p[47]
     power = u[4]
     tau_l, i_l, isup_l = _motor(u[0], u[1], asd, power, v_sup, p[33], p[34], p[35], p[36],

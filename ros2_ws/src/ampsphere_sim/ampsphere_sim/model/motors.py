@@ -8,6 +8,8 @@ below the mechanical ones, so the current is taken as quasi-static.
 from dataclasses import dataclass
 import math
 
+from ampsphere_sim.model import battery
+
 
 @dataclass(frozen=True)
 class MotorConstants:
@@ -29,16 +31,36 @@ class MotorConstants:
         """Output no-load speed [rad/s] at ``voltage``: V / (N k_t)."""
         return voltage / (self.gear * self.k_t)
 
+    def stall_current(self, voltage: float) -> float:
+        """Winding current [A] at stall without the ESC's limit: V / R_w."""
+        return voltage / self.r_w
+
     def stall_torque(self, voltage: float) -> float:
         """Output stall torque [N m] at ``voltage`` (current limit applied)."""
-        i = min(voltage / self.r_w, self.i_max)
-        return self.eff * self.gear * self.k_t * i
+        return self.eff * self.gear * self.k_t * limit_current(self.stall_current(voltage),
+                                                               self.i_max)
+
+    @property
+    def torque_limit(self) -> float:
+        """Output torque [N m] at the ESC's current limit: eff N k_t i_max."""
+        return self.eff * self.gear * self.k_t * self.i_max
+
+
+# [-] sharpness n of the ESC's current limit i / (1 + |i / i_max|^n)^(1/n): the winding's
+# law within 0.02 % below 70 % of the limit, the limit within 1e-7 at 3 x it, and smooth, so
+# that RK4 keeps its order through the knee (a hard clip is a kink in the right-hand side).
+CURRENT_LIMIT_SHARPNESS = 16.0
+
+
+def limit_current(i: float, i_max: float) -> float:
+    """Return the current [A] after the ESC's limit: ``i`` saturated smoothly at +-``i_max``."""
+    n = CURRENT_LIMIT_SHARPNESS
+    return i / (1.0 + (abs(i) / i_max) ** n) ** (1.0 / n)
 
 
 def motor_current(voltage: float, omega_out: float, m: MotorConstants) -> float:
-    """Winding current [A]: i = (V - k_t N omega) / R_w, clipped to +-i_max (ESC limit)."""
-    i = (voltage - m.k_t * m.gear * omega_out) / m.r_w
-    return max(-m.i_max, min(m.i_max, i))
+    """Winding current [A]: i = (V - k_t N omega) / R_w, limited to +-i_max by the ESC."""
+    return limit_current((voltage - m.k_t * m.gear * omega_out) / m.r_w, m.i_max)
 
 
 def motor_torque(voltage: float, omega_out: float, m: MotorConstants) -> float:
@@ -47,9 +69,8 @@ def motor_torque(voltage: float, omega_out: float, m: MotorConstants) -> float:
 
 
 def battery_ocv(soc: float, v_full: float, v_empty: float) -> float:
-    """Open-circuit voltage [V], linear in the state of charge soc in [0, 1]."""
-    soc = min(max(soc, 0.0), 1.0)
-    return v_empty + (v_full - v_empty) * soc
+    """Open-circuit voltage [V] at state of charge soc in [0, 1]: the lithium curve of battery."""
+    return battery.ocv(soc, v_full, v_empty)
 
 
 @dataclass

@@ -81,12 +81,14 @@ class ModelParams:
     omega_creep: float = _p(0.05, 'rad/s', 'creep rate regularising rolling resistance')
     pivot_creep: float = _p(0.005, 'rad/s',
                             'creep yaw rate regularising pivot friction (static-like below it)')
-    # Rolling motor (24 V brushed DC gear motor through its ESC).
-    roll_k_t: float = _p(0.0700, 'N m/A', 'roll motor torque / back-EMF constant (motor side)')
-    roll_gear: float = _p(50.0, '-', 'roll gearbox ratio')
-    roll_r_w: float = _p(90.0, 'ohm', 'roll motor winding resistance')
-    roll_i_max: float = _p(1.0, 'A', 'roll ESC current limit')
-    roll_eff: float = _p(0.8, '-', 'roll gearbox efficiency')
+    # Rolling motor: a 37 mm 24 V brushed spur gearmotor (10 000 rpm, 3 A stall class) on a
+    # 150:1 gearbox and a 2:1 final pair (300:1), current-limited by its ESC so that its
+    # torque stays below the pendulum's m_r g l_OA (docs/model.md Section 5).
+    roll_k_t: float = _p(0.0235, 'N m/A', 'roll motor torque / back-EMF constant (motor side)')
+    roll_gear: float = _p(300.0, '-', 'roll reduction ratio, motor to main axis')
+    roll_r_w: float = _p(8.0, 'ohm', 'roll motor winding resistance')
+    roll_i_max: float = _p(0.45, 'A', 'roll ESC current limit (sets the torque limit)')
+    roll_eff: float = _p(0.49, '-', 'roll gear train efficiency')
     # Spinning motor: a separate, faster motor driving the rotator as a reaction wheel
     # (no-load 60 rad/s at 24 V, 0.48 N m at the current limit; docs/model.md Section 5).
     spin_k_t: float = _p(0.0200, 'N m/A', 'spin motor torque / back-EMF constant (motor side)')
@@ -94,11 +96,11 @@ class ModelParams:
     spin_r_w: float = _p(6.0, 'ohm', 'spin motor winding resistance')
     spin_i_max: float = _p(1.5, 'A', 'spin ESC current limit')
     spin_eff: float = _p(0.8, '-', 'spin gearbox efficiency')
-    # Battery and electronics.
-    battery_v_full: float = _p(25.2, 'V', 'open-circuit voltage when full')
-    battery_v_empty: float = _p(21.0, 'V', 'open-circuit voltage when empty')
-    battery_capacity: float = _p(0.45, 'A h', 'usable capacity')
-    battery_r_int: float = _p(0.15, 'ohm', 'internal resistance')
+    # Battery (6S lithium, OCV from the chemistry's curve, model/battery.py) and electronics.
+    battery_v_full: float = _p(25.2, 'V', 'open-circuit voltage when full (6 x 4.20 V)')
+    battery_v_empty: float = _p(21.0, 'V', 'open-circuit voltage when empty (6 x 3.50 V)')
+    battery_capacity: float = _p(0.40, 'A h', 'usable capacity (full to empty)')
+    battery_r_int: float = _p(0.15, 'ohm', 'internal resistance of the pack and its wiring')
     base_current: float = _p(0.35, 'A', 'receiver, camera, video link and BEC draw')
     # Camera pan servo.
     servo_slew: float = _p(5.236, 'rad/s', 'servo slew rate (60 deg in 0.2 s)')

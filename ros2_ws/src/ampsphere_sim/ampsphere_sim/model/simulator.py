@@ -35,7 +35,7 @@ from ampsphere_sim.model.layout import (
     U_VAL_L,
     U_VAL_R,
 )
-from ampsphere_sim.model.motors import PanServo
+from ampsphere_sim.model.motors import MotorConstants, PanServo
 from ampsphere_sim.model.params import default_params, ModelParams
 import numpy as np
 
@@ -54,6 +54,15 @@ def _finite(name: str, value: float) -> float:
     if not math.isfinite(value):
         raise ValueError('%s: must be finite, got %r' % (name, value))
     return value
+
+
+def _warn_flip(params: ModelParams) -> None:
+    """Warn when the roll drive's torque limit exceeds what the pendulum can hold."""
+    limit = MotorConstants.from_params(params, 'roll').torque_limit
+    hold = params.m_r * params.g * params.l_oa
+    if limit >= hold:
+        LOG.warning("roll_i_max: the roll torque limit %.3g N m exceeds the pendulum's "
+                    'm_r g l_OA = %.3g N m; full throttle can flip the pendulum over', limit, hold)
 
 
 class Output:
@@ -114,6 +123,7 @@ class Simulator:
             raise ValueError('max_step: must be > 0 s, got %r' % max_step)
         self.params = default_params() if params is None else params
         self.derived = derive(self.params)
+        _warn_flip(self.params)
         self.backend = backend
         self.max_step = float(max_step)
         self._p = pack(self.params, self.derived)
