@@ -1,8 +1,8 @@
 """The 24 V lithium pack: OCV curve, its compiled twin, the kernel's use, the endurance."""
 
 from ampsphere_sim.endurance import endurance_hours, mission_draw
-from ampsphere_sim.model import battery, default_params, kernel, Simulator
-from ampsphere_sim.model.layout import AUX_NAMES, N_AUX, N_STATE, S_CHARGE
+from ampsphere_sim.model import battery, default_params, kernel_forces, Simulator
+from ampsphere_sim.model.layout import AUX_NAMES, S_CHARGE
 import numpy as np
 import pytest
 
@@ -55,21 +55,22 @@ def test_compiled_twin_equals_numpy_curve():
     np.testing.assert_allclose(twin, ref, rtol=0.0, atol=1e-12)
 
 
+@pytest.mark.parametrize('backend', ['compiled', 'reference'])
 @pytest.mark.parametrize('soc', [1.0, 0.62, 0.08])
-def test_kernel_battery_voltage_follows_the_curve(soc):
-    """If charge has been drawn, then the kernel's terminal voltage is OCV(soc) - R i."""
+def test_model_battery_voltage_follows_the_curve(soc, backend):
+    """If charge has been drawn, then the model's terminal voltage is OCV(soc) - R i."""
     p = default_params()
     sim = Simulator(p, medium='water')
-    y = np.zeros(N_STATE)
-    y[S_CHARGE] = (1.0 - soc) * p.battery_capacity * 3600.0
-    u = np.array([1.0, 20.0, 1.0, 0.0, 1.0, 0.0])  # 20 V on the roll motor, at rest
-    dy = np.zeros(N_STATE)
-    aux = np.zeros(N_AUX)
-    kernel.rhs(y, sim._p, sim._fins, u, 1, dy, aux)
+    sim._y[S_CHARGE] = (1.0 - soc) * p.battery_capacity * 3600.0
+    sim.set_roll_voltage(20.0)  # at rest: the motor stalls at its current limit
+    _, aux = sim.derivative(backend)
     i_batt = aux[AUX_NAMES.index('battery_current')]
     expected = battery.ocv(soc, p.battery_v_full, p.battery_v_empty) - p.battery_r_int * i_batt
     assert aux[AUX_NAMES.index('battery_voltage')] == pytest.approx(expected, abs=1e-12)
     assert i_batt > p.base_current  # the stalled motor draws from the pack
+    ocv = kernel_forces.motors_battery(sim.state, sim._p, sim._u)[6]
+    assert ocv == pytest.approx(battery.ocv(soc, p.battery_v_full, p.battery_v_empty),
+                                abs=1e-12)
 
 
 @pytest.mark.slow

@@ -2,7 +2,7 @@
 
 import math
 
-from ampsphere_sim.model import default_params, kernel, Simulator
+from ampsphere_sim.model import default_params, kernel_forces, Simulator
 from ampsphere_sim.model.motors import motor_current, motor_torque, MotorConstants
 import pytest
 
@@ -50,7 +50,7 @@ def test_compiled_motor_equals_the_motor_law():
     p = default_params()
     m = MotorConstants.from_params(p, 'roll')
     for volts, omega in ((24.0, 0.0), (24.0, 2.0), (24.0, 3.4), (12.0, 3.4), (-24.0, 1.0)):
-        tau, i, _ = kernel._motor(1.0, volts, omega, 1.0, V_FULL, m.k_t, m.gear, m.r_w,
+        tau, i, _ = kernel_forces.motor(1.0, volts, omega, 1.0, V_FULL, m.k_t, m.gear, m.r_w,
                                   m.i_max, m.eff)
         assert tau == pytest.approx(motor_torque(volts, omega, m), abs=1e-12)
         assert i == pytest.approx(motor_current(volts, omega, m), abs=1e-12)
