@@ -4,15 +4,12 @@ import math
 
 from ampsphere_sim.model import default_params, kernel_forces, Simulator
 from ampsphere_sim.model.motors import motor_current, motor_torque, MotorConstants
+from ampsphere_sim.slope import climb, drive_limit, holding_torque, pendulum_limit
+from ampsphere_sim.world import load_world
+import numpy as np
 import pytest
 
 V_FULL = 25.2  # [V] a full 6S pack
-
-
-def _static_slope_torque(p, alpha):
-    """Roll torque [N m] that holds the robot still on a slope alpha, with rolling resistance."""
-    m, g, r = p.total_mass, p.g, p.radius
-    return m * g * r * math.sin(alpha) + p.c_rr * m * g * math.cos(alpha) * r
 
 
 def test_roll_motor_constants_are_consistent():
@@ -59,24 +56,21 @@ def test_compiled_motor_equals_the_motor_law():
 def test_torque_limit_holds_6_deg_but_cannot_flip_the_pendulum():
     """If the ESC limits the current, then the torque climbs 6 deg and stays below m_r g l_OA."""
     p = default_params()
-    m = MotorConstants.from_params(p, 'roll')
+    m_ = MotorConstants.from_params(p, 'roll')
     pendulum = p.m_r * p.g * p.l_oa  # 1.727 N m at theta = 90 deg
-    assert m.torque_limit < 0.95 * pendulum
+    assert m_.torque_limit < 0.95 * pendulum
     # Static holding (world notes, "Slopes"): M g R sin(alpha) + rolling resistance.
-    need_6 = _static_slope_torque(p, math.radians(6.0))
+    need_6 = holding_torque(p, math.radians(6.0))
+    m, g, r = p.total_mass, p.g, p.radius
+    assert need_6 == pytest.approx(m * g * r * (math.sin(math.radians(6.0))
+                                                + p.c_rr * math.cos(math.radians(6.0))))
     assert need_6 == pytest.approx(1.337, abs=2e-3)
     # At a crawl (0.1 m/s) the motor delivers its limit, with the internal damping to spare.
     crawl = 0.1 / p.radius
-    assert motor_torque(V_FULL - 0.1, crawl, m) - p.zeta * crawl > need_6
-    # Slope limit of the drive: where the torque limit equals the static need.
-    lo, hi = 0.0, math.pi / 4
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if _static_slope_torque(p, mid) < m.torque_limit else (lo, mid)
-    drive_limit = math.degrees(lo)
-    pendulum_limit = math.degrees(math.asin(p.m_r * p.l_oa / (p.total_mass * p.radius)))
-    assert pendulum_limit == pytest.approx(10.0, abs=0.05)
-    assert 6.0 < drive_limit < pendulum_limit
+    assert motor_torque(V_FULL - 0.1, crawl, m_) - p.zeta * crawl > need_6
+    assert holding_torque(p, drive_limit(p)) == pytest.approx(m_.torque_limit, rel=1e-9)
+    assert math.degrees(pendulum_limit(p)) == pytest.approx(10.0, abs=0.05)
+    assert 6.0 < math.degrees(drive_limit(p)) < math.degrees(pendulum_limit(p))
 
 
 def test_full_throttle_from_rest_does_not_flip_the_pendulum():
@@ -91,3 +85,39 @@ def test_full_throttle_from_rest_does_not_flip_the_pendulum():
         worst = max(worst, abs(out['theta']))
     assert math.degrees(worst) < 80.0
     assert out['speed'] > 0.5
+
+
+@pytest.mark.slow
+def test_steady_speed_against_slope_at_full_throttle():
+    """If full throttle climbs slopes through the motor model, then 6 deg is climbed steadily.
+
+    Voltage mode through the ESC-like ramp and the world's ground contact. Measured: 0.60,
+    0.56, 0.53 m/s at 0, 4, 6 deg; 0.27 m/s at 7 deg (in the current limit); at 8 deg the
+    robot holds still (the drive's limit, 7.2 deg, lies below: the pendulum's is 10.0 deg).
+    """
+    p = default_params()
+    runs = {a: climb(p, a) for a in (0.0, 4.0, 6.0, 7.0, 8.0)}
+    assert runs[0.0]['speed'] == pytest.approx(0.6, rel=0.1)
+    speeds = [runs[a]['speed'] for a in sorted(runs)]
+    assert np.all(np.diff(speeds) < 0.0)  # steeper is slower
+    six = runs[6.0]
+    assert six['speed'] > 0.1 and six['speed_min'] > 0.05  # a steady climb, not a stall
+    assert six['climbed'] > 5.0
+    assert runs[7.0]['speed'] > 0.05  # below the drive's 7.2 deg limit it still climbs
+    assert abs(runs[8.0]['speed']) < 0.02 and runs[8.0]['climbed'] < 0.5  # above: no climb
+    assert math.degrees(drive_limit(p)) == pytest.approx(7.2, abs=0.1)
+    for run in runs.values():  # the pendulum swings but never flips over
+        assert run['theta_max'] < math.radians(110.0)
+        assert abs(run['theta_end']) < math.pi / 2
+
+
+@pytest.mark.slow
+def test_ramps_world_climbs_2_and_5_deg_and_stops_on_8():
+    """If full throttle meets the ramps world's 2, 5, 8 deg ramps, then the 8 deg one stops it."""
+    sim = Simulator(world=load_world('ramps'))
+    out = sim.output()
+    for k in range(1, 4501):
+        sim.set_roll_voltage(min(1.0, (k - 1) * 0.01 / 0.5) * out['battery_voltage'])
+        out = sim.step(0.01)
+    assert 20.0 < out['x'] < 22.0  # past the 5 deg ramp (10..15 m), held on the 8 deg one
+    assert abs(out['x_dot']) < 0.05
