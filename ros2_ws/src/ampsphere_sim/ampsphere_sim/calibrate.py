@@ -24,7 +24,7 @@ from pathlib import Path
 import sys
 import time
 
-from ampsphere_sim.model.params import DEFAULTS_PATH, dump_params, ModelParams
+from ampsphere_sim.model.params import DEFAULTS_PATH, dump_params, ModelParams, parse_assignment
 from ampsphere_sim.model.simulator import Simulator
 import numpy as np
 from scipy.optimize import least_squares
@@ -116,22 +116,35 @@ def residuals(m: dict) -> np.ndarray:
     ])
 
 
-def calibrate(base: ModelParams, max_nfev: int = 60) -> tuple:
-    """Run the fit from START; return (params, measured figures, objective, result)."""
+def calibrate(base: ModelParams, max_nfev: int = 60, hold: dict | None = None) -> tuple:
+    """Run the fit from START; return (params, measured figures, objective, result).
+
+    ``hold`` maps coefficients of FITTED to values they keep (left out of the fit).
+    """
+    hold = dict(hold or {})
+    unknown = sorted(set(hold) - set(FITTED))
+    if unknown:
+        raise ValueError('--hold: not a fitted coefficient: %s (fitted: %s)'
+                         % (', '.join(unknown), ', '.join(FITTED)))
+    base = base.with_overrides(hold)
+    free = [k for k, name in enumerate(FITTED) if name not in hold]
+    names = [FITTED[k] for k in free]
     cache = {}
 
     def fun(x):
         key = tuple(np.round(x, 12))
         if key not in cache:
-            p = base.with_overrides(dict(zip(FITTED, x)))
+            p = base.with_overrides(dict(zip(names, x)))
             cache[key] = residuals(measure(p))
             LOG.info('x = %s  cost = %.5g', np.array2string(np.asarray(x), precision=5),
                      0.5 * float(cache[key] @ cache[key]))
         return cache[key]
 
-    res = least_squares(fun, np.array(START), bounds=(LOWER, UPPER), x_scale='jac',
+    pick = np.array(free, dtype=int)
+    res = least_squares(fun, np.array(START)[pick],
+                        bounds=(np.array(LOWER)[pick], np.array(UPPER)[pick]), x_scale='jac',
                         diff_step=1e-3, max_nfev=max_nfev, method='trf')
-    fitted = base.with_overrides(dict(zip(FITTED, res.x)))
+    fitted = base.with_overrides(dict(zip(names, res.x)))
     m = measure(fitted)
     r = residuals(m)
     return fitted, m, 0.5 * float(r @ r), res
@@ -161,13 +174,24 @@ def main(argv=None, prog: str = 'ampsphere calibrate') -> int:
     parser.add_argument('--out', metavar='FILE', help='also write the YAML to FILE')
     parser.add_argument('--max-nfev', type=int, default=60, metavar='N',
                         help='maximum objective evaluations (default 60)')
+    parser.add_argument('--hold', action='append', default=[], metavar='NAME=VALUE',
+                        help='keep a fitted coefficient at VALUE, out of the fit (repeatable)')
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format='%(message)s', stream=sys.stderr)
+    try:
+        hold = dict(parse_assignment(text) for text in args.hold)
+        base = ModelParams().with_overrides(hold)
+    except ValueError as exc:
+        parser.error(str(exc))
     start = time.perf_counter()
-    fitted, m, cost, res = calibrate(ModelParams(), max_nfev=args.max_nfev)
+    try:
+        fitted, m, cost, res = calibrate(base, max_nfev=args.max_nfev, hold=hold)
+    except ValueError as exc:
+        parser.error(str(exc))
     print('fitted parameters:')
     for name in FITTED:
-        print('  %-12s = %.6g' % (name, getattr(fitted, name)))
+        print('  %-12s = %.6g%s' % (name, getattr(fitted, name),
+                                    '  (held)' if name in hold else ''))
     print('objective (0.5 * sum of squared weighted residuals) = %.6g' % cost)
     print('measured: v_land = %.4f m/s, v_water(16 fins) = %.4f m/s, v_water(bare) = %.4f m/s'
           % (m['v_land'], m['v_water_fins'], m['v_water_bare']))
@@ -177,9 +201,12 @@ def main(argv=None, prog: str = 'ampsphere calibrate') -> int:
     print('evaluations: %d, status: %s, %.1f s' % (res.nfev, res.message,
                                                    time.perf_counter() - start))
     if args.write or args.out:
+        held = ''.join(' --hold %s=%r' % (k, v) for k, v in hold.items())
         header = ('Default parameters of the ampsphere model: output of '
-                  '`python -m ampsphere_sim.calibrate --write`.\n'
-                  'Fitted: %s; objective %.6g.' % (', '.join(FITTED), cost))
+                  '`python -m ampsphere_sim.calibrate --write%s`.\n'
+                  'Fitted: %s%s; objective %.6g.'
+                  % (held, ', '.join(n for n in FITTED if n not in hold),
+                     '; held: %s' % ', '.join(hold) if hold else '', cost))
         text = dump_params(fitted, header)
         targets = [Path(args.out)] if args.out else []
         if args.write:

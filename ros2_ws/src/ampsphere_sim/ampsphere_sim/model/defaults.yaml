@@ -1,5 +1,5 @@
 # Default parameters of the ampsphere model: output of `python -m ampsphere_sim.calibrate --write`.
-# Roll motor and battery of docs/model.md Section 5; recalibration pending (roll_k_t set by hand).
+# Fitted: roll_k_t, c_traction, c_d_scale, fin_height; objective 0.653022.
 model:
   radius: 0.175  # [m] shell radius R (diameter 350 mm)
   m_s: 1.6  # [kg] shell with its fins
@@ -22,27 +22,29 @@ model:
   r_f_scale: 1.0  # [-] factor on the frictional resistance of eq. 21-26 only
   r_f_paper: 0.04  # [N] paper's constant R_f (V_equ = 0.4 m/s)
   v_eps: 0.01  # [m/s] regularising slip speed of the 'paper' friction
-  c_traction: 0.1412773894953109  # [-] shell-traction coefficient beyond eq. 26 (calibrated)
-  c_d_scale: 0.7117390654154923  # [-] factor on the Morsi-Alexander sphere C_D (calibrated)
+  c_traction: 0.33009623843465796  # [-] shell-traction coefficient beyond eq. 26 (calibrated)
+  c_d_scale: 0.20000000000008497  # [-] factor on the Morsi-Alexander sphere C_D (calibrated)
   n_fins: 16  # [-] total fin count, even, split equally between hemispheres
   fin_shape: 'triangle'  # [-] 'triangle' (apex out) or 'rectangle'
-  fin_height: 0.024283688262195548  # [m] radial height of a fin above the shell
+  fin_height: 0.02000000068952339  # [m] radial height of a fin above the shell
   fin_base: 0.08  # [m] fin base length along the meridian
   fin_polar_angle: 0.6981317007977318  # [rad] polar angle of the fin centre from the main axis
   fin_stagger: 0.39269908169872414  # [rad] azimuth offset of the second hemisphere fins
   fin_levels: 2  # [-] radial strips per fin (each with its own velocity)
   c_lmax: 0.92  # [-] fin maximum lift coefficient C_Lmax (eq. 27)
   c_dmax: 1.12  # [-] fin maximum drag coefficient C_Dmax (eq. 28)
-  mu_ground: 0.8  # [-] shell-ground Coulomb friction coefficient
+  mu_ground: 0.8  # [-] unused by the model: the world file sets the friction
   c_rr: 0.03  # [-] rolling-resistance coefficient (lever c_rr * R)
   pivot_radius: 0.001  # [m] effective pivot-friction radius r_p (torque mu N r_p)
   v_creep: 0.05  # [m/s] creep speed regularising ground friction
   omega_creep: 0.05  # [rad/s] creep rate regularising rolling resistance
   pivot_creep: 0.005  # [rad/s] creep yaw rate regularising pivot friction (static-like below it)
-  roll_k_t: 0.0235  # [N m/A] roll motor torque / back-EMF constant (motor side)
+  contact_stiffness: 100000.0  # [N/m] penalty stiffness of a shell or fin contact (sinkage N/k)
+  contact_damping: 1000.0  # [N s/m] penalty damping of a contact (0.66 of critical for 5.8 kg)
+  roll_k_t: 0.022961349177389668  # [N m/A] roll motor torque / back-EMF constant (motor side)
   roll_gear: 300.0  # [-] roll reduction ratio, motor to main axis
   roll_r_w: 8.0  # [ohm] roll motor winding resistance
-  roll_i_max: 0.45  # [A] roll ESC current limit (sets the torque limit)
+  roll_i_max: 0.46  # [A] roll ESC current limit (sets the torque limit)
   roll_eff: 0.49  # [-] roll gear train efficiency
   spin_k_t: 0.02  # [N m/A] spin motor torque / back-EMF constant (motor side)
   spin_gear: 20.0  # [-] spin gearbox ratio

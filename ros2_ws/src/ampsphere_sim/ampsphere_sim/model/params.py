@@ -91,7 +91,7 @@ class ModelParams:
     roll_k_t: float = _p(0.0235, 'N m/A', 'roll motor torque / back-EMF constant (motor side)')
     roll_gear: float = _p(300.0, '-', 'roll reduction ratio, motor to main axis')
     roll_r_w: float = _p(8.0, 'ohm', 'roll motor winding resistance')
-    roll_i_max: float = _p(0.45, 'A', 'roll ESC current limit (sets the torque limit)')
+    roll_i_max: float = _p(0.46, 'A', 'roll ESC current limit (sets the torque limit)')
     roll_eff: float = _p(0.49, '-', 'roll gear train efficiency')
     # Spinning motor: a separate, faster motor driving the rotator as a reaction wheel
     # (no-load 60 rad/s at 24 V, 0.48 N m at the current limit; docs/model.md Section 5).
