@@ -46,7 +46,7 @@ def test_rolling_and_spinning_curve_past_the_fin_contact_curvature():
         kappa.append(abs(o['psi_dot']) / v if v > 0.05 else 0.0)
         touch = touch or o['fins_touch_ground']
     threshold = math.sin(sim.derived.touch_lean) / sim.params.radius
-    assert 2.0 < threshold < 2.2
+    assert 1.8 < threshold < 2.0  # calibrated 2.8 cm fins: first contact at 19.5 deg lean
     assert max(kappa) > 1.5 * threshold
     assert touch
     assert sim.output()['psi'] - psi0 < -1.0

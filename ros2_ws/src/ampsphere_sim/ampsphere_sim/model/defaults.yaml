@@ -1,5 +1,5 @@
-# Default parameters of the ampsphere model: output of `python -m ampsphere_sim.calibrate --write`.
-# Fitted: roll_k_t, c_traction, c_d_scale, fin_height; objective 0.653022.
+# Default parameters of the ampsphere model: output of `python -m ampsphere_sim.calibrate --write --hold c_d_scale=0.7117390654154923`.
+# Fitted: roll_k_t, c_traction, fin_height; held: c_d_scale; objective 2.26317.
 model:
   radius: 0.175  # [m] shell radius R (diameter 350 mm)
   m_s: 1.6  # [kg] shell with its fins
@@ -22,11 +22,11 @@ model:
   r_f_scale: 1.0  # [-] factor on the frictional resistance of eq. 21-26 only
   r_f_paper: 0.04  # [N] paper's constant R_f (V_equ = 0.4 m/s)
   v_eps: 0.01  # [m/s] regularising slip speed of the 'paper' friction
-  c_traction: 0.33009623843465796  # [-] shell-traction coefficient beyond eq. 26 (calibrated)
-  c_d_scale: 0.20000000000008497  # [-] factor on the Morsi-Alexander sphere C_D (calibrated)
+  c_traction: 0.49999999999999994  # [-] shell-traction coefficient beyond eq. 26 (calibrated)
+  c_d_scale: 0.7117390654154923  # [-] factor on the Morsi-Alexander sphere C_D (calibrated)
   n_fins: 16  # [-] total fin count, even, split equally between hemispheres
   fin_shape: 'triangle'  # [-] 'triangle' (apex out) or 'rectangle'
-  fin_height: 0.02000000068952339  # [m] radial height of a fin above the shell
+  fin_height: 0.02808671813815336  # [m] radial height of a fin above the shell
   fin_base: 0.08  # [m] fin base length along the meridian
   fin_polar_angle: 0.6981317007977318  # [rad] polar angle of the fin centre from the main axis
   fin_stagger: 0.39269908169872414  # [rad] azimuth offset of the second hemisphere fins
@@ -41,7 +41,7 @@ model:
   pivot_creep: 0.005  # [rad/s] creep yaw rate regularising pivot friction (static-like below it)
   contact_stiffness: 100000.0  # [N/m] penalty stiffness of a shell or fin contact (sinkage N/k)
   contact_damping: 1000.0  # [N s/m] penalty damping of a contact (0.66 of critical for 5.8 kg)
-  roll_k_t: 0.022961349177389668  # [N m/A] roll motor torque / back-EMF constant (motor side)
+  roll_k_t: 0.022716258914485834  # [N m/A] roll motor torque / back-EMF constant (motor side)
   roll_gear: 300.0  # [-] roll reduction ratio, motor to main axis
   roll_r_w: 8.0  # [ohm] roll motor winding resistance
   roll_i_max: 0.46  # [A] roll ESC current limit (sets the torque limit)
