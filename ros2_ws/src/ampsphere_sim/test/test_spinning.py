@@ -28,10 +28,11 @@ def test_rolling_and_spinning_curve_past_the_fin_contact_curvature():
     """If the robot rolls at 24 V and the spin motor gets 24 V, then the curve flags the fins.
 
     Rolling without pivoting on a main axis leaned by phi turns the heading at
-    -omega_shell sin(phi), so the fins reach the ground above kappa = sin(21.4 deg) / R =
-    2.09 1/m. Measured with the 300:1 roll drive (0.73 m/s at 3 s, the start's rocking):
-    peak 5.4 1/m (radius 0.19 m), 1.8 s above the threshold, lean 58 deg, heading change
-    -3.7 rad in 3 s (12 V: peak 1.96 1/m, lean 41 deg, fins touch).
+    -omega_shell sin(phi), so the fins reach the ground above kappa = sin(19.5 deg) / R =
+    1.91 1/m (2.8 cm fins: first contact at 19.5 deg). Measured with the 300:1 roll drive
+    (0.73 m/s at 3 s, the start's rocking) and the fins' ground contact: peak 4.7 1/m
+    (radius 0.21 m), 1.0 s above the threshold, lean 24.8 deg (the fins hold it), heading
+    change -2.6 rad in 3 s (12 V: peak 2.5 1/m, 0.6 s above, lean 23.1 deg).
     """
     sim = Simulator(medium='land')
     sim.set_roll_voltage(24.0)
