@@ -28,6 +28,11 @@ TAU_L = 0.4  # [N m] the paper's rolling torque of Fig. 7 and Fig. 8
 M_R = default_params().m_r  # [kg] nominal rotator mass
 
 
+DRIVE_CAP = ('the drive that climbs 6 deg turns the shell at its land rate in the water '
+             "too, capping the water speed near the wetted skin's 0.42 m/s (docs/model.md, "
+             'Table 1 and Fig. 12)')
+
+
 @dataclass
 class Check:
     """One number of the report against its reference.
@@ -182,13 +187,12 @@ def analyse_fig12(runs: Dict[str, Run]) -> Section:
     _axes(ax, 'time since full stick [s]', 'speed [m/s]')
     checks = [
         Check('Fig. 12', 'time to 0.4 m/s, 16 fins', 'about 5 s', fins['time_to_0_4'], 's',
-              3.5, 6.5, '5 s +-30 % (read off a plot)'),
+              3.5, 6.5, '5 s +-30 % (read off a plot)', deviation=DRIVE_CAP),
         Check('Fig. 12', 'time to 0.4 m/s, no fins', 'about 12 s', bare['time_to_0_4'], 's',
-              8.4, 15.6, '12 s +-30 % (read off a plot)',
-              deviation='the bare shell is faster: a bounded physical drag caps its '
-                        'relaxation time (docs/model.md, Fig. 12)'),
+              8.4, 15.6, '12 s +-30 % (read off a plot)', deviation=DRIVE_CAP),
         Check('Fig. 12', 'the fins reach 0.4 m/s first (no fins minus fins)', 'yes (7 s)',
-              bare['time_to_0_4'] - fins['time_to_0_4'], 's', 1e-3, INF, '> 0'),
+              bare['time_to_0_4'] - fins['time_to_0_4'], 's', 1e-3, INF, '> 0',
+              deviation=DRIVE_CAP),
         Check('Fig. 12', 'steady speed, fins / no fins', 'only slightly higher',
               fins['steady_speed'] / bare['steady_speed'], '-', 1.0, 1.15, '1 .. 1.15'),
     ]
@@ -461,9 +465,10 @@ def analyse_table1(runs: Dict[str, Run]) -> Section:
         Check('Table 1', 'top speed on ground', '0.6 m/s', land['steady_speed'], 'm/s',
               0.54, 0.66, '+-10 %'),
         Check('Table 1', 'top speed on water (16 fins)', '0.4 m/s', water['steady_speed'],
-              'm/s', 0.36, 0.44, '+-10 %'),
+              'm/s', 0.36, 0.44, '+-10 %', deviation=DRIVE_CAP),
         Check('Table 1', 'water / ground speed', 'about 70 %',
-              water['steady_speed'] / land['steady_speed'], '-', 0.6, 0.8, '0.6 .. 0.8'),
+              water['steady_speed'] / land['steady_speed'], '-', 0.6, 0.8, '0.6 .. 0.8',
+              deviation=DRIVE_CAP),
         Check('Table 1', 'endurance on a full battery (model, 70 % duty on water)', 'about 1 h',
               endurance_min, 'min', 45.0, 75.0, '60 min +-25 %'),
         Check('Table 1', 'camera video lost at', '60 m', d_video, 'm', 59.5, 60.5, '+-0.5 m'),
