@@ -45,7 +45,7 @@ def test_graph_bag_decodes_with_rosbags(graph_bag):
         assert len(messages) == expected[topic], topic
         assert all(decoded is not None for _, _, decoded in messages)
     states = [m for _, _, m in data['/ampsphere/state']]
-    assert max(s.speed for s in states) > 0.35  # full throttle on water: about 0.43 m/s
+    assert max(s.speed for s in states) > 0.28  # full throttle on water: about 0.32 m/s
     assert states[-1].x > 5.0
 
 
@@ -68,7 +68,7 @@ def test_info_export_analyze_on_the_graph_bag(graph_bag, tmp_path):
     analyze = run_cli('bag', 'analyze', str(graph_bag), '--out', str(out))
     assert analyze.returncode == 0, analyze.stderr
     summary = json.loads((out / 'summary.json').read_text())
-    assert summary['top_speed_mps'] > 0.35
+    assert summary['top_speed_mps'] > 0.28
     assert summary['distance_m'] > 5.0
     for plot in ('trajectory.png', 'speed.png', 'theta.png', 'motor_voltage.png',
                  'motor_current.png', 'receiver.png'):

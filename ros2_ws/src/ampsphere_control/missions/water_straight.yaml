@@ -1,6 +1,7 @@
 # Full forward roll on water: the paper's straight-line test on the water (Section 4.3 b).
-# The robot should approach its water top speed (about 0.4 m/s) within about 5 s of full
-# throttle, then coast to rest after the stick returns to centre.
+# The robot approaches its water top speed (the paper: about 0.4 m/s; the model: 0.32 m/s,
+# docs/model.md) within a few seconds of full throttle, then coasts to rest after the stick
+# returns to centre.
 name: water_straight
 description: Full forward roll on water for 25 s, then neutral and coast.
 medium: water          # informational for bring-up
