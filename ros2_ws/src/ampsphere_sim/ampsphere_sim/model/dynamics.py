@@ -236,7 +236,7 @@ def buoyancy(hh, h_still, vz, wz, params, loads):
 
 
 def p_h0(params):
-    """Static immersion H_0 [m] of ``params`` (cached per parameter set)."""
+    """Return the static immersion H_0 [m] of ``params`` (cached per parameter set)."""
     key = (params.total_mass, params.radius, params.rho_w)
     if key not in _H0:
         _H0[key] = geometry.static_immersion(*key)
@@ -244,6 +244,20 @@ def p_h0(params):
 
 
 _H0 = {}
+
+
+DT_FLUID = 1e-4  # [s] half-interval of the water acceleration's central difference
+
+
+def fluid_inertia(hh, m_h, a_f, v_o, params, loads):
+    """Horizontal force of the accelerating water (Froude-Krylov + added mass).
+
+    F = (rho V(hh) + m_h) a_water (x, y); its power on the body is fluid work.
+    """
+    k = params.rho_w * geometry.cap_volume(hh, params.radius) + m_h
+    f = np.array([k * a_f[0], k * a_f[1], 0.0])
+    loads.force += f
+    loads.e['work_fluid'] += float(f @ v_o)
 
 
 def pressure_drag(hh, v_rel, u_f, params, loads):
@@ -292,7 +306,7 @@ def fin_forces(q, v_o, w_s, z_surface, t, params, derived, world, loads):
     """Fins: each strip with its own velocity relative to the water, wetted fraction (eq. 27-30).
 
     ``z_surface`` is the water's height [m] relative to the shell centre (at its x, y); the
-    water's velocity is taken at each strip.
+    water's velocity is taken at each fin's first wet strip (as the kernel).
     """
     st = derived.strips
     if not st.area.size or world.water is None:
@@ -308,7 +322,12 @@ def fin_forces(q, v_o, w_s, z_surface, t, params, derived, world, loads):
     wet = np.clip(0.5 + depth / ext, 0.0, 1.0)
     wet = wet * wet * (3.0 - 2.0 * wet)  # C1 smoothstep over the strip's extent
     pos = q[0:3] + r
-    u_f = np.stack(water_velocity(world, pos[:, 0], pos[:, 1], pos[:, 2], t), axis=1)
+    # The water's velocity at each fin's first wet strip, shared by the fin's strips.
+    at = np.arange(len(wet))
+    for k in range(len(wet)):
+        first = [j for j in range(len(wet)) if st.fin_index[j] == st.fin_index[k] and wet[j] > 0]
+        at[k] = first[0] if first else k
+    u_f = np.stack(water_velocity(world, pos[at, 0], pos[at, 1], pos[at, 2], t), axis=1)
     v = v_o + np.cross(w_s, r) - u_f
     f = healey_force(v, n, st.area * wet, p.rho_w, p.c_lmax, p.c_dmax)
     tq = np.cross(r, f)
@@ -414,7 +433,9 @@ def derived_medium(aux) -> int:
 
 
 def rest_height(params, derived, world, x, y) -> float:
-    """Static equilibrium z [m] of the upright robot at (x, y): resting, floating or both.
+    """Return the static equilibrium z [m] of the upright robot at (x, y).
+
+    Resting, floating or both.
 
     Solves buoyancy + the shell contact's vertical force = M g (monotone in z).
     """
@@ -431,7 +452,7 @@ def rest_height(params, derived, world, x, y) -> float:
         return f - p.total_mass * p.g
 
     touch = zg + R / n[2]
-    lo = touch - 0.05
+    lo = touch - 0.01 - 2.0 * p.total_mass * p.g / (p.contact_stiffness * n[2] ** 2)
     hi = max(touch, level + R) + 0.01
     return float(brentq(net, lo, hi, xtol=1e-13, rtol=1e-14))
 
@@ -464,6 +485,12 @@ def reference_rhs(y, t, params, derived, u, world):
         buoyancy(hh, h_still, qd[2], u_f[2], p, loads)
         pressure_drag(hh, v_o - u_f, u_f, p, loads)
         skin_forces(hh, v_o - u_f, u_f, w_s, p, loads)
+        if world.water.waves.height > 0.0:
+            zc = q[2] - R + 0.5 * hh
+            ua, ub = (np.array([float(c) for c in water_velocity(world, q[0], q[1], zc, tt)])
+                      for tt in (t + DT_FLUID, t - DT_FLUID))
+            fluid_inertia(hh, added_mass(q[2], p, derived, world)[0],
+                          (ua - ub) / (2.0 * DT_FLUID), v_o, p, loads)
     elif h_still > 0.0:
         buoyancy(0.0, h_still, qd[2], 0.0, p, loads)
     if eta - q[2] > -derived.fin_reach:

@@ -34,7 +34,7 @@ A_FIN_WET = A_INDEX['fin_wet_area']
 A_DRAG = A_INDEX['pressure_drag']
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def motor(mode, value, omega, power, v_sup, k_t, gear, r_w, i_max, eff):
     """Return (torque, winding current, supply current) of one motor channel."""
     if mode == 0.0:
@@ -50,7 +50,7 @@ def motor(mode, value, omega, power, v_sup, k_t, gear, r_w, i_max, eff):
     return tau, i, i_sup
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def motors_battery(y, p, u):
     """Motors and battery: (tau_l, i_l, isup_l, tau_r, i_r, isup_r, ocv).
 
@@ -70,7 +70,7 @@ def motors_battery(y, p, u):
     return tau_l, i_l, isup_l, tau_r, i_r, isup_r, ocv
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def morsi_alexander(re):
     """Morsi-Alexander sphere C_D (same branches as fluids.drag.Morsi_Alexander)."""
     if re < 0.1:
@@ -90,7 +90,7 @@ def morsi_alexander(re):
     return -1662.5 / re + 5.4167e6 / re ** 2 + 0.5191
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def cap_volume(h, R):
     """Volume [m^3] of a spherical cap of height h (clipped to [0, 2R]) (eq. 19)."""
     h = min(max(h, 0.0), 2.0 * R)
@@ -100,7 +100,7 @@ def cap_volume(h, R):
 ADDED_MASS_FADE = 0.5  # [-] the added mass fades in over immersions 0 .. 0.5 H_0
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def added_mass(h_still, p):
     """Return the added masses (m_h, m_v) [kg] and their z-derivatives [kg/m].
 
@@ -115,7 +115,7 @@ def added_mass(h_still, p):
     return p[16] * f, p[17] * f, p[16] * df_dz, p[17] * df_dz
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def added_mass_bias(y, dmh, dmv, b):
     """Add -h of the z-dependent added mass (Lagrange: dM/dt q_d - 1/2 dM/dz |q_d|^2) to b."""
     xd, yd, zd = y[8], y[9], y[10]
@@ -124,7 +124,7 @@ def added_mass_bias(y, dmh, dmv, b):
     b[2] -= 0.5 * dmv * zd * zd - 0.5 * dmh * (xd * xd + yd * yd)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def buoyancy(hh, h_still, vz, wz, p, ft, e):
     """Buoyancy (eq. 19) of the cap hh under the local surface, and heave damping.
 
@@ -145,7 +145,20 @@ def buoyancy(hh, h_still, vz, wz, p, ft, e):
         e[E_FLUID] += fz * wz
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
+def fluid_inertia(hh, m_h, ax, ay, vx, vy, p, ft, e):
+    """Horizontal force of the accelerating water (Froude-Krylov + added mass).
+
+    F = (rho V(hh) + m_h) a_water at the wetted zone's centre; (ax, ay) the water's
+    acceleration, (vx, vy) the centre's velocity (its power is fluid work).
+    """
+    k = p[13] * cap_volume(hh, p[0]) + m_h
+    ft[0] += k * ax
+    ft[1] += k * ay
+    e[E_FLUID] += k * (ax * vx + ay * vy)
+
+
+@njit(cache=True, inline='always')
 def pressure_drag(hh, vx, vy, ux, uy, p, ft, e, aux):
     """Pressure resistance of the immersed segment (Morsi-Alexander C_D).
 
@@ -165,7 +178,7 @@ def pressure_drag(hh, vx, vy, ux, uy, p, ft, e, aux):
         e[E_FLUID] += -kd * (vx * ux + vy * uy)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def skin_forces(hh, vx, vy, ux, uy, kin, p, ft, e):
     """Skin forces from the slip of the wetted zone over the water (eq. 21-26), yaw damping.
 
@@ -200,7 +213,7 @@ def skin_forces(hh, vx, vy, ux, uy, kin, p, ft, e):
     e[E_YAW] += -p[19] * ws2 * ws2
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def shell_rotation(y, kin):
     """Rotation matrix (world <- shell) R_z(psi) R_x(phi) R_y(theta + alpha_s), row-major."""
     cp, sp, cf, sf = kin[K_CP], kin[K_CP + 1], kin[K_CP + 2], kin[K_CP + 3]
@@ -211,12 +224,13 @@ def shell_rotation(y, kin):
             -cf * sb, sf, cf * cb)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def fin_forces(y, t, z_surface, kin, fins, p, wf, ft, e, aux):
     """Fins: each strip with its own velocity relative to the water, wetted fraction (eq. 27-30).
 
     ``z_surface`` is the water's height [m] relative to the shell centre (at the centre's
-    x, y); the water's velocity is taken at each wet strip (the current alone if calm).
+    x, y); the water's velocity is taken at each fin's first wet strip (a fin spans 2.4 cm:
+    k x 2.4 cm = 0.02 rad of wave phase at T = 2 s) and is the current alone if calm.
     """
     nstrip = fins.shape[0]
     if nstrip == 0:
@@ -236,6 +250,7 @@ def fin_forces(y, t, z_surface, kin, fins, p, wf, ft, e, aux):
     uf0 = wf[WF_CURRENT_X]
     uf1 = wf[WF_CURRENT_Y]
     uf2 = 0.0
+    fin_seen = -1.0
     for k in range(nstrip):
         bx = fins[k, 0]
         by = fins[k, 1]
@@ -254,7 +269,8 @@ def fin_forces(y, t, z_surface, kin, fins, p, wf, ft, e, aux):
         rx = r00 * bx + r01 * by + r02 * bz
         ry = r10 * bx + r11 * by + r12 * bz
         c0, c1, c2 = cross(ws0, ws1, ws2, rx, ry, rz)
-        if not calm:
+        if not calm and fins[k, 12] != fin_seen:
+            fin_seen = fins[k, 12]
             uf0, uf1, uf2 = fluid_velocity_at(wf, y[0] + rx, y[1] + ry, y[2] + rz, t)
         v0 = xd + c0 - uf0
         v1 = yd + c1 - uf1

@@ -82,9 +82,11 @@ class ModelParams:
     pivot_creep: float = _p(0.005, 'rad/s',
                             'creep yaw rate regularising pivot friction (static-like below it)')
     contact_stiffness: float = _p(1.0e5, 'N/m',
-                                  'penalty stiffness of a shell or fin contact (sinkage N/k)')
+                                  'penalty stiffness of a shell or fin contact (sinkage N/k); '
+                                  '> 0, RK4 at 1 ms stable to about 3e6')
     contact_damping: float = _p(1000.0, 'N s/m',
-                                'penalty damping of a contact (0.66 of critical for 5.8 kg)')
+                                'penalty damping of a contact (0.66 of critical for 5.8 kg); '
+                                '>= 0')
     # Rolling motor: a 37 mm 24 V brushed spur gearmotor (10 000 rpm, 3 A stall class) on a
     # 150:1 gearbox and a 2:1 final pair (300:1), current-limited by its ESC so that its
     # torque stays below the pendulum's m_r g l_OA (docs/model.md Section 5).
