@@ -13,7 +13,8 @@ duty times the battery's present terminal voltage (a full 24 V pack: 25.2 V open
 refreshed every 10 ms tick. Experiments: Table 1 (0.6 m/s on ground, 0.4 m/s on water
 with 16 fins) and Fig. 12 (16 fins reach 0.4 m/s in about 5 s, the bare shell in about
 12 s; the final speed with fins only slightly higher). ``--write`` stores the result in the
-shipped defaults.
+shipped defaults. ``--hold NAME=VALUE`` keeps one of the four at VALUE, out of the fit: the
+shipped defaults hold ``c_d_scale`` at the hull's value (docs/model.md, Section 7).
 """
 
 import argparse
