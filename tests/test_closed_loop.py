@@ -28,9 +28,12 @@ STEP = 0.5  # [s] setpoint step time of the harness
 def test_speed_step_on_water_settles_within_15_s():
     """If the speed setpoint steps 0 -> 0.3 m/s on water, then expect +-0.03 m/s in 15 s.
 
-    Measured: rise 1.4 s, overshoot 3 %, settled within +-0.03 m/s 2.0 s after the step.
+    Measured on the climbing roll drive (docs/model.md Section 5; 0.3 m/s needs 93 % output,
+    its water top speed is 0.32 m/s): rise 1.4 s, overshoot 0 %, settled within +-0.03 m/s
+    3.7 s after the step, final error 0.003 m/s at 12 s (0.011 at 8 s: the near-saturated
+    approach is slow).
     """
-    r = run_closed_loop('water', 8.0, speed_setpoint=0.3, roll_params={}, record_rate=50.0)
+    r = run_closed_loop('water', 12.0, speed_setpoint=0.3, roll_params={}, record_rate=50.0)
     m = step_metrics(r['t'], r['speed'], 0.3, STEP, band=0.03)
     assert m['settling_time'] <= 4.0 < 15.0
     assert m['overshoot'] <= 0.10 < 0.20
@@ -157,15 +160,16 @@ def test_spin_output_sign_matches_the_physics():
 def test_anti_windup_bounds_overshoot_while_saturated(strategy):
     """If the stick limit saturates the loop during a speed step, then expect little overshoot.
 
-    With u_max = 0.75 and a wide integrator (+-1) the output sits on its limit for about 20 %
-    of the run; measured overshoot 0.4 % (conditional) and 0 % (back-calculation).
+    With u_max = 0.8 (a 0.25 m/s step on the climbing roll drive needs 0.77 at steady state;
+    docs/model.md Section 5) and a wide integrator (+-1) the output sits on its limit for
+    about 11 % of the run; measured overshoot 0 % (both), settled in 3.5 s.
     """
-    rp = {'anti_windup': strategy, 'u_max': 0.75, 'i_min': -1.0, 'i_max': 1.0}
-    r = run_closed_loop('water', 8.0, speed_setpoint=0.3, roll_params=rp, record_rate=50.0)
+    rp = {'anti_windup': strategy, 'u_max': 0.8, 'i_min': -1.0, 'i_max': 1.0}
+    r = run_closed_loop('water', 8.0, speed_setpoint=0.25, roll_params=rp, record_rate=50.0)
     after = r['t'] >= STEP
-    saturated = np.mean(r['roll_output'][after] >= 0.75 - 1e-9)
+    saturated = np.mean(r['roll_output'][after] >= 0.8 - 1e-9)
     assert saturated > 0.1
-    m = step_metrics(r['t'], r['speed'], 0.3, STEP, band=0.03)
+    m = step_metrics(r['t'], r['speed'], 0.25, STEP, band=0.03)
     assert m['overshoot'] < 0.05
     assert m['settling_time'] < 6.0
 
