@@ -219,13 +219,15 @@ def test_report_numbers_agree_with_the_bags_read_independently(demo):
     metrics = {s['label']: s['metrics'] for s in data['sections']}
     bags = out / 'bags'
 
-    # Fig. 12: time from the roll ESC's first forward pulse to 0.4 m/s, with fins.
+    # Fig. 12: mean speed 16..19.5 s after the roll ESC's first forward pulse, with fins (the
+    # time to 0.4 m/s is a known deviation: the drive that climbs never swims that fast).
     raw = read_rosbags(str(bags / 'fig12_16_fins'))
     esc = [m for _, _, m in raw['/ampsphere/esc/roll']]
     t_on = min(_stamp(m) for m in esc if m.input_us > 1550)
     state = [m for _, _, m in raw['/ampsphere/state']]
-    t04 = min(_stamp(m) for m in state if m.speed >= 0.4) - t_on
-    assert t04 == pytest.approx(metrics['Fig. 12']['time_to_0_4_fins_s'], abs=0.011)
+    steady = [m.speed for m in state if t_on + 16.0 <= _stamp(m) <= t_on + 19.5]
+    assert sum(steady) / len(steady) == pytest.approx(metrics['Fig. 12']['steady_speed_fins'],
+                                                      abs=1e-9)
 
     # Table 1: the control link is lost at 500 m, the robot then stops.
     status = [m for _, _, m in read_rosbags(str(bags / 'table1_range_control'))[

@@ -30,7 +30,7 @@ M_R = default_params().m_r  # [kg] nominal rotator mass
 
 DRIVE_CAP = ('the drive that climbs 6 deg turns the shell at its land rate in the water '
              "too, capping the water speed near the wetted skin's 0.42 m/s (docs/model.md, "
-             'Table 1 and Fig. 12)')
+             "Table 1's speeds and Fig. 12's times)")
 
 
 @dataclass
