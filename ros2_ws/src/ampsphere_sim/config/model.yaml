@@ -39,8 +39,8 @@ model:
   v_creep: 0.05  # [m/s] creep speed regularising ground friction
   omega_creep: 0.05  # [rad/s] creep rate regularising rolling resistance
   pivot_creep: 0.005  # [rad/s] creep yaw rate regularising pivot friction (static-like below it)
-  contact_stiffness: 100000.0  # [N/m] penalty stiffness of a shell or fin contact (sinkage N/k)
-  contact_damping: 1000.0  # [N s/m] penalty damping of a contact (0.66 of critical for 5.8 kg)
+  contact_stiffness: 100000.0  # [N/m] penalty stiffness of a shell or fin contact (sinkage N/k); > 0, RK4 at 1 ms stable to about 3e6
+  contact_damping: 1000.0  # [N s/m] penalty damping of a contact (0.66 of critical for 5.8 kg); >= 0
   roll_k_t: 0.022716258914485834  # [N m/A] roll motor torque / back-EMF constant (motor side)
   roll_gear: 300.0  # [-] roll reduction ratio, motor to main axis
   roll_r_w: 8.0  # [ohm] roll motor winding resistance
