@@ -9,12 +9,15 @@ supplies at most its ESC's torque limit eff N k_t i_max, which sets the model's 
 :func:`climb` drives full throttle from rest on a straight slope as the graph's ESC does
 (duty ramping to 1 over 0.5 s, duty x the battery's terminal voltage every 10 ms), in voltage
 mode through the motor model and the ground contact of the world.
+``python -m ampsphere_sim.slope [DEG ...]`` prints the table.
 """
 
+import argparse
 import math
+import sys
 
 from ampsphere_sim.model.motors import MotorConstants
-from ampsphere_sim.model.params import ModelParams
+from ampsphere_sim.model.params import default_params, ModelParams
 from ampsphere_sim.model.simulator import Simulator
 from ampsphere_sim.world import parse_world, World
 import numpy as np
@@ -81,3 +84,26 @@ def climb(params: ModelParams, alpha_deg: float, duration: float = 15.0,
     return {'alpha_deg': alpha_deg, 'speed': float(tail.mean()), 'speed_min': float(tail.min()),
             'speed_max': float(tail.max()), 'climbed': out['x'] - x0, 'theta_max': theta_max,
             'theta_end': out['theta']}
+
+
+def main(argv=None) -> int:
+    """Command line: print the steady speed against slope and the two static limits."""
+    parser = argparse.ArgumentParser(prog='python -m ampsphere_sim.slope',
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument('slopes', nargs='*', type=float, default=[0, 2, 4, 5, 6, 7, 8],
+                        metavar='DEG', help='slopes [deg] (default 0 2 4 5 6 7 8)')
+    args = parser.parse_args(argv)
+    params = default_params()
+    for alpha in args.slopes:
+        r = climb(params, alpha)
+        print('%5.1f deg: steady %.3f m/s, climbed %5.2f m in 15 s, pendulum up to %.0f deg'
+              % (alpha, r['speed'], r['climbed'], math.degrees(r['theta_max'])))
+    print('static limits: drive %.2f deg (torque limit %.3f N m), pendulum %.2f deg'
+          % (math.degrees(drive_limit(params)),
+             MotorConstants.from_params(params, 'roll').torque_limit,
+             math.degrees(pendulum_limit(params))))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -91,9 +91,9 @@ def test_full_throttle_from_rest_does_not_flip_the_pendulum():
 def test_steady_speed_against_slope_at_full_throttle():
     """If full throttle climbs slopes through the motor model, then 6 deg is climbed steadily.
 
-    Voltage mode through the ESC-like ramp and the world's ground contact. Measured: 0.60,
-    0.56, 0.53 m/s at 0, 4, 6 deg; 0.27 m/s at 7 deg (in the current limit); at 8 deg the
-    robot holds still (the drive's limit, 7.2 deg, lies below: the pendulum's is 10.0 deg).
+    Voltage mode through the ESC-like ramp and the world's ground contact. Measured: 0.62,
+    0.57, 0.55 m/s at 0, 4, 6 deg; 0.16 m/s at 7 deg (in the current limit); at 8 deg the
+    robot holds still (the drive's limit, 7.15 deg, lies below: the pendulum's is 10.0 deg).
     """
     p = default_params()
     runs = {a: climb(p, a) for a in (0.0, 4.0, 6.0, 7.0, 8.0)}
