@@ -1,6 +1,7 @@
 """rclpy glue shared by the recorder and the player: types, QoS dicts, ROS arguments."""
 
 import importlib
+import re
 import signal
 from typing import List, Optional, Tuple
 
@@ -57,20 +58,75 @@ def qos_from_dict(profile, depth: Optional[int] = None) -> QoSProfile:
         avoid_ros_namespace_conventions=p['avoid_ros_namespace_conventions'])
 
 
-def import_message(type_name: str):
-    """Return the Python class of ``pkg/msg/Type``; ``BagError`` if it is not installed."""
+_PACKAGE = re.compile(r'[a-z][a-z0-9_]*\Z')
+_TYPE = re.compile(r'[A-Z][A-Za-z0-9]*\Z')
+# Classes a .srv / .action file generates besides its own name (service events, action goals).
+_SUFFIXES = {'msg': {''},
+             'srv': {'', '_Request', '_Response', '_Event'},
+             'action': {'', '_Goal', '_Result', '_Feedback', '_FeedbackMessage',
+                        '_SendGoal', '_SendGoal_Request', '_SendGoal_Response',
+                        '_SendGoal_Event', '_GetResult', '_GetResult_Request',
+                        '_GetResult_Response', '_GetResult_Event'}}
+
+
+def _interfaces(package: str) -> List[str]:
+    """Interface files ``msg/Foo.idl`` ... the ament index lists for ``package`` ([] if none)."""
+    from ament_index_python import get_resource
+
+    try:
+        content, _prefix = get_resource('rosidl_interfaces', package)
+    except (LookupError, ValueError, OSError):
+        return []
+    return content.split()
+
+
+def check_type_name(type_name) -> Tuple[str, str, str]:
+    """Split ``pkg/kind/Type`` (``pkg/Type`` = ``pkg/msg/Type``) of an installed interface package.
+
+    Only names that are an interface of a package registered in the ament index
+    (``rosidl_interfaces``) pass, so that importing them runs nothing but that package's
+    generated code: a bag's metadata or a graph participant cannot make a tool import an
+    arbitrary module. Raises ``BagError`` (one line) otherwise.
+    """
+    if not isinstance(type_name, str):
+        raise BagError(f'{type_name!r} is not a message type name')
     parts = type_name.split('/')
     if len(parts) == 2:
         parts = [parts[0], 'msg', parts[1]]
-    if len(parts) != 3 or not all(parts):
-        raise BagError(f'{type_name!r} is not a message type (expected pkg/msg/Type)')
+    shown = type_name if len(type_name) <= 120 else type_name[:117] + '...'
+    if len(parts) != 3 or not _PACKAGE.match(parts[0]) or parts[1] not in _SUFFIXES:
+        raise BagError(f'{shown!r} is not an interface type (expected pkg/msg/Type, '
+                       'pkg/srv/Type or pkg/action/Type)')
     package, kind, name = parts
+    base, _, rest = name.partition('_')
+    if not _TYPE.match(base) or (f'_{rest}' if rest else '') not in _SUFFIXES[kind]:
+        raise BagError(f'{shown!r} is not an interface type (expected pkg/{kind}/Type)')
+    files = _interfaces(package)
+    if not files:
+        raise BagError(f'message type {shown} is not installed (no interface package '
+                       f'{package!r} in the ament index; is it built and sourced?)')
+    if not any(f in files for f in (f'{kind}/{base}.idl', f'{kind}/{base}.{kind}')):
+        raise BagError(f'message type {shown} is not installed (package {package} has no '
+                       f'{kind}/{base})')
+    return package, kind, name
+
+
+def import_message(type_name: str):
+    """Return the Python class of an installed ``pkg/msg/Type`` (also ``srv``/``action``).
+
+    ``BagError`` with one line if the name is malformed, not an interface of an installed
+    interface package (``check_type_name``), or its generated module does not import.
+    """
+    package, kind, name = check_type_name(type_name)
     try:
         module = importlib.import_module(f'{package}.{kind}')
-        return getattr(module, name)
+        cls = getattr(module, name)
     except (ImportError, AttributeError):
         raise BagError(f'message type {type_name} is not installed (is its package built '
                        'and sourced?)') from None
+    if not isinstance(cls, type) or not hasattr(type(cls), '__import_type_support__'):
+        raise BagError(f'{type_name} is not a generated ROS interface class')
+    return cls
 
 
 def split_ros_args(argv: List[str]) -> Tuple[List[str], List[str]]:
