@@ -12,6 +12,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 
 from graphtools import AMPSPHERE, Processes, ROOT, run_cli, wait_for
 import pytest
@@ -251,25 +252,55 @@ def test_play_pause_resume_services(processes, recorded, tmp_path):
     assert [int(m.data) for _, _, m in data['/chatter']] == list(range(300))
 
 
-def test_sigkill_then_recover(processes, tmp_path):
-    """SIGKILL loses at most about the last second; recover makes the bag whole again."""
+def read_line(proc, timeout, prefix=''):
+    """Return the first line of ``proc``'s stdout starting with ``prefix`` (fail on timeout)."""
+    import selectors
+
+    deadline = time.monotonic() + timeout
+    with selectors.DefaultSelector() as sel:
+        sel.register(proc.stdout, selectors.EVENT_READ)
+        while time.monotonic() < deadline:
+            if not sel.select(timeout=0.2):
+                continue
+            line = proc.stdout.readline()
+            if not line:
+                break
+            if line.startswith(prefix):
+                return line
+    pytest.fail(f'no line starting with {prefix!r} from {proc.args[:2]} in {timeout} s')
+
+
+def test_sigkill_at_200_hz_keeps_all_but_the_last_second(processes, tmp_path):
+    """SIGKILL while a 200 Hz topic streams in: all but the last second comes back.
+
+    Recover gives back every message the recorder received more than one second before the
+    kill, in order and without a gap. The kill comes 0.45 s after a metadata.yaml update
+    (written right after a chunk flush, every 0.5 s): just before the next flush, the worst
+    moment; a fixed delay places the kill on that phase, it is not a wait for a condition.
+    """
     bag = tmp_path / 'killed'
-    rate, count = 300, 1800
+    rate = 200
     rec = start_recorder(processes, bag, '/stream')
-    talker = start_talker(processes, ('/stream', 'uint64', rate, count),
-                          extra=['--linger', '5'])
-    wait_for(lambda: talker.stdout.readline().startswith('{') or talker.poll() is not None,
-             60, interval=0.0, message='the talker to finish sending')
+    talker = start_talker(processes, ('/stream', 'uint64', rate, rate * 600))
+    read_line(talker, 60, 'READY')
+    wait_for(lambda: metadata_count(bag) >= 3 * rate, 60, message='3 s of the stream recorded')
+    time.sleep(0.45)
+    killed_at = time.time_ns()  # the recorder's log times are its system clock's receive times
     os.kill(rec.pid, signal.SIGKILL)
     rec.wait(timeout=10)
+    os.kill(talker.pid, signal.SIGINT)
+    talker.wait(timeout=20)
     result = run_cli('bag', 'recover', str(bag))
     assert result.returncode == 0, result.stderr
     assert 'Traceback' not in result.stderr
     data = read_rosbags(str(bag))
     numbers = [m.data for _, _, m in data['/stream']]
-    assert numbers == list(range(numbers[0], numbers[0] + len(numbers)))
-    assert numbers[0] == 0
-    assert len(numbers) >= count - rate * 1.5
+    assert numbers == list(range(len(numbers)))
+    assert len(numbers) >= 3 * rate
+    last_received = data['/stream'][-1][0]
+
+    assert last_received >= killed_at - 1_000_000_000, \
+        f'lost the messages of the last {(killed_at - last_received) / 1e9:.2f} s'
     info = run_cli('bag', 'info', str(bag))
     assert info.returncode == 0 and f'Messages:          {len(numbers)}' in info.stdout
 

@@ -6,8 +6,8 @@ ampsphere_msgs/RobotState, ``uint64`` std_msgs/UInt64 serialized by hand, the ch
 ``i`` carries ``i`` (String data, Imu/RobotState header.frame_id, RcFrame sequence, UInt64 data),
 so a reader can check for gaps. The helper first waits until every publisher has
 ``--wait-subs`` matched subscriptions (then ``--settle`` seconds for the other side's discovery
-to finish), prints ``READY``, publishes on schedule (message ``i`` of a topic at
-``t0 + i / RATE``; a late loop catches up) and prints one JSON line
+to finish), prints ``READY T0`` (T0: its start on CLOCK_MONOTONIC), publishes on schedule
+(message ``i`` of a topic at ``t0 + i / RATE``; a late loop catches up) and prints one JSON line
 ``{"sent": {topic: n}, "elapsed_s": ..., "rate": {topic: achieved msg/s}}``. With
 ``--linger`` it waits that long afterwards so reliable data can be delivered before the
 process exits.
@@ -118,8 +118,8 @@ def main():
         while any(p[1].get_subscription_count() < args.wait_subs for p in pubs):
             time.sleep(0.01)  # polling the graph; the other process discovers us meanwhile
         time.sleep(args.settle)
-        print('READY', flush=True)
         t0 = time.monotonic()
+        print(f'READY {t0:.6f}', flush=True)  # t0: CLOCK_MONOTONIC, the same for every process
         while True:
             now = time.monotonic() - t0
             pending = False

@@ -3,7 +3,9 @@
 A recorder killed with SIGKILL leaves MCAP files without summary and footer, maybe ending in a
 half-written chunk, and a ``metadata.yaml`` up to a second old (or none). ``recover_bag``
 reads every unfinished file with the tolerant sequential scan (``_scan.scan``: mcap's
-``StreamReader``; a truncated tail ends the scan, a corrupt chunk is skipped with a warning),
+``StreamReader``; a truncated tail ends the scan, and the intact beginning of a chunk the end
+of the file cut through is read too -- zstd and lz4 decode a cut stream block by block -- so a
+file cut anywhere loses at most one compression block; a corrupt chunk is skipped with a warning),
 writes what it could read into a new complete MCAP file (chunk and message indexes, summary)
 next to it and replaces the original with ``os.replace``; finished files are left alone. Then
 ``metadata.yaml`` is rebuilt from the files and replaced atomically.
