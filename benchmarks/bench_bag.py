@@ -29,6 +29,7 @@ import sys
 import tempfile
 import time
 
+from _figures import figure
 from ampsphere_bag.bagmeta import load_metadata
 from ampsphere_bringup.domain import claim_domain_id
 
@@ -96,11 +97,11 @@ def talker_report(proc, timeout=120):
 
 
 def recorded_count(rec_stdout):
-    # "Recorded N messages in ..."
+    """N of the recorder's "Recorded N messages in ..." line (None: it printed none)."""
     for line in rec_stdout.splitlines():
         if line.startswith('Recorded '):
             return int(line.split()[1])
-    return -1
+    return None
 
 
 def writer_alone(n=150_000):
@@ -228,10 +229,11 @@ def main():
     print(json.dumps({
         'bench_bag_machine_load_1min': {'value': round(load, 2), 'unit': 'runnable tasks',
                                         'target': f'context: {os.cpu_count()} CPUs'},
-        'recorder_msgs_per_s': {'value': round(best), 'unit': 'msg/s', 'target': '>= 10000',
-                                'steps': steps},
-        'recorder_publisher_achieved_msgs_per_s': {'value': round(best_pub), 'unit': 'msg/s',
-                                                   'target': '= offered rate'},
+        'recorder_msgs_per_s': figure(
+            round(best) if best else None, 'msg/s', '>= 10000', steps=steps,
+            why='no rate step was recorded without loss at ~98 % of its offered rate'),
+        'recorder_publisher_achieved_msgs_per_s': figure(
+            round(best_pub) if best_pub else None, 'msg/s', '= offered rate'),
         'mcap_writer_alone_msgs_per_s': {'value': round(mcap_rate), 'unit': 'msg/s',
                                          'target': 'baseline'},
         'bag_writer_alone_msgs_per_s': {'value': round(bag_rate), 'unit': 'msg/s',
@@ -240,11 +242,11 @@ def main():
                                           'target': 'informational'},
         'recorder_cpu_percent': {'value': round(cpu, 1), 'unit': '% of one core',
                                  'target': '< 50 at 1 kHz Imu + 100 Hz String'},
-        'replay_timing_error_p50_ms': {'value': round(lateness['p50'], 4), 'unit': 'ms',
-                                       'target': '< 0.1'},
-        'replay_timing_error_p99_ms': {'value': round(lateness['p99'], 4), 'unit': 'ms',
-                                       'target': '< 1', 'messages': played,
-                                       'max_ms': round(lateness['max'], 3)},
+        'replay_timing_error_p50_ms': figure(lateness.get('p50'), 'ms', '< 0.1', digits=4,
+                                             why='the player timed no message'),
+        'replay_timing_error_p99_ms': figure(lateness.get('p99'), 'ms', '< 1', digits=4,
+                                             why='the player timed no message',
+                                             messages=played, max_ms=lateness.get('max')),
     }))
     return 0
 

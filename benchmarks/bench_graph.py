@@ -36,6 +36,7 @@ import sys
 import threading
 import time
 
+from _figures import figure
 from ampsphere_bringup.domain import claim_domain_id
 from ampsphere_bringup.procs import descendants, end_group
 
@@ -270,7 +271,7 @@ def fast_phase(probe, *up_args, teleop_args=()):
         diag.close()
     finally:
         end_group(up)
-    rtf = 0.0
+    rtf = None  # not measured unless teleop logged the mission's start and end
     if {'started', 'done', 'mission_s'} <= set(marks) and marks['done'] > marks['started']:
         rtf = marks['mission_s'] / (marks['done'] - marks['started'])
     ticks = max(sim1 - sim0, 1e-3) / 0.01
@@ -293,51 +294,61 @@ def main():
                      '    parameters: [ampsphere_sim/config/dynamics.yaml]\n')
     _, _, diag_alone = realtime_phase(probe, '--graph', str(alone), latency=False)
     # The median of three runs (a shared machine's noise), and the other setups once each.
-    runs = sorted((fast_phase(probe) for _ in range(FAST_RUNS)), key=lambda r: r[0])
+    runs = sorted((fast_phase(probe) for _ in range(FAST_RUNS)),
+                  key=lambda r: -1.0 if r[0] is None else r[0])
     rtf, per_node, waited = runs[len(runs) // 2]
     rtf_one, per_node_one, waited_one = fast_phase(probe, '--one-process')
     rtf_fifo, _, _ = fast_phase(probe, '--set', 'dynamics.lockstep_fifo=true',
                                 '--set', 'receiver.sim_fifo=true')
-    sys.stderr.write(f'fast: {rtf:.2f}x {per_node} {waited}; one process: {rtf_one:.2f}x '
+    sys.stderr.write(f'fast: {rtf}x {per_node} {waited}; one process: {rtf_one}x '
                      f'{per_node_one} {waited_one}\n')
 
     def miss(d):
         steps = int(d.get('steps', 0))
-        return round(100.0 * int(d.get('deadline_misses', 0)) / steps, 4) if steps else -1.0
+        return round(100.0 * int(d.get('deadline_misses', 0)) / steps, 4) if steps else None
 
-    def ms(value, target):
-        return {'value': round(value, 3), 'unit': 'ms', 'target': target}
+    def ms(value, target, why='no sample arrived'):
+        return figure(value, 'ms', target, why=why, digits=3)
+
+    def med(samples):
+        return statistics.median(samples) if samples else None
+
+    def p99(samples):
+        return percentile(samples, 99) if samples else None
+
+    def x(value, target):
+        return figure(value, 'x', target, why='the mission did not start and end', digits=2)
+
+    def diag_us(d, key, target):
+        value = d.get(key)
+        return figure(None if value is None else float(value), 'us', target,
+                      why='no physics-loop diagnostics')
+
+    ratio = (p99(lat) / max(p99(base), 1e-9)) if lat and base else None
 
     figures = {
-        'teleop_latency_p50_ms': ms(statistics.median(lat), 'p99 < 2'),
-        'teleop_latency_p99_ms': ms(percentile(lat, 99), '< 2'),
-        'teleop_latency_p50_ms_one_process': ms(statistics.median(lat_one), 'p99 < 2'),
-        'teleop_latency_p99_ms_one_process': ms(percentile(lat_one, 99), '< 2'),
-        'rclpy_roundtrip_p50_ms': ms(statistics.median(base), 'baseline'),
-        'rclpy_roundtrip_p99_ms': ms(percentile(base, 99), 'baseline'),
-        'teleop_latency_p99_vs_rclpy': {
-            'value': round(percentile(lat, 99) / max(percentile(base, 99), 1e-9), 2),
-            'unit': 'x', 'target': 'near 1'},
-        'physics_deadline_miss_percent': {'value': miss(diag), 'unit': '%', 'target': '< 0.1'},
-        'physics_deadline_miss_percent_one_process': {'value': miss(diag_one), 'unit': '%',
-                                                      'target': '< 0.1'},
-        'physics_deadline_miss_percent_dynamics_alone': {'value': miss(diag_alone),
-                                                         'unit': '%', 'target': 'baseline'},
-        'physics_step_cost_p99_us': {'value': float(diag.get('step_cost_p99_us', -1)),
-                                     'unit': 'us', 'target': '< 1000'},
-        'physics_start_delay_max_us': {'value': float(diag.get('start_delay_max_us', -1)),
-                                       'unit': 'us', 'target': 'report'},
-        'graph_cpu_percent': {'value': round(cpu, 1), 'unit': '% of a core',
-                              'target': 'report'},
-        'graph_cpu_percent_one_process': {'value': round(cpu_one, 1), 'unit': '% of a core',
-                                          'target': 'report'},
-        'graph_rtf_fast': {'value': round(rtf, 2), 'unit': 'x', 'target': '>= 10'},
-        'graph_rtf_fast_min': {'value': round(runs[0][0], 2), 'unit': 'x', 'target': 'report'},
-        'graph_rtf_fast_max': {'value': round(runs[-1][0], 2), 'unit': 'x', 'target': 'report'},
-        'graph_rtf_fast_lockstep_fifo': {'value': round(rtf_fifo, 2), 'unit': 'x',
-                                         'target': 'report'},
-        'graph_rtf_fast_one_process': {'value': round(rtf_one, 2), 'unit': 'x',
-                                       'target': '>= 10'},
+        'teleop_latency_p50_ms': ms(med(lat), 'p99 < 2'),
+        'teleop_latency_p99_ms': ms(p99(lat), '< 2'),
+        'teleop_latency_p50_ms_one_process': ms(med(lat_one), 'p99 < 2'),
+        'teleop_latency_p99_ms_one_process': ms(p99(lat_one), '< 2'),
+        'rclpy_roundtrip_p50_ms': ms(med(base), 'baseline'),
+        'rclpy_roundtrip_p99_ms': ms(p99(base), 'baseline'),
+        'teleop_latency_p99_vs_rclpy': figure(ratio, 'x', 'near 1', digits=2),
+        'physics_deadline_miss_percent': figure(miss(diag), '%', '< 0.1',
+                                                why='no physics-loop diagnostics'),
+        'physics_deadline_miss_percent_one_process': figure(
+            miss(diag_one), '%', '< 0.1', why='no physics-loop diagnostics'),
+        'physics_deadline_miss_percent_dynamics_alone': figure(
+            miss(diag_alone), '%', 'baseline', why='no physics-loop diagnostics'),
+        'physics_step_cost_p99_us': diag_us(diag, 'step_cost_p99_us', '< 1000'),
+        'physics_start_delay_max_us': diag_us(diag, 'start_delay_max_us', 'report'),
+        'graph_cpu_percent': figure(cpu, '% of a core', 'report', digits=1),
+        'graph_cpu_percent_one_process': figure(cpu_one, '% of a core', 'report', digits=1),
+        'graph_rtf_fast': x(rtf, '>= 10'),
+        'graph_rtf_fast_min': x(runs[0][0], 'report'),
+        'graph_rtf_fast_max': x(runs[-1][0], 'report'),
+        'graph_rtf_fast_lockstep_fifo': x(rtf_fifo, 'report'),
+        'graph_rtf_fast_one_process': x(rtf_one, '>= 10'),
     }
     for suffix, nodes, waits in (('', per_node, waited), ('_one_process', per_node_one,
                                                           waited_one)):

@@ -59,9 +59,23 @@ def test_check_passes_only_inside_its_interval():
 @pytest.mark.parametrize('value,target,expected', [
     (1.5, '< 2', True), (2.0, '< 2', False), (2.0, '<= 2', True), (12, '>= 10', True),
     (9.9, '>= 10', False), (0.2, '> 0.1', True), (1.0, 'p99 < 2', None),
-    (1.0, 'report', None), (1.0, 'baseline', None)])
+    (1.0, 'report', None), (1.0, 'baseline', None),
+    (None, '< 0.1', False), (math.nan, '< 0.1', False), (None, '>= 10', False),
+    (None, 'report', None)])
 def test_bench_targets_are_judged_only_when_they_are_comparisons(value, target, expected):
     assert target_met(value, target) is expected
+
+
+def test_a_figure_not_measured_is_shown_so_and_fails_its_target():
+    from ampsphere_bringup.paper.report import bench_table
+
+    table = bench_table({
+        'physics_deadline_miss_percent': {'value': None, 'unit': '%', 'target': '< 0.1',
+                                          'not_measured': 'no diagnostics arrived'},
+        'graph_cpu_percent': {'value': None, 'unit': '%', 'target': 'report'},
+        'graph_rtf_fast': {'value': 12.0, 'unit': 'x', 'target': '>= 10'}})
+    assert table.count('not measured') == 2 and 'no diagnostics arrived' in table
+    assert table.count('class="fail">fail') == 2 and table.count('class="pass">pass') == 1
 
 
 def test_curvature_of_a_circle_is_one_over_its_radius():
@@ -244,3 +258,22 @@ def test_report_numbers_agree_with_the_bags_read_independently(demo):
     # Fig. 10: the tight curve's fins touched the ground, the gentle one's never did.
     assert any(m.fins_touch_ground for m in _state(bags / 'fig10_above_threshold'))
     assert not any(m.fins_touch_ground for m in _state(bags / 'fig10_below_threshold'))
+
+
+def test_bench_lists_a_figure_it_could_not_measure_as_failed(tmp_path, monkeypatch, capsys):
+    from ampsphere_bringup import bench
+
+    (tmp_path / 'benchmarks').mkdir()
+    (tmp_path / 'benchmarks' / 'bench_fake.py').write_text(
+        'import json\nprint(json.dumps({'
+        '"miss": {"value": None, "unit": "%", "target": "< 0.1", "not_measured": "no data"},'
+        '"rtf": {"value": 12.0, "unit": "x", "target": ">= 10"}}))\n')
+    monkeypatch.setenv('AMPSPHERE_ROOT', str(tmp_path))
+    assert bench.main(['--out', str(tmp_path / 'bench.json')]) == 0
+    out = capsys.readouterr()
+    lines = {line.split()[0]: line for line in out.out.splitlines() if line.strip()}
+    assert 'not measured' in lines['miss'] and lines['miss'].rstrip().endswith('FAIL (no data)')
+    assert lines['rtf'].rstrip().endswith(': met')
+    assert '1 figure(s) not measured: miss' in out.err
+    saved = json.loads((tmp_path / 'bench.json').read_text())
+    assert saved['miss']['value'] is None

@@ -3,7 +3,9 @@
 Each ``benchmarks/bench_*.py`` in the project root is run in its own process and prints one
 JSON object mapping a figure's name to ``{"value": number, "unit": str, "target": str}``.
 Every benchmark measures its own baseline in the same run (these machines are shared and
-noisy), so ratios stay meaningful.
+noisy), so ratios stay meaningful. A figure a benchmark could not measure has ``"value":
+null`` and ``"not_measured": "why"``: it is listed as not measured and fails its target
+(never a stand-in number that might pass).
 """
 
 import argparse
@@ -47,10 +49,26 @@ def main(argv=None, prog='ampsphere bench'):
     out = Path(args.out) if args.out else root / 'out' / 'bench.json'
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(figures, indent=2, sort_keys=True) + '\n')
+    from .paper.report import not_measured, target_met
+
     width = max((len(k) for k in figures), default=10)
+    missing = []
     for name, fig in sorted(figures.items()):
-        print(f'{name:<{width}}  {fig.get("value", float("nan")):>12.4g} '
-              f'{fig.get("unit", ""):<8} target {fig.get("target", "-")}')
+        target = fig.get('target', '-')
+        if not_measured(fig):
+            missing.append(name)
+            why = fig.get('not_measured')
+            print(f'{name:<{width}}  {"not measured":>12} {"":<8} target {target}: FAIL'
+                  + (f' ({why})' if isinstance(why, str) else ''))
+            continue
+        met = target_met(fig.get('value'), str(target))
+        verdict = '' if met is None else (': met' if met else ': FAIL')
+        value = fig.get('value')
+        shown = f'{value:>12.4g}' if isinstance(value, (int, float)) else f'{value!s:>12}'
+        print(f'{name:<{width}}  {shown} {fig.get("unit", ""):<8} target {target}{verdict}')
+    if missing:
+        sys.stderr.write(f'bench: {len(missing)} figure(s) not measured: '
+                         f'{", ".join(missing)}\n')
     print(f'wrote {out}')
     report_dir = root / 'out'
     if args.out is None and (report_dir / 'report.html').exists() \

@@ -53,10 +53,25 @@ def format_value(value: float) -> str:
     return f'{value:.4g}'
 
 
+def not_measured(entry: Mapping) -> bool:
+    """Whether a benchmark figure could not be measured (value null / NaN, or marked so)."""
+    value = entry.get('value')
+    return bool(entry.get('not_measured')) or value is None or (
+        isinstance(value, float) and math.isnan(value))
+
+
 def target_met(value, target: str) -> Optional[bool]:
-    """Whether ``value`` meets a target written like '< 2', '>= 10', 'p99 < 2' (else None)."""
+    """Whether ``value`` meets a target written like '< 2', '>= 10', 'p99 < 2' (else None).
+
+    A figure that was not measured (``None`` or NaN) fails every comparison target: the old
+    convention of a stand-in -1 made ``-1 < 0.1`` pass.
+    """
     match = _TARGET.match(target or '')
-    if not match or match.group(1) or not isinstance(value, (int, float)):
+    if not match or match.group(1):
+        return None
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return False
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
         return None
     limit = float(match.group(3))
     op = match.group(2)
@@ -103,11 +118,18 @@ def bench_table(bench: Optional[Mapping[str, Mapping]]) -> str:
         if not isinstance(entry, Mapping) or 'value' not in entry:
             continue
         value = entry['value']
-        text = format_value(value) if isinstance(value, (int, float)) else str(value)
         unit = entry.get('unit', '')
         target = str(entry.get('target', ''))
+        if not_measured(entry):
+            why = entry.get('not_measured')
+            text, unit = 'not measured', (f'({why})' if isinstance(why, str) else '')
+            verdict = target_met(None, target)
+            verdict = False if verdict is None else verdict  # never a pass
+        else:
+            text = format_value(value) if isinstance(value, (int, float)) else str(value)
+            verdict = target_met(value, target)
         rows.append(f'<tr><td>{_e(name)}</td><td class="num">{_e(text)} {_e(unit)}</td>'
-                    f'<td>{_e(target)}</td><td>{_verdict(target_met(value, target))}</td></tr>')
+                    f'<td>{_e(target)}</td><td>{_verdict(verdict)}</td></tr>')
     rows.append('</table>')
     return '\n'.join(rows)
 
