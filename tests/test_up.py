@@ -158,3 +158,83 @@ def test_one_process_graph_runs_and_stops(processes):
         assert up.wait(timeout=60) == 0, ''.join(lines)
     wait_for(lambda: not [pid for pid in pids if alive(pid)], 30, message='every process gone')
     assert 'died' not in ''.join(lines), ''.join(lines)
+
+
+def _run_up(graph, *args, until, timeout=90):
+    """Run ``up --graph graph ARGS`` until ``until(stderr lines)``; SIGINT it; return lines."""
+    up = subprocess.Popen([AMPSPHERE, 'up', '--graph', str(graph), *args], cwd=ROOT,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                          start_new_session=True)
+    lines = []
+    try:
+        reader = threading.Thread(target=lambda: lines.extend(up.stderr), daemon=True)
+        reader.start()
+        wait_for(lambda: until(list(lines)) or up.poll() is not None, timeout,
+                 message='the expected up output')
+        if up.poll() is None:
+            up.send_signal(signal.SIGINT)
+        code = up.wait(timeout=30)
+        reader.join(timeout=10)
+    finally:
+        if up.poll() is None:
+            os.killpg(up.pid, signal.SIGKILL)
+            up.wait()
+    return code, lines
+
+
+def test_respawn_restarts_a_dead_node_after_its_delay(tmp_path):
+    """A respawning node that exits is reported each time and started again after the delay.
+
+    ``flaky`` exits 3 at once; with ``respawn: true`` it is started again and again; the
+    sleeper (no respawn) runs on; SIGINT ends both and no respawn is pending.
+    """
+    graph = tmp_path / 'graph.yaml'
+    graph.write_text("""nodes:
+  flaky:
+    command: [python3, -c, 'import sys; print("flaky up", flush=True); sys.exit(3)']
+    respawn: true
+    respawn_delay: 0.2
+  sleeper:
+    command: [python3, -c, 'import time; time.sleep(120)']
+""")
+    code, lines = _run_up(graph, until=lambda ls: sum('started flaky' in x for x in ls) >= 3)
+    text = ''.join(lines)
+    assert code == 1, text  # nodes died
+    deaths = [x for x in lines if x.startswith('[up] node flaky (pid ')]
+    assert len(deaths) >= 2 and all('died with exit code 3' in x for x in deaths), text
+    assert text.count('[up] respawning flaky in 0.2 s') >= 2, text
+    pids = [int(x.split('(pid ')[1].split(')')[0]) for x in lines if 'started flaky' in x]
+    assert len(set(pids)) == len(pids) >= 3
+    assert 'sleeper' not in ''.join(x for x in lines if 'died' in x)
+    assert 'respawn: flaky after 0.2 s' in text
+    assert text.count('[flaky] flaky up') >= 2
+
+
+def test_respawn_option_and_kill_signal_in_the_report(tmp_path):
+    """``--respawn NODE --respawn-delay S`` respawns a node the graph does not mark.
+
+    A node killed by a signal is reported with the signal's name.
+    """
+    graph = tmp_path / 'graph.yaml'
+    graph.write_text("""nodes:
+  victim:
+    command: [python3, -c, 'import os, signal; os.kill(os.getpid(), signal.SIGKILL)']
+  sleeper:
+    command: [python3, -c, 'import time; time.sleep(120)']
+""")
+    code, lines = _run_up(graph, '--respawn', 'victim', '--respawn-delay', '0.5',
+                          until=lambda ls: sum('started victim' in x for x in ls) >= 2)
+    text = ''.join(lines)
+    assert 'died with signal SIGKILL (-9)' in text, text
+    assert '[up] respawning victim in 0.5 s' in text
+
+
+def test_respawn_bad_options_are_one_line_errors(tmp_path):
+    graph = tmp_path / 'graph.yaml'
+    graph.write_text('nodes:\n  a:\n    command: [true]\n    respawn_delay: -1\n')
+    for args in (['--respawn', 'nosuchnode'], ['--respawn', 'dynamics', '--respawn-delay',
+                                               '-2'], ['--graph', str(graph)]):
+        proc = run_cli('up', '--dry-run', *args)
+        assert proc.returncode == 2, (args, proc.stderr)
+        assert proc.stderr.strip().count('\n') == 0 and 'Traceback' not in proc.stderr
+        assert 'respawn' in proc.stderr

@@ -15,6 +15,8 @@ The description (``config/graph.yaml`` of this package) looks like::
           - ampsphere_sim/config/dynamics.yaml
         overrides: {}              # single parameters (name: value), applied after the files
         enabled: true
+        respawn: false             # start it again when it dies (as launch's respawn) ...
+        respawn_delay: 1.0         # ... this many seconds after its death [s], 0-3600
       my_node:
         command: [python3, my_node.py]   # or any command (it still gets --ros-args)
 """
@@ -30,6 +32,16 @@ import yaml
 _NAME_RE = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
 _NS_RE = re.compile(r'^(/[A-Za-z][A-Za-z0-9_]*)*/?$')
 CLOCK_MODES = ('realtime', 'fast')
+MAX_RESPAWN_DELAY = 3600.0  # [s]
+
+
+def check_respawn_delay(value, where):
+    """Return ``value`` as a float in [0, MAX_RESPAWN_DELAY] s, or raise ``GraphError``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not 0.0 <= value <= MAX_RESPAWN_DELAY:
+        raise GraphError(f'{where}: respawn_delay must be a number of seconds in '
+                         f'[0, {MAX_RESPAWN_DELAY:g}], got {value!r}')
+    return float(value)
 
 
 class GraphError(Exception):
@@ -45,6 +57,8 @@ class NodeSpec:
     parameters: List[str] = field(default_factory=list)
     overrides: Dict[str, object] = field(default_factory=dict)
     enabled: bool = True
+    respawn: bool = False
+    respawn_delay: float = 1.0  # [s]
 
 
 @dataclass
@@ -91,7 +105,7 @@ def parse_graph(data, source='graph'):
         if not isinstance(spec, dict):
             raise GraphError(f'{where}: expected a mapping')
         bad = set(spec) - {'package', 'executable', 'command', 'parameters', 'overrides',
-                           'enabled'}
+                           'enabled', 'respawn', 'respawn_delay'}
         if bad:
             raise GraphError(f'{where}: unknown key(s) {", ".join(sorted(bad))}')
         has_pkg = 'package' in spec or 'executable' in spec
@@ -114,8 +128,12 @@ def parse_graph(data, source='graph'):
         enabled = spec.get('enabled', True)
         if not isinstance(enabled, bool):
             raise GraphError(f'{where}: enabled must be true or false')
+        respawn = spec.get('respawn', False)
+        if not isinstance(respawn, bool):
+            raise GraphError(f'{where}: respawn must be true or false')
+        delay = check_respawn_delay(spec.get('respawn_delay', 1.0), where)
         nodes.append(NodeSpec(name, spec.get('package'), spec.get('executable'), command,
-                              list(params), overrides, enabled))
+                              list(params), overrides, enabled, respawn, delay))
     return Graph(namespace, nodes)
 
 

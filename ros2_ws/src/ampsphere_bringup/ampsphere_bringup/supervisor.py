@@ -6,7 +6,9 @@ own session (process group), asks the kernel to send it SIGKILL if the superviso
 caught in rclpy's shutdown ignored a SIGTERM and ran on at 100 % CPU for an hour), and on
 SIGINT / SIGTERM the supervisor forwards SIGINT to each group,
 escalating to SIGTERM and SIGKILL after grace periods, and reaps every child. Nothing is left
-behind. No rclpy.
+behind. Every death is reported with the node's name, pid and exit status (code or signal); a
+child started with ``respawn=True`` is started again ``respawn_delay`` seconds after it died
+(what launch's ``respawn`` / ``respawn_delay`` do), unless the supervisor is stopping. No rclpy.
 """
 
 import ctypes
@@ -33,11 +35,25 @@ def _die_with_parent():  # runs in the child between fork and exec
 STARTUP_GRACE_S = 5.0
 
 
+def exit_status(code):
+    """'exit code N' or 'signal SIGKILL (-9)' for a Popen returncode."""
+    if code is not None and code < 0:
+        try:
+            return f'signal {signal.Signals(-code).name} ({code})'
+        except ValueError:
+            return f'signal {-code} ({code})'
+    return f'exit code {code}'
+
+
 class Child:
-    def __init__(self, name, argv, proc):
+    def __init__(self, name, argv, proc, env=None, respawn=False, respawn_delay=0.0):
         self.name = name
         self.argv = argv
         self.proc = proc
+        self.env = env
+        self.respawn = respawn
+        self.respawn_delay = respawn_delay
+        self.respawn_at = None  # [monotonic s] when a dead respawning child starts again
         self.started = time.monotonic()
         self.buffers = {}
         self.reported = False
@@ -63,18 +79,28 @@ class Supervisor:
         self.out.write(f'[{self.log_prefix}] {text}\n')
         self.out.flush()
 
-    def start(self, name, argv, env=None):
-        proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                stdin=subprocess.DEVNULL, env=env, start_new_session=True,
-                                preexec_fn=_die_with_parent)
-        child = Child(name, argv, proc)
+    def start(self, name, argv, env=None, respawn=False, respawn_delay=0.0):
+        """Start ``argv`` as node ``name``; with ``respawn``, again after each death."""
+        if respawn_delay < 0 or respawn_delay != respawn_delay:
+            raise ValueError('respawn_delay must be >= 0 s')
+        child = Child(name, argv, None, env, respawn, float(respawn_delay))
         self.children.append(child)
+        self._spawn(child)
+        return child
+
+    def _spawn(self, child):
+        proc = subprocess.Popen(child.argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                stdin=subprocess.DEVNULL, env=child.env,
+                                start_new_session=True, preexec_fn=_die_with_parent)
+        child.proc = proc
+        child.started = time.monotonic()
+        child.reported = False
+        child.respawn_at = None
         for stream in (proc.stdout, proc.stderr):
             os.set_blocking(stream.fileno(), False)
             self.selector.register(stream, selectors.EVENT_READ, (child, stream))
             child.buffers[stream] = b''
-        self.log(f'started {name} (pid {proc.pid})')
-        return child
+        self.log(f'started {child.name} (pid {proc.pid})')
 
     def _on_signal(self, signum, frame):
         self._stop_signal = signum
@@ -113,27 +139,64 @@ class Supervisor:
                 child.reported = True
                 if not self._stopping:
                     self.unexpected_deaths.append((child.name, code))
-                    self.log(f'node {child.name} (pid {child.proc.pid}) died with exit code '
-                             f'{code}')
+                    self.log(f'node {child.name} (pid {child.proc.pid}) died with '
+                             f'{exit_status(code)}')
+                    if child.respawn:
+                        self._drain(child)
+                        child.respawn_at = time.monotonic() + child.respawn_delay
+                        self.log(f'respawning {child.name} in {child.respawn_delay:g} s')
+
+    def _drain(self, child):
+        """Relay and close what is left of a dead child's output before it is started again."""
+        for stream in (child.proc.stdout, child.proc.stderr):
+            if stream in self.selector.get_map():
+                try:
+                    rest = child.buffers.pop(stream, b'') + os.read(stream.fileno(), 1 << 20)
+                except (BlockingIOError, OSError):
+                    rest = child.buffers.pop(stream, b'')
+                for line in rest.split(b'\n'):
+                    if line:
+                        self._emit(child, line)
+                self.selector.unregister(stream)
+            stream.close()
+        try:
+            os.killpg(child.proc.pid, signal.SIGKILL)  # its helpers, if any, go with it
+        except (ProcessLookupError, PermissionError):
+            pass
+
+    def _respawn_due(self):
+        now = time.monotonic()
+        for child in self.children:
+            if child.respawn_at is not None and now >= child.respawn_at:
+                self._spawn(child)
 
     def alive(self):
         return [c for c in self.children if c.proc.poll() is None]
+
+    def pending(self):
+        """Dead children waiting for their respawn."""
+        return [c for c in self.children if c.respawn_at is not None]
 
     def run(self, exit_on_death=False, until=None):
         """Relay output until a stop signal, ``until()`` is true, or every child has ended."""
         while self._stop_signal is None:
             self._relay(0.1)
             self._check_deaths()
-            if not self.alive():
-                self.log('every node has ended')
-                break
-            if exit_on_death and self.unexpected_deaths:
+            if exit_on_death and any(name not in self._respawning()
+                                     for name, _ in self.unexpected_deaths):
                 self.log('shutting down because a node died')
+                break
+            self._respawn_due()
+            if not self.alive() and not self.pending():
+                self.log('every node has ended')
                 break
             if until is not None and until():
                 break
         self.shutdown()
         return 1 if self.unexpected_deaths else 0
+
+    def _respawning(self):
+        return {c.name for c in self.children if c.respawn}
 
     def _signal_groups(self, sig):
         now = time.monotonic()
@@ -156,6 +219,8 @@ class Supervisor:
         """SIGINT every group, then SIGTERM, then SIGKILL; reap every child."""
         self._check_deaths()
         self._stopping = True
+        for child in self.children:
+            child.respawn_at = None
         if self.alive():
             self.log('stopping: SIGINT to every node')
             self._signal_groups(signal.SIGINT)

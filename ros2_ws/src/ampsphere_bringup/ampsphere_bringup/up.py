@@ -4,7 +4,9 @@ One process per node, from one YAML description (``config/graph.yaml``); with
 ``--one-process`` every node in one process instead (:mod:`ampsphere_bringup.host`). Defaults:
 real-time clock, power on, simulation running, no transmitter (start ``ampsphere teleop``
 separately), the caller's ROS_DOMAIN_ID. SIGINT / SIGTERM stop every node cleanly; a node
-that dies is reported; no process is left behind.
+that dies is reported with its name and exit status, and started again after a delay if it
+respawns (``--respawn NODE`` or ``respawn: true`` in the graph description); no process is
+left behind.
 """
 
 import argparse
@@ -18,7 +20,15 @@ from ament_index_python.packages import (
     PackageNotFoundError,
 )
 
-from .graph import check_namespace, CLOCK_MODES, GraphError, load_graph, node_command, parse_set
+from .graph import (
+    check_namespace,
+    check_respawn_delay,
+    CLOCK_MODES,
+    GraphError,
+    load_graph,
+    node_command,
+    parse_set,
+)
 from .supervisor import Supervisor
 
 DYNAMICS_NODE = 'dynamics'
@@ -76,10 +86,35 @@ def build_parser(prog):
                         help='every node in one process, on one executor (default: one '
                              'process per node)')
     parser.add_argument('--exit-on-death', action='store_true',
-                        help='stop the whole graph when one node dies')
+                        help='stop the whole graph when a node that does not respawn dies')
+    parser.add_argument('--respawn', action='append', default=[], metavar='NODE',
+                        help='start NODE again when it dies (repeatable; "all": every node; '
+                             'with --one-process: the one process, "graph")')
+    parser.add_argument('--respawn-delay', type=float, default=None, metavar='S',
+                        help='seconds between a death and the restart (default: the graph '
+                             "description's respawn_delay, 1 s)")
     parser.add_argument('--dry-run', action='store_true',
                         help='print the command of every node and exit')
     return parser
+
+
+def respawn_plan(args, graph, names):
+    """Return {name: respawn delay [s]} of the processes ``names`` that respawn."""
+    wanted = set(getattr(args, 'respawn', None) or [])
+    unknown = wanted - set(names) - {'all'}
+    if unknown:
+        raise GraphError(f'--respawn names unknown node(s): {", ".join(sorted(unknown))} '
+                         f'(nodes: {", ".join(names)})')
+    delay = getattr(args, 'respawn_delay', None)
+    if delay is not None:
+        delay = check_respawn_delay(delay, '--respawn-delay')
+    specs = {spec.name: spec for spec in graph.nodes}
+    out = {}
+    for name in names:
+        spec = specs.get(name)
+        if name in wanted or 'all' in wanted or (spec is not None and spec.respawn):
+            out[name] = delay if delay is not None else (spec.respawn_delay if spec else 1.0)
+    return out
 
 
 def plan(args):
@@ -87,6 +122,11 @@ def plan(args):
 
     With ``args.one_process``: one entry, ``graph``, the host process of all of them.
     """
+    return plan_graph(args)[0]
+
+
+def plan_graph(args):
+    """Return ([(name, argv)], {name: respawn delay [s]}) of the processes to start."""
     if args.speed < 0 or args.speed != args.speed:
         raise GraphError('--speed must be >= 0')
     if args.speed and args.clock != 'fast':
@@ -128,15 +168,18 @@ def plan(args):
         if custom:
             raise GraphError(f'--one-process runs package nodes only, not the command of '
                              f'{", ".join(custom)}')
-        return [(HOST_NAME, [sys.executable, '-m', 'ampsphere_bringup.host',
+        host = [(HOST_NAME, [sys.executable, '-m', 'ampsphere_bringup.host',
                              json.dumps(hosted)])]
-    return commands
+        if any(spec.respawn for spec in graph.nodes if spec.enabled):
+            args.respawn = list(getattr(args, 'respawn', None) or []) + [HOST_NAME]
+        return host, respawn_plan(args, graph, [HOST_NAME])
+    return commands, respawn_plan(args, graph, [name for name, _ in commands])
 
 
 def main(argv=None, prog='ampsphere up'):
     args = build_parser(prog).parse_args(argv)
     try:
-        commands = plan(args)
+        commands, respawn = plan_graph(args)
     except GraphError as exc:
         sys.stderr.write(f'{prog}: error: {exc}\n')
         return 2
@@ -147,10 +190,13 @@ def main(argv=None, prog='ampsphere up'):
     supervisor = Supervisor()
     supervisor.install_signal_handlers()
     for name, cmd in commands:
-        supervisor.start(name, cmd)
+        supervisor.start(name, cmd, respawn=name in respawn,
+                         respawn_delay=respawn.get(name, 0.0))
     nodes = (f'{len(json.loads(commands[0][1][-1]))} nodes in one process' if args.one_process
              else f'{len(commands)} nodes')
+    respawning = (f'; respawn: {", ".join(f"{n} after {d:g} s" for n, d in respawn.items())}'
+                  if respawn else '')
     supervisor.log(f'graph up: {nodes}, ROS_DOMAIN_ID='
-                   f'{os.environ.get("ROS_DOMAIN_ID", "0")}, clock {args.clock}; '
+                   f'{os.environ.get("ROS_DOMAIN_ID", "0")}, clock {args.clock}{respawning}; '
                    'Ctrl-C to stop')
     return supervisor.run(exit_on_death=args.exit_on_death)
