@@ -6,7 +6,8 @@ position for range, battery voltage for the ESCs' supply) at each ESC update and
 publishes ``esc/roll``, ``esc/spin`` (at ``esc_rate_hz``, under use_sim_time on the ticks at
 its multiples, and in real time also on every accepted frame), ``camera/pan`` (on every
 change of the servo angle, else at ``status_rate_hz``), ``receiver/status`` (at
-``status_rate_hz``) and ``/diagnostics``;
+``status_rate_hz``) and ``/diagnostics`` (link, ESCs, and the robot state's freshness:
+WARN "stale" with a logged warning once no state has come for ``STATE_STALE_AFTER``);
 serves ``power`` (std_srvs/SetBool, the wireless power switch of paper Section 2.3: off cuts
 both ESCs).
 """
@@ -61,6 +62,9 @@ NODE_PARAMETERS = (
               'at the cost of ordinary processes getting less CPU); read at start'),
 )
 STATE_PERIOD = 0.05  # [s] node time: the robot state (position, battery) is read this often
+# [s] node time: no robot state for this long and the state is reported stale (the dynamics
+# publishes it at 50-100 Hz; a dead or stalled dynamics node shows here and in /diagnostics)
+STATE_STALE_AFTER = 0.5
 ALL_PARAMETERS = RECEIVER_PARAMETERS + ESC_PARAMETERS + SERVO_PARAMETERS + NODE_PARAMETERS
 
 
@@ -103,6 +107,8 @@ class ReceiverNode(Node):
         # The robot's position and battery voltage, read at each ESC update.
         self._state = LatestMessage(self, RobotState, 'state', LATEST)
         self._next_state_read = -math.inf
+        self._state_time = None  # [s] node time the newest robot state was taken
+        self._state_stale = False
         self.create_service(SetBool, 'power', self.power_callback)
         self.clock = NodeClock(self)
         # Under simulated time the dynamics node in lockstep waits for each ESC update.
@@ -214,13 +220,43 @@ class ReceiverNode(Node):
         if now < self._next_state_read:
             return
         self._next_state_read = now + STATE_PERIOD
+        count = self._state.count
         msg = self._state.take()
-        if msg is None:
+        if msg is None or self._state.count == count:  # nothing new since the last read
+            self._check_state_age(now)
             return
+        if self._state_stale:
+            self.get_logger().info('robot state fresh again')
+        self._state_time, self._state_stale = now, False
         if math.isfinite(msg.x) and math.isfinite(msg.y):
             self.receiver.update_robot_position(msg.x, msg.y)
         if math.isfinite(msg.battery_voltage) and msg.battery_voltage >= 0.0:
             self.supply_voltage = float(msg.battery_voltage)
+
+    def _check_state_age(self, now):
+        """Report once when the robot state has stopped arriving (a dead dynamics node)."""
+        if self._state_time is None:
+            self._state_time = now  # counted from start-up: the dynamics may start later
+        stale = now - self._state_time > STATE_STALE_AFTER
+        if stale and not self._state_stale:
+            self.get_logger().warning(
+                f'robot state stale: none for {now - self._state_time:.2f} s (is the dynamics '
+                'node running?); range and battery voltage held at their last values')
+        self._state_stale = stale
+
+    def state_status(self, now):
+        """Return the robot state's freshness as a DiagnosticStatus (WARN while stale)."""
+        age = None if self._state_time is None else now - self._state_time
+        status = DiagnosticStatus(name=f'{self.get_namespace().strip("/")}: receiver robot '
+                                  'state', hardware_id='rf_receiver')
+        if self._state_stale:
+            status.level = DiagnosticStatus.WARN
+            status.message = f'stale: no robot state for {age:.2f} s'
+        else:
+            status.level, status.message = DiagnosticStatus.OK, 'fresh'
+        status.values = [KeyValue(key='age_s', value='nan' if age is None else f'{age:.3f}'),
+                         KeyValue(key='stale_after_s', value=f'{STATE_STALE_AFTER:g}')]
+        return status
 
     def power_callback(self, request, response):
         self.power_on = bool(request.data)
@@ -318,6 +354,7 @@ class ReceiverNode(Node):
             status.values = [KeyValue(key='voltage', value=f'{out.voltage:.2f}'),
                              KeyValue(key='armed', value=str(out.armed))]
             arr.status.append(status)
+        arr.status.append(self.state_status(now))
         self.diag_pub.publish(arr)
 
 
