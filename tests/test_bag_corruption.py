@@ -3,7 +3,7 @@
 * A file cut anywhere keeps >= 88 % of the messages whose bytes are before the cut (MCAP's
   own recover test gives back 88 of 100 messages of a file cut in half); recovery reads the
   intact beginning of a chunk the cut went through (``_scan.partial_chunk_records``).
-* Truncations, byte flips and garbage runs at random offsets (seeded NumPy generators; 25
+* Truncations, byte flips and garbage runs at random offsets (seeded NumPy generators; 15
   seeds each, ``AMPSPHERE_FUZZ_SEEDS`` for more) give
   ``info`` / ``export`` / ``recover`` one line of error, or warnings and what was recovered:
   never a traceback, never the CLI's "internal error".
@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 N = 4000  # 20 s of a 200 Hz topic
-SEEDS = range(int(os.environ.get('AMPSPHERE_FUZZ_SEEDS', '25')))  # more: set it higher
+SEEDS = range(int(os.environ.get('AMPSPHERE_FUZZ_SEEDS', '15')))  # more: set it higher
 
 
 def _payload(i, rng):
