@@ -298,6 +298,8 @@ def test_sigkill_at_200_hz_keeps_all_but_the_last_second(processes, tmp_path):
     assert numbers == list(range(len(numbers)))
     assert len(numbers) >= 3 * rate
     last_received = data['/stream'][-1][0]
+    print(f'recovered {len(numbers)} messages; the last one received '
+          f'{(killed_at - last_received) / 1e9:.3f} s before the kill')
 
     assert last_received >= killed_at - 1_000_000_000, \
         f'lost the messages of the last {(killed_at - last_received) / 1e9:.2f} s'
