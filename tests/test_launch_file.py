@@ -72,6 +72,9 @@ def test_launch_file_starts_every_graph_node_with_its_parameter_files(launch_mod
         files, extra = node.kwargs['parameters'][:-1], node.kwargs['parameters'][-1]
         assert len(files) == len(spec.parameters) and all(os.path.isfile(f) for f in files)
         assert 'use_sim_time' not in extra  # real time by default
+        # respawn / respawn_delay of the graph description, as launch's Node takes them
+        assert node.kwargs['respawn'] is spec.respawn
+        assert node.kwargs['respawn_delay'] == spec.respawn_delay
     dynamics = next(n for n in nodes if n.kwargs['name'] == 'dynamics')
     assert dynamics.kwargs['parameters'][-1]['clock_mode'] == 'realtime'
     assert dynamics.kwargs['parameters'][-1]['frame_prefix'] == 'ampsphere'

@@ -57,7 +57,8 @@ def _nodes(context):
                 extra['medium'] = arg['medium']
         actions.append(Node(package=spec.package, executable=spec.executable,
                             name=spec.name, namespace=namespace, parameters=files + [extra],
-                            output='screen', emulate_tty=True))
+                            output='screen', emulate_tty=True, respawn=spec.respawn,
+                            respawn_delay=spec.respawn_delay))
     return actions
 
 
