@@ -17,6 +17,9 @@ Rules beyond types and ranges (``docs/world.md`` lists every key):
 - ``water.depth`` (the h of the waves' dispersion relation) defaults to
   ``min(level - z_min, DEEP_WATER_CAP)``; the wave amplitude must be below it and the waves no
   steeper than the breaking limit H / lambda = 1/7.
+- Every number is finite and at most :data:`NUMBER_MAX` (1e6) in magnitude in its unit;
+  current components lie within +-10 m/s, wave periods within [0.05, 1000] s, Coulomb
+  coefficients within (0, 2].
 - The start lies on the map: inside the profile's x range (a one-point profile bounds
   nothing), inside a heightfield's rectangle.
 """
@@ -44,6 +47,9 @@ MEDIUM_WORLDS = {'land': 'flat_land', 'water': 'calm_water'}
 MAX_HEIGHTFIELD_NODES = 1_000_000
 MAX_STEEPNESS = 1.0 / 7.0     # [-] H / lambda of the steepest (breaking) regular wave
 FRICTION_MAX = 2.0            # [-] upper bound of a Coulomb coefficient
+NUMBER_MAX = 1.0e6            # bound of every number's magnitude, in its unit ([m], [deg], ...)
+CURRENT_MAX = 10.0            # [m/s] bound of each current component
+PERIOD_RANGE = (0.05, 1000.0)  # [s] wave periods (shorter ones are capillary ripples)
 DEFAULT_FRICTION = 0.8        # [-] the model's mu_ground
 
 
@@ -78,11 +84,14 @@ class _Checker:
                 self.fail(f'{prefix}{name}', 'missing')
         return value
 
-    def number(self, value, key, low=-math.inf, high=math.inf, low_open=False):
+    def number(self, value, key, low=-NUMBER_MAX, high=NUMBER_MAX, low_open=False):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             hint = ' (PyYAML reads 1e3 as a string: write 1.0e3)' if isinstance(value, str) else ''
             self.fail(key, f'expected a number, got {_describe(value)}{hint}')
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            self.fail(key, f'an integer too large for a float is outside [{low:g}, {high:g}]')
         if not math.isfinite(value):
             self.fail(key, f'must be finite, got {value}')
         if value < low or (low_open and value == low) or value > high:
@@ -90,14 +99,14 @@ class _Checker:
             self.fail(key, f'{value:g} is outside {bracket}{low:g}, {high:g}]')
         return value
 
-    def numbers(self, value, key, count=None, min_count=0):
+    def numbers(self, value, key, count=None, min_count=0, low=-NUMBER_MAX, high=NUMBER_MAX):
         if not isinstance(value, (list, tuple)):
             self.fail(key, f'expected a list of numbers, got {_describe(value)}')
         if count is not None and len(value) != count:
             self.fail(key, f'expected {count} numbers, got {len(value)}')
         if len(value) < min_count:
             self.fail(key, f'expected at least {min_count} numbers, got {len(value)}')
-        return [self.number(item, f'{key}[{i}]') for i, item in enumerate(value)]
+        return [self.number(item, f'{key}[{i}]', low, high) for i, item in enumerate(value)]
 
     def text(self, value, key):
         if not isinstance(value, str):
@@ -166,7 +175,7 @@ def _waves(check, value):
     check.mapping(value, 'water.waves', {'height', 'period', 'direction_deg'})
     return Waves(height=check.number(value.get('height', 0.0), 'water.waves.height', low=0.0),
                  period=check.number(value.get('period', 2.0), 'water.waves.period',
-                                     low=0.0, low_open=True),
+                                     *PERIOD_RANGE),
                  direction_deg=check.number(value.get('direction_deg', 0.0),
                                             'water.waves.direction_deg'))
 
@@ -179,7 +188,8 @@ def _water(check, value, ground: Ground) -> Optional[Water]:
     if not level > ground.z_min:
         check.fail('water.level', f'{level:g} m is not above the lowest ground point '
                    f'({ground.z_min:g} m): the water would cover no ground')
-    current = check.numbers(value.get('current', [0.0, 0.0]), 'water.current', count=2)
+    current = check.numbers(value.get('current', [0.0, 0.0]), 'water.current', count=2,
+                            low=-CURRENT_MAX, high=CURRENT_MAX)
     waves = _waves(check, value.get('waves', {}))
     if 'depth' in value:
         depth = check.number(value['depth'], 'water.depth', low=0.0, low_open=True)
