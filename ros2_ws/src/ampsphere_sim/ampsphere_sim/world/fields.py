@@ -60,7 +60,8 @@ def solve_dispersion(omega: float, depth: float, g: float = G) -> float:
 
     Newton's method on f(k) = g k tanh(k h) - omega^2 from Eckart's estimate
     k_0 = k_inf / sqrt(tanh(k_inf h)) (k_inf = omega^2 / g, the deep-water root), which lies
-    within 5 % of the root; f is increasing, so the iteration converges in a few steps. Raises
+    within 5 % of the root; f is increasing (an overshoot to k <= 0 is halved back), so the
+    iteration converges in a few steps. Raises
     ``ValueError`` for non-positive or non-finite arguments.
     """
     if not (math.isfinite(omega) and math.isfinite(depth) and omega > 0.0 and depth > 0.0):

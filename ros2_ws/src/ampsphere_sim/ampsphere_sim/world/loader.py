@@ -52,6 +52,16 @@ CURRENT_MAX = 10.0            # [m/s] bound of each current component
 PERIOD_RANGE = (0.05, 1000.0)  # [s] wave periods (shorter ones are capillary ripples)
 DEFAULT_FRICTION = 0.8        # [-] the model's mu_ground
 
+# The keys each mapping of a world file may hold (docs/world.md documents every one).
+KEYS = {
+    '': ('ground', 'water', 'start', 'description'),
+    'ground': ('profile', 'heightfield', 'friction', 'friction_wet'),
+    'ground.heightfield': ('origin', 'spacing', 'z'),
+    'water': ('level', 'current', 'waves', 'depth'),
+    'water.waves': ('height', 'period', 'direction_deg'),
+    'start': ('x', 'y', 'yaw_deg'),
+}
+
 
 def world_names():
     """Names of the shipped worlds, sorted."""
@@ -133,7 +143,7 @@ def _profile(check, value, key):
 
 
 def _heightfield(check, value, key):
-    check.mapping(value, key, {'origin', 'spacing', 'z'}, required=('spacing', 'z'))
+    check.mapping(value, key, KEYS[key], required=('spacing', 'z'))
     origin = check.numbers(value.get('origin', [0.0, 0.0]), f'{key}.origin', count=2)
     spacing = check.number(value['spacing'], f'{key}.spacing', low=0.0, low_open=True)
     rows = value['z']
@@ -155,7 +165,7 @@ def _heightfield(check, value, key):
 
 
 def _ground(check, value):
-    check.mapping(value, 'ground', {'profile', 'heightfield', 'friction', 'friction_wet'})
+    check.mapping(value, 'ground', KEYS['ground'])
     shapes = [name for name in ('profile', 'heightfield') if name in value]
     if len(shapes) != 1:
         check.fail('ground', 'needs exactly one of profile and heightfield, got '
@@ -172,7 +182,7 @@ def _ground(check, value):
 
 
 def _waves(check, value):
-    check.mapping(value, 'water.waves', {'height', 'period', 'direction_deg'})
+    check.mapping(value, 'water.waves', KEYS['water.waves'])
     return Waves(height=check.number(value.get('height', 0.0), 'water.waves.height', low=0.0),
                  period=check.number(value.get('period', 2.0), 'water.waves.period',
                                      *PERIOD_RANGE),
@@ -183,7 +193,7 @@ def _waves(check, value):
 def _water(check, value, ground: Ground) -> Optional[Water]:
     if value is None:
         return None
-    check.mapping(value, 'water', {'level', 'current', 'waves', 'depth'})
+    check.mapping(value, 'water', KEYS['water'])
     level = check.number(value.get('level', 0.0), 'water.level')
     if not level > ground.z_min:
         check.fail('water.level', f'{level:g} m is not above the lowest ground point '
@@ -207,7 +217,7 @@ def _water(check, value, ground: Ground) -> Optional[Water]:
 
 
 def _start(check, value, ground: Ground) -> Start:
-    check.mapping(value, 'start', {'x', 'y', 'yaw_deg'})
+    check.mapping(value, 'start', KEYS['start'])
     start = Start(x=check.number(value.get('x', 0.0), 'start.x'),
                   y=check.number(value.get('y', 0.0), 'start.y'),
                   yaw_deg=check.number(value.get('yaw_deg', 0.0), 'start.yaw_deg'))
@@ -222,7 +232,7 @@ def _start(check, value, ground: Ground) -> Start:
 def parse_world(data: Any, source: str = '<mapping>', name: str = '', path: str = '') -> World:
     """Validate a parsed world mapping into a :class:`World`; ``source`` names it in errors."""
     check = _Checker(source)
-    check.mapping(data, '', {'ground', 'water', 'start', 'description'}, required=('ground',))
+    check.mapping(data, '', KEYS[''], required=('ground',))
     description = check.text(data.get('description', ''), 'description')
     ground = _ground(check, data['ground'])
     water = _water(check, data.get('water'), ground)
