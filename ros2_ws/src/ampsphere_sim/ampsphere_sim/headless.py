@@ -2,7 +2,8 @@
 
 Writes a header line and one row per output sample (SI units, angles in radians) to
 ``--out`` or to stdout; diagnostics go to stderr. Bad arguments exit with status 2 and a
-one-line message naming the argument.
+one-line message naming the argument; a bad ``--world`` file likewise, naming the file and
+the key (``PATH: KEY: reason``, see docs/world.md).
 """
 
 import argparse
@@ -19,6 +20,7 @@ from ampsphere_sim.model.params import (
     parse_assignment,
 )
 from ampsphere_sim.model.simulator import OUTPUT_COLUMNS, Simulator
+from ampsphere_sim.world import load_world, MEDIUM_WORLDS, world_names, WorldError
 
 LOG = logging.getLogger(__name__)
 
@@ -49,8 +51,13 @@ def build_parser(prog: str) -> argparse.ArgumentParser:
     """Return the argument parser of the headless command."""
     p = _Parser(prog=prog, description='Run the robot model without ROS and write a CSV.',
                 epilog='Parameter names for --set: see --list-params.')
-    p.add_argument('--medium', choices=('water', 'land'), default='water',
-                   help='medium (default: water)')
+    where = p.add_mutually_exclusive_group()
+    where.add_argument('--medium', choices=('water', 'land'), default=None,
+                       help='short for --world calm_water (water) or flat_land (land); '
+                            'default: water')
+    where.add_argument('--world', metavar='NAME|PATH', default=None,
+                       help='a shipped world (%s) or a world YAML file (docs/world.md)'
+                            % ', '.join(world_names()))
     p.add_argument('--fins', type=int, metavar='N', default=None,
                    help='total fin count, even, split between hemispheres (0 allowed; '
                         'default: from the parameters, 16)')
@@ -107,8 +114,11 @@ def _fmt(value):
     return '%.10g' % value
 
 
-def run(args, stream) -> None:
-    """Simulate the parsed arguments and write CSV rows to ``stream``."""
+def run(args, stream, world=None) -> None:
+    """Simulate the parsed arguments and write CSV rows to ``stream``.
+
+    ``world``: the loaded ``--world`` (loaded here from ``args.world`` when not given).
+    """
     if args.duration < 0.0:
         raise UsageError('--duration: must be >= 0 s, got %g' % args.duration)
     if args.rate <= 0.0:
@@ -116,7 +126,15 @@ def run(args, stream) -> None:
     if args.max_step <= 0.0:
         raise UsageError('--max-step: must be > 0 s, got %g' % args.max_step)
     params = _params(args)
-    sim = Simulator(params, medium=args.medium, max_step=args.max_step)
+    if world is None and args.world is not None:
+        world = load_world(args.world)
+    if world is not None:
+        sim = Simulator(params, world=world, max_step=args.max_step)
+        where = f'world {world.name}'
+    else:
+        medium = args.medium or 'water'
+        sim = Simulator(params, medium=medium, max_step=args.max_step)
+        where = f'world {MEDIUM_WORLDS[medium]}'
     if args.roll_voltage is not None:
         sim.set_roll_voltage(args.roll_voltage)
     else:
@@ -125,7 +143,7 @@ def run(args, stream) -> None:
         sim.set_spin_voltage(args.spin_voltage)
     else:
         sim.set_spin_torque(args.spin_torque or 0.0)
-    LOG.info('simulating %.3g s on %s with %d fins', args.duration, args.medium, params.n_fins)
+    LOG.info('simulating %.3g s in %s with %d fins', args.duration, where, params.n_fins)
     stream.write(','.join(OUTPUT_COLUMNS) + '\n')
     n = int(math.floor(args.duration * args.rate + 1e-9))
     out = sim.output()
@@ -152,18 +170,20 @@ def main(argv=None, prog: str = 'ampsphere simulate') -> int:
                 sys.stdout.write('%-20s %-12s %s\n' % (name, getattr(params, name),
                                                        parameter_doc(name)))
             return 0
+        # Load the world before --out is opened: a bad world file leaves the old CSV intact.
+        world = load_world(args.world) if args.world is not None else None
         if args.out:
             try:
                 with open(args.out, 'w', encoding='utf-8') as stream:
-                    run(args, stream)
+                    run(args, stream, world)
             except OSError as exc:
                 raise UsageError('--out: cannot write %s (%s)'
                                  % (args.out, exc.strerror)) from None
         else:
-            run(args, sys.stdout)
+            run(args, sys.stdout, world)
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
-    except (UsageError, ParameterError) as exc:
+    except (UsageError, ParameterError, WorldError) as exc:
         sys.stderr.write('%s: error: %s\n' % (prog, exc))
         return 2
     except FloatingPointError as exc:
