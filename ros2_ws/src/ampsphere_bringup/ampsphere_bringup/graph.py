@@ -151,7 +151,22 @@ def _ros_value(value):
         return 'true' if value else 'false'
     if isinstance(value, list):
         return '[' + ','.join(_ros_value(v) for v in value) + ']'
+    if isinstance(value, str):
+        return _ros_string(value)
     return str(value)
+
+
+def _ros_string(text):
+    """Write ``text`` so that ROS's YAML reading of ``-p NAME:=VALUE`` gives it back as a string.
+
+    Plain when it reads back unchanged (``water``, ``/a/path.yaml``); single-quoted otherwise
+    (a path like ``1.0``, ``true`` or ``a: b`` would read as a number, a bool or a mapping).
+    """
+    try:
+        plain = yaml.safe_load(text) == text
+    except yaml.YAMLError:
+        plain = False
+    return text if plain else "'" + text.replace("'", "''") + "'"
 
 
 def node_command(spec, namespace, resolve_executable, resolve_share, extra_params):

@@ -17,6 +17,7 @@ from ament_index_python.packages import (
     get_package_share_directory,
     PackageNotFoundError,
 )
+from ampsphere_sim.world import load_world, world_argument, world_names, WorldError
 
 from .graph import check_namespace, CLOCK_MODES, GraphError, load_graph, node_command, parse_set
 from .supervisor import Supervisor
@@ -60,8 +61,13 @@ def build_parser(prog):
                         help='robot namespace (default: the graph file, /ampsphere)')
     parser.add_argument('--frame-prefix', default=None,
                         help='prefix of frame ids (default: the namespace without "/")')
-    parser.add_argument('--medium', choices=('water', 'land'), default=None,
-                        help='where the robot starts (default: the dynamics parameters)')
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument('--medium', choices=('water', 'land'), default=None,
+                       help='short for --world calm_water (water) or flat_land (land) '
+                            '(default: the dynamics parameters)')
+    where.add_argument('--world', metavar='NAME|PATH', default=None,
+                       help='a shipped world (%s) or a world YAML file (docs/world.md), '
+                            "the dynamics node's world parameter" % ', '.join(world_names()))
     parser.add_argument('--clock', choices=CLOCK_MODES, default='realtime',
                         help='realtime: wall clock, 1x; fast: the dynamics node owns /clock '
                              'and every node runs on use_sim_time')
@@ -99,6 +105,15 @@ def plan(args):
     if frame_prefix is None:
         frame_prefix = namespace.strip('/').replace('/', '_')
     sets = parse_set(args.set)
+    world = None
+    if getattr(args, 'world', None) is not None:
+        # Checked here, so that a bad file stops `up` with one line before any node starts;
+        # a relative path is made absolute: the nodes may run in another directory.
+        world = world_argument(args.world)
+        try:
+            load_world(world if world in world_names() else args.world)
+        except WorldError as exc:
+            raise GraphError(str(exc)) from None
     unknown = set(sets) - {n.name for n in graph.nodes}
     if unknown:
         raise GraphError(f'--set names unknown node(s): {", ".join(sorted(unknown))}')
@@ -115,6 +130,8 @@ def plan(args):
             extra['frame_prefix'] = frame_prefix
             if args.medium:
                 extra['medium'] = args.medium
+            if world is not None:
+                extra['world'] = world
             if args.paused:
                 extra['start_paused'] = True
         if spec.name == RECEIVER_NODE and args.power_off:
