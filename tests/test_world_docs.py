@@ -35,3 +35,13 @@ def test_every_shipped_world_is_in_the_table():
     text = (ROOT / 'docs' / 'world.md').read_text()
     for name in world_names():
         assert f'| `{name}` |' in text, name
+
+
+def test_missions_name_shipped_worlds():
+    """If a shipped mission named a world that does not ship, bring-up could not start it."""
+    from ampsphere_control.teleop.mission import Mission
+    missions = sorted((ROOT / 'ros2_ws' / 'src' / 'ampsphere_control' / 'missions').glob('*.yaml'))
+    named = [Mission.load(str(path)).world for path in missions]
+    assert 'beach' in named
+    for world in filter(None, named):
+        assert world in world_names(), world

@@ -6,6 +6,8 @@ Schema (unknown keys are errors; every error names the file, the step and the fi
     name: water_straight          # required, text
     description: ...              # optional, text
     medium: water                 # optional, land | water | shore (informational, bring-up)
+    world: beach                  # optional, the world it is meant for: a shipped world's
+                                  #     name or a path (bring-up: ampsphere up --world)
     steps:                        # required, non-empty list, `at` strictly increasing
       - at: 0.0                   # [s] since mission start, >= 0
         sticks:                   # normalised stick positions, each optional
@@ -57,7 +59,7 @@ import yaml
 STICK_CHANNELS = {'roll': CH_ROLL, 'spin': CH_SPIN, 'pan': CH_PAN}
 SETPOINT_NAMES = ('speed', 'heading', 'yaw_rate')
 MEDIA = ('land', 'water', 'shore')
-TOP_LEVEL_KEYS = ('name', 'description', 'medium', 'steps')
+TOP_LEVEL_KEYS = ('name', 'description', 'medium', 'world', 'steps')
 STEP_KEYS = ('at', 'sticks', 'pulses', 'setpoints', 'ramp', 'end')
 
 MISSION_PARAMETERS = (
@@ -98,10 +100,12 @@ class Mission:
     """A validated mission timeline; :meth:`at` and :meth:`done` take t [s] since start."""
 
     def __init__(self, name: str, description: str, medium: Optional[str],
-                 segments: Dict[Field, List[_Segment]], end_time: float, steps: list):
+                 segments: Dict[Field, List[_Segment]], end_time: float, steps: list,
+                 world: Optional[str] = None):
         self.name = name
         self.description = description
         self.medium = medium
+        self.world = world
         self.end_time = end_time  # [s]
         self.steps = steps
         self._segments = segments
@@ -191,6 +195,9 @@ class _Parser:
         medium = data.get('medium')
         if medium is not None and medium not in MEDIA:
             self.fail('medium', f'must be one of {", ".join(MEDIA)}, got {medium!r}')
+        world = data.get('world')
+        if world is not None and (not isinstance(world, str) or not world.strip()):
+            self.fail('world', f'must be a world name or path, got {world!r}')
         steps = data.get('steps')
         if not isinstance(steps, list) or not steps:
             self.fail('steps', 'required, a non-empty list')
@@ -248,7 +255,7 @@ class _Parser:
         if latest_ramp_end[0] > end_time:
             self.fail(f'{latest_ramp_end[1]}.ramp',
                       f'ends at {latest_ramp_end[0]} s, after the end step at {end_time} s')
-        return Mission(name, description, medium, segments, end_time, steps)
+        return Mission(name, description, medium, segments, end_time, steps, world=world)
 
     @staticmethod
     def value_at(history: List[_Segment], field: Field, t: float) -> Optional[float]:
