@@ -1,5 +1,6 @@
 """``simulate --world``: bad world files exit 2 with one line naming the file and key."""
 
+import math
 import os
 from pathlib import Path
 import subprocess
@@ -76,3 +77,39 @@ def test_help_lists_the_shipped_worlds():
     assert res.returncode == 0
     for name in ('beach', 'calm_water', 'flat_land', 'ramps', 'river', 'waves'):
         assert name in res.stdout
+
+
+def _csv(path):
+    import csv
+    with open(path, encoding='utf-8') as stream:
+        return list(csv.DictReader(stream))
+
+
+def test_medium_land_is_world_flat_land(tmp_path):
+    """If --medium land were not the short name of --world flat_land, the CSVs would differ."""
+    from ampsphere_sim import headless
+    common = ['--roll-voltage', '24', '--duration', '0.5', '--rate', '10']
+    assert headless.main(['--medium', 'land', *common, '--out', str(tmp_path / 'a.csv')]) == 0
+    assert headless.main(['--world', 'flat_land', *common,
+                          '--out', str(tmp_path / 'b.csv')]) == 0
+    assert (tmp_path / 'a.csv').read_text() == (tmp_path / 'b.csv').read_text()
+
+
+def test_world_run_starts_where_the_world_says(tmp_path):
+    """In beach the robot starts floating at x = -8 m; in my own world at its start."""
+    from ampsphere_sim import headless
+    out = tmp_path / 'beach.csv'
+    assert headless.main(['--world', 'beach', '--duration', '0.2', '--rate', '10',
+                          '--out', str(out)]) == 0
+    rows = _csv(out)
+    assert len(rows) == 3 and float(rows[0]['x']) == -8.0
+    assert rows[0]['medium'] == 'water'
+    mine = tmp_path / 'mine.yaml'
+    mine.write_text('ground: {profile: [[0.0, 1.5]]}\nstart: {x: 3.0, y: -2.0, yaw_deg: 90.0}\n')
+    assert headless.main(['--world', str(mine), '--duration', '0.1', '--rate', '10',
+                          '--out', str(out)]) == 0
+    rows = _csv(out)
+    assert float(rows[0]['x']) == 3.0 and float(rows[0]['y']) == -2.0
+    assert float(rows[0]['psi']) == pytest.approx(math.pi / 2)
+    assert rows[-1]['medium'] == 'land'
+    assert float(rows[-1]['z']) > 1.5        # the shell's centre above the raised ground
