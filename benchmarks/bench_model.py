@@ -1,7 +1,10 @@
 """Benchmark of the robot model: real-time factor of the compiled and reference paths.
 
-Scenario: water, 16 fins, full throttle on the rolling motor (24 V), RK4 at 1 ms (the
-dynamics node's physics step), one core. Prints one JSON object to stdout.
+Scenario: water (the calm_water world), 16 fins, full throttle on the rolling motor (24 V),
+RK4 at 1 ms (the dynamics node's physics step), one core; the same in the ``beach`` world
+(30 s from its start: through the water onto the slope, ground and fin contact at the shore)
+and in ``waves`` (regular waves: the local surface and orbital velocity at every part), in the
+same run. Prints one JSON object to stdout.
 """
 
 import json
@@ -9,10 +12,11 @@ import os
 import time
 
 from ampsphere_sim.model import default_params, Simulator
+from ampsphere_sim.world import load_world
 
 
-def _rtf(backend: str, sim_time: float) -> tuple:
-    sim = Simulator(default_params().with_overrides({'n_fins': 16}), medium='water',
+def _rtf(backend: str, sim_time: float, world: str = 'calm_water') -> tuple:
+    sim = Simulator(default_params().with_overrides({'n_fins': 16}), world=load_world(world),
                     max_step=1e-3, backend=backend)
     sim.set_roll_voltage(24.0)
     start = time.perf_counter()
@@ -42,10 +46,14 @@ def main() -> None:
         except OSError:
             pass
     compiled, first_call = _rtf('compiled', 30.0)
+    beach, _ = _rtf('compiled', 30.0, 'beach')
+    waves, _ = _rtf('compiled', 30.0, 'waves')
     reference, _ = _rtf('reference', 0.2)
     per_step = _rtf_per_step()
     print(json.dumps({
         'model_rtf': {'value': round(compiled, 1), 'unit': 'x', 'target': '>= 100'},
+        'model_rtf_beach': {'value': round(beach, 1), 'unit': 'x', 'target': '>= 100'},
+        'model_rtf_waves': {'value': round(waves, 1), 'unit': 'x', 'target': '>= 100'},
         'model_rtf_reference': {'value': round(reference, 3), 'unit': 'x',
                                 'target': 'baseline (pure-Python reference model)'},
         'model_speedup_vs_reference': {'value': round(compiled / reference, 1), 'unit': 'x',

@@ -49,7 +49,7 @@ class Progress:
 
 
 def _select(labels):
-    from .paper.experiments import EXPERIMENTS
+    from .paper.beyond import ALL_EXPERIMENTS as EXPERIMENTS
     if not labels:
         return list(EXPERIMENTS)
     wanted = [w.strip().lower() for w in labels.split(',') if w.strip()]
@@ -66,7 +66,8 @@ def _describe(run):
     if isinstance(run, GraphRun):
         extra = f', {" ".join(run.sets)}' if run.sets else ''
         return f'graph on {run.medium}, mission {run.mission}{extra}'
-    return f'headless model on {run.medium}'
+    where = run.world if isinstance(run.world, str) else getattr(run.world, 'name', None)
+    return f'headless model in {where or run.medium}'
 
 
 def _git_commit(root):
@@ -155,7 +156,7 @@ def _common_args(parser):
     parser.add_argument('--out', default=None, help='output folder (default: out)')
     parser.add_argument('--only', default='', metavar='LABELS',
                         help='comma-separated experiments to run, e.g. "Fig. 12,PID" '
-                             '(default: all six)')
+                             "(default: all: the paper's six, then Beach, Slope, Undulation)")
 
 
 def _parse(parser, argv):

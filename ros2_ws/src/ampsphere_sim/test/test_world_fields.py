@@ -242,6 +242,11 @@ def _random_worlds(rng, count):
                                                  'y': grid['heightfield']['origin'][1]}))
         worlds.append(_world(profile, water if rng.uniform() < 0.7 else None,
                              start={'x': float(xs[0])}))
+        # Deep water with short waves: the far term of the depth factors is dropped there.
+        deep = {'height': 0.02, 'period': float(rng.uniform(0.5, 3.0)),
+                'direction_deg': float(rng.uniform(0, 360))}
+        worlds.append(_world({'profile': [[0.0, float(rng.uniform(-100.0, -3.0))]]},
+                             {'level': 0.0, 'waves': deep}))
     return worlds
 
 

@@ -71,6 +71,7 @@ class Section:
     checks: List[Check] = field(default_factory=list)
     metrics: Dict[str, float] = field(default_factory=dict)
     bags: List[str] = field(default_factory=list)
+    group: str = 'paper'   # 'paper': the paper's experiments; 'beyond': the world (issue 11)
 
 
 @dataclass(frozen=True)

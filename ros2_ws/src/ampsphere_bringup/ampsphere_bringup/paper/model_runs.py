@@ -8,12 +8,13 @@ time) so that the bags read, play and analyse like a recorded graph run.
 from dataclasses import dataclass, field
 import os
 import shutil
-from typing import Dict, Optional
+from typing import Dict, Optional, Tuple
 
 from ampsphere_bag.writer import BagWriter
 from ampsphere_sim.model.params import default_params
 from ampsphere_sim.model.simulator import Simulator
 from ampsphere_sim.state_fields import robot_state_fields
+from ampsphere_sim.world import load_world, World
 
 STATE_TOPIC = '/ampsphere/state'
 # What the dynamics node offers on its outputs (reliable, volatile, keep last 10).
@@ -33,6 +34,9 @@ class ModelRun:
     :param until_empty: stop when the battery's state of charge reaches 0.
     :param max_step: [s] largest RK4 step (the model's default 1 ms; the long endurance run
         uses 4 ms, which gives the same endurance and position to 2e-5 m, 5x faster).
+    :param world: a shipped world's name, a world file's path or a World; None: ``medium``.
+    :param duty_schedule: ``((t0, duty0), (t1, duty1), ...)`` [s, -]: the roll ESC duty from
+        each time on (t strictly increasing, t0 = 0); replaces ``roll_duty`` when given.
     """
 
     name: str
@@ -44,12 +48,32 @@ class ModelRun:
     rate: float = 100.0
     until_empty: bool = False
     max_step: float = 1e-3
+    world: object = None
+    duty_schedule: Tuple[Tuple[float, float], ...] = ()
+
+    def duty_at(self, t: float) -> float:
+        """Return the roll ESC duty [-] in effect at time ``t`` [s]."""
+        duty = self.roll_duty
+        for start, value in self.duty_schedule:
+            if t + 1e-12 >= start:
+                duty = value
+        return duty
+
+
+def _world(run: ModelRun) -> Optional[World]:
+    if run.world is None or isinstance(run.world, World):
+        return run.world
+    return load_world(run.world)
 
 
 def run_to_bag(run: ModelRun, bag_path: str) -> dict:
     """Simulate ``run`` and write its bag (replacing one there); return a short summary."""
     params = default_params().with_overrides(dict(run.overrides))
-    sim = Simulator(params, medium=run.medium, max_step=run.max_step)
+    world = _world(run)
+    if world is not None:
+        sim = Simulator(params, world=world, max_step=run.max_step)
+    else:
+        sim = Simulator(params, medium=run.medium, max_step=run.max_step)
     if os.path.exists(bag_path):
         shutil.rmtree(bag_path)
     os.makedirs(os.path.dirname(os.path.abspath(bag_path)), exist_ok=True)
@@ -72,7 +96,7 @@ def run_to_bag(run: ModelRun, bag_path: str) -> dict:
             if run.until_empty and out['battery_soc'] <= 0.0:
                 break
             if run.roll_torque is None:
-                sim.set_roll_voltage(run.roll_duty * out['battery_voltage'])
+                sim.set_roll_voltage(run.duty_at(out['t']) * out['battery_voltage'])
             k += 1
             out = sim.step(min(k * dt, run.duration) - sim.t)
     return {'t_end': out['t'], 'x': out['x'], 'speed': out['speed'],

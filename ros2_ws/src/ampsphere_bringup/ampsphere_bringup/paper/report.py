@@ -15,7 +15,8 @@ from typing import Iterable, List, Mapping, Optional, Sequence
 from .experiments import Check, Section
 
 # The benchmark figures the report shows first, in this order (others follow).
-BENCH_HEADLINE = ('model_rtf', 'model_rtf_reference', 'graph_rtf_fast',
+BENCH_HEADLINE = ('model_rtf', 'model_rtf_beach', 'model_rtf_waves', 'model_rtf_reference',
+                  'graph_rtf_fast',
                   'teleop_latency_p50_ms', 'teleop_latency_p99_ms', 'rclpy_roundtrip_p50_ms',
                   'rclpy_roundtrip_p99_ms', 'physics_deadline_miss_percent',
                   'graph_cpu_percent', 'recorder_msgs_per_s', 'mcap_writer_alone_msgs_per_s',
@@ -128,6 +129,8 @@ def render(sections: Sequence[Section], *, bench: Optional[Mapping] = None,
 
     :param failed: ``(label, reason)`` of the experiments that could not run or be analysed.
     """
+    beyond = [s for s in sections if s.group == 'beyond']
+    sections = [s for s in sections if s.group != 'beyond']
     checks: List[Check] = [c for s in sections for c in s.checks]
     passed = sum(c.passed for c in checks)
     deviations = sum((not c.passed) and bool(c.deviation) for c in checks)
@@ -152,23 +155,41 @@ def render(sections: Sequence[Section], *, bench: Optional[Mapping] = None,
                      + '; '.join(f'{_e(label)} ({_e(reason)})' for label, reason in failed)
                      + '</p>')
     parts.append('<p>' + ' | '.join(f'<a href="#{_anchor(s.label)}">{_e(s.label)}</a>'
-                                    for s in sections) + ' | <a href="#bench">Benchmarks</a></p>')
+                                    for s in sections)
+                 + (' | <a href="#beyond">Beyond the paper</a>' if beyond else '')
+                 + ' | <a href="#bench">Benchmarks</a></p>')
     parts.append(checks_table(checks))
     for section in sections:
-        parts.append(f'<h2 id="{_anchor(section.label)}">{_e(section.title)}</h2>')
-        parts.append(f'<p>{section.text}</p>')
-        for caption, png in section.figures:
-            parts.append(_figure_html(caption, png))
-        parts.append(checks_table(section.checks, with_experiment=False))
-        if section.bags:
-            parts.append('<p class="note">Bags: ' + ', '.join(
-                f'<code>{_e(b)}</code>' for b in section.bags) + '</p>')
+        parts += _section_html(section, 'h2')
+    if beyond:
+        beyond_checks = [c for s in beyond for c in s.checks]
+        parts.append('<h2 id="beyond">Beyond the paper</h2>')
+        parts.append('<p>The amphibious world the paper does not test: the headless model in '
+                     'the shipped worlds (docs/world.md), from bags like the runs above. The '
+                     "references are the project's targets and the physics the model must obey "
+                     f'(each names its source): {sum(c.passed for c in beyond_checks)} of '
+                     f'{len(beyond_checks)} hold.</p>')
+        parts.append(checks_table(beyond_checks))
+        for section in beyond:
+            parts += _section_html(section, 'h3')
     parts.append('<h2 id="bench">Benchmarks</h2>')
     parts.append('<p>From <code>make bench</code> on this machine; each figure beside its '
                  'target (baselines measured in the same run are marked as such).</p>')
     parts.append(bench_table(bench))
     parts.append('</body></html>')
     return '\n'.join(parts) + '\n'
+
+
+def _section_html(section: Section, heading: str) -> List[str]:
+    parts = [f'<{heading} id="{_anchor(section.label)}">{_e(section.title)}</{heading}>',
+             f'<p>{section.text}</p>']
+    for caption, png in section.figures:
+        parts.append(_figure_html(caption, png))
+    parts.append(checks_table(section.checks, with_experiment=False))
+    if section.bags:
+        parts.append('<p class="note">Bags: ' + ', '.join(
+            f'<code>{_e(b)}</code>' for b in section.bags) + '</p>')
+    return parts
 
 
 def report_json(sections: Sequence[Section], *, bench=None, failed=(), meta=None) -> str:
@@ -181,7 +202,8 @@ def report_json(sections: Sequence[Section], *, bench=None, failed=(), meta=None
     data = {
         'meta': dict(meta or {}),
         'failed': [{'experiment': label, 'reason': reason} for label, reason in failed],
-        'sections': [{'label': s.label, 'title': s.title, 'bags': list(s.bags),
+        'sections': [{'label': s.label, 'title': s.title, 'group': s.group,
+                      'bags': list(s.bags),
                       'metrics': {k: clean(v) for k, v in s.metrics.items()},
                       'checks': [{k: clean(v) for k, v in c.as_dict().items()}
                                  for c in s.checks]} for s in sections],

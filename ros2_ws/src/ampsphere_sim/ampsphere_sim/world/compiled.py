@@ -22,6 +22,7 @@ WF_OMEGA           wave angular frequency 2 pi / T                             r
 WF_K               wave number k (dispersion relation)                         rad/m
 WF_DIR_X/WF_DIR_Y  unit direction of travel (cos beta, sin beta)               -
 WF_DEPTH           depth h of the dispersion relation                          m
+WF_ORBITAL         a omega / (1 - exp(-2 k h)), the orbital velocities' scale  m/s
 =================  ==========================================================  ========
 
 ``hf`` (2-D): a profile's (n, 2) [x, z] points, or a heightfield's (ny, nx) heights z[j, i]
@@ -67,7 +68,10 @@ WF_K = 14
 WF_DIR_X = 15
 WF_DIR_Y = 16
 WF_DEPTH = 17
-WF_SIZE = 18
+WF_ORBITAL = 18
+WF_SIZE = 19
+FAR_TERM_CUTOFF = 40.0   # [-] 2 k (h - d) beyond which e^{-k (2h - d)} is dropped (< 4e-18 of
+                         #     the near term e^{-k d})
 
 
 def pack_world(world):
@@ -98,6 +102,8 @@ def pack_world(world):
         wf[WF_K] = wave_number(world)
         wf[WF_DIR_X], wf[WF_DIR_Y] = math.cos(beta), math.sin(beta)
         wf[WF_DEPTH] = water.depth
+        wf[WF_ORBITAL] = (wf[WF_AMPLITUDE] * wf[WF_OMEGA]
+                          / -math.expm1(-2.0 * wf[WF_K] * water.depth))
     return wf, hf
 
 
@@ -172,6 +178,8 @@ def surface_at(wf, x, y, t):
     """Free-surface height eta = level + a cos(theta) [m] at (x, y), time t; -inf if dry."""
     if wf[WF_HAS_WATER] == 0.0:
         return -math.inf
+    if wf[WF_AMPLITUDE] == 0.0:
+        return wf[WF_LEVEL]
     return wf[WF_LEVEL] + wf[WF_AMPLITUDE] * math.cos(_phase_at(wf, x, y, t))
 
 
@@ -179,17 +187,21 @@ def surface_at(wf, x, y, t):
 def fluid_velocity_at(wf, x, y, z, t):
     """Water velocity (u, v, w) [m/s] at (x, y, z) [m], t [s]: current + Airy orbital velocity.
 
-    z is clamped to [level - h, eta]; zeros in a dry world.
+    z is clamped to [level - h, eta]; zeros in a dry world, the current alone without waves.
+    The far term e^{-k (2h - d)} is dropped where it is below 4e-18 of the near one
+    (:data:`FAR_TERM_CUTOFF`): deep water costs one exponential.
     """
     if wf[WF_HAS_WATER] == 0.0:
         return 0.0, 0.0, 0.0
-    level = wf[WF_LEVEL]
     a = wf[WF_AMPLITUDE]
-    omega = wf[WF_OMEGA]
+    if a == 0.0:
+        return wf[WF_CURRENT_X], wf[WF_CURRENT_Y], 0.0
+    level = wf[WF_LEVEL]
     k = wf[WF_K]
     h = wf[WF_DEPTH]
     theta = _phase_at(wf, x, y, t)
-    eta = level + a * math.cos(theta)
+    cos_theta = math.cos(theta)
+    eta = level + a * cos_theta
     zc = z                # np.clip order: the lower bound first, then the upper
     if zc < level - h:
         zc = level - h
@@ -197,10 +209,12 @@ def fluid_velocity_at(wf, x, y, z, t):
         zc = eta
     d = level - zc
     near = math.exp(-k * d)
-    far = math.exp(-k * (2.0 * h - d))
-    denom = -math.expm1(-2.0 * k * h)
-    horizontal = a * omega * (near + far) / denom * math.cos(theta)
-    w = a * omega * (near - far) / denom * math.sin(theta)
+    far = 0.0
+    if 2.0 * k * (h - d) < FAR_TERM_CUTOFF:
+        far = math.exp(-k * (2.0 * h - d))
+    scale = wf[WF_ORBITAL]
+    horizontal = scale * (near + far) * cos_theta
+    w = scale * (near - far) * math.sin(theta)
     return (wf[WF_CURRENT_X] + horizontal * wf[WF_DIR_X],
             wf[WF_CURRENT_Y] + horizontal * wf[WF_DIR_Y], w)
 
