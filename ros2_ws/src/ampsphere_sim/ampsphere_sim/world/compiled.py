@@ -23,6 +23,7 @@ WF_K               wave number k (dispersion relation)                         r
 WF_DIR_X/WF_DIR_Y  unit direction of travel (cos beta, sin beta)               -
 WF_DEPTH           depth h of the dispersion relation                          m
 WF_ORBITAL         a omega / (1 - exp(-2 k h)), the orbital velocities' scale  m/s
+WF_EXP_2KH         exp(-2 k h) (the far term is exp(-2 k h) / exp(-k d))       -
 =================  ==========================================================  ========
 
 ``hf`` (2-D): a profile's (n, 2) [x, z] points, or a heightfield's (ny, nx) heights z[j, i]
@@ -69,7 +70,8 @@ WF_DIR_X = 15
 WF_DIR_Y = 16
 WF_DEPTH = 17
 WF_ORBITAL = 18
-WF_SIZE = 19
+WF_EXP_2KH = 19
+WF_SIZE = 20
 FAR_TERM_CUTOFF = 40.0   # [-] 2 k (h - d) beyond which e^{-k (2h - d)} is dropped (< 4e-18 of
                          #     the near term e^{-k d})
 
@@ -104,6 +106,7 @@ def pack_world(world):
         wf[WF_DEPTH] = water.depth
         wf[WF_ORBITAL] = (wf[WF_AMPLITUDE] * wf[WF_OMEGA]
                           / -math.expm1(-2.0 * wf[WF_K] * water.depth))
+        wf[WF_EXP_2KH] = math.exp(-2.0 * wf[WF_K] * water.depth)
     return wf, hf
 
 
@@ -211,7 +214,9 @@ def fluid_velocity_at(wf, x, y, z, t):
     near = math.exp(-k * d)
     far = 0.0
     if 2.0 * k * (h - d) < FAR_TERM_CUTOFF:
-        far = math.exp(-k * (2.0 * h - d))
+        # e^{-k (2h - d)} = e^{-2kh} / e^{-kd}: one exponential per call. The near term
+        # underflows only for k d > 700, and then e^{-2kh} (k h >= k d) does too.
+        far = wf[WF_EXP_2KH] / near if near > 1e-300 else math.exp(-k * (2.0 * h - d))
     scale = wf[WF_ORBITAL]
     horizontal = scale * (near + far) * cos_theta
     w = scale * (near - far) * math.sin(theta)
