@@ -1,5 +1,6 @@
-"""Compiled ground contact of the shell and of the fins (twins of ``dynamics.ground_contact``
-and ``dynamics.fin_contact``).
+"""Compiled ground contact of the shell and of the fins.
+
+The twins of ``dynamics.ground_contact`` and ``dynamics.fin_contact``.
 
 A penalty spring-damper along the local ground normal n, N = max(0, k delta - c v_n), with
 creep-regularised Coulomb friction in the contact plane (coefficient from the world,
@@ -26,7 +27,7 @@ A_FIN_N = A_INDEX['fin_contact_force']
 WET_BAND = 0.01  # [m] height over which the friction blends from dry to wet at the waterline
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _wet(eta, z):
     """Wet fraction in [0, 1] of a contact at height z under the surface eta (C1 blend)."""
     w = 0.5 + (eta - z) / WET_BAND
@@ -37,9 +38,9 @@ def _wet(eta, z):
     return w * w * (3.0 - 2.0 * w)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _point_contact(delta, vx, vy, vz, nx, ny, nz, mu, p, e):
-    """Normal + friction force (fx, fy, fz, N) at a contact point moving at v."""
+    """Return the normal + friction force (fx, fy, fz, N) at a contact point moving at v."""
     vn = vx * nx + vy * ny + vz * nz
     k = p[49]
     normal = k * delta - p[50] * vn
@@ -55,7 +56,7 @@ def _point_contact(delta, vx, vy, vz, nx, ny, nz, mu, p, e):
     return normal * nx + s * tx, normal * ny + s * ty, normal * nz + s * tz, normal
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def ground_contact(y, eta, kin, p, wf, hf, ft, e, aux):
     """Shell-ground contact at -R n; returns (d, nx, ny, nz): centre-to-ground distance, n.
 
@@ -94,7 +95,7 @@ def ground_contact(y, eta, kin, p, wf, hf, ft, e, aux):
     return d, nx, ny, nz
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux):
     """Penalty contact at every fin outline point below the ground (fins are rigid).
 
