@@ -1,5 +1,5 @@
 # Default parameters of the ampsphere model: output of `python -m ampsphere_sim.calibrate --write`.
-# Fitted: roll_k_t, c_traction, c_d_scale, fin_height; objective 0.250257.
+# Fitted: roll_k_t, c_traction, c_d_scale, fin_height; objective 0.653022.
 model:
   radius: 0.175  # [m] shell radius R (diameter 350 mm)
   m_s: 1.6  # [kg] shell with its fins
@@ -22,37 +22,39 @@ model:
   r_f_scale: 1.0  # [-] factor on the frictional resistance of eq. 21-26 only
   r_f_paper: 0.04  # [N] paper's constant R_f (V_equ = 0.4 m/s)
   v_eps: 0.01  # [m/s] regularising slip speed of the 'paper' friction
-  c_traction: 0.1412773894953109  # [-] shell-traction coefficient beyond eq. 26 (calibrated)
-  c_d_scale: 0.7117390654154923  # [-] factor on the Morsi-Alexander sphere C_D (calibrated)
+  c_traction: 0.33009623843465796  # [-] shell-traction coefficient beyond eq. 26 (calibrated)
+  c_d_scale: 0.20000000000008497  # [-] factor on the Morsi-Alexander sphere C_D (calibrated)
   n_fins: 16  # [-] total fin count, even, split equally between hemispheres
   fin_shape: 'triangle'  # [-] 'triangle' (apex out) or 'rectangle'
-  fin_height: 0.024283688262195548  # [m] radial height of a fin above the shell
+  fin_height: 0.02000000068952339  # [m] radial height of a fin above the shell
   fin_base: 0.08  # [m] fin base length along the meridian
   fin_polar_angle: 0.6981317007977318  # [rad] polar angle of the fin centre from the main axis
   fin_stagger: 0.39269908169872414  # [rad] azimuth offset of the second hemisphere fins
   fin_levels: 2  # [-] radial strips per fin (each with its own velocity)
   c_lmax: 0.92  # [-] fin maximum lift coefficient C_Lmax (eq. 27)
   c_dmax: 1.12  # [-] fin maximum drag coefficient C_Dmax (eq. 28)
-  mu_ground: 0.8  # [-] shell-ground Coulomb friction coefficient
+  mu_ground: 0.8  # [-] unused by the model: the world file sets the friction
   c_rr: 0.03  # [-] rolling-resistance coefficient (lever c_rr * R)
   pivot_radius: 0.001  # [m] effective pivot-friction radius r_p (torque mu N r_p)
   v_creep: 0.05  # [m/s] creep speed regularising ground friction
   omega_creep: 0.05  # [rad/s] creep rate regularising rolling resistance
   pivot_creep: 0.005  # [rad/s] creep yaw rate regularising pivot friction (static-like below it)
-  roll_k_t: 0.050527326971441834  # [N m/A] roll motor torque / back-EMF constant (motor side)
-  roll_gear: 50.0  # [-] roll gearbox ratio
-  roll_r_w: 90.0  # [ohm] roll motor winding resistance
-  roll_i_max: 1.0  # [A] roll ESC current limit
-  roll_eff: 0.8  # [-] roll gearbox efficiency
+  contact_stiffness: 100000.0  # [N/m] penalty stiffness of a shell or fin contact (sinkage N/k)
+  contact_damping: 1000.0  # [N s/m] penalty damping of a contact (0.66 of critical for 5.8 kg)
+  roll_k_t: 0.022961349177389668  # [N m/A] roll motor torque / back-EMF constant (motor side)
+  roll_gear: 300.0  # [-] roll reduction ratio, motor to main axis
+  roll_r_w: 8.0  # [ohm] roll motor winding resistance
+  roll_i_max: 0.46  # [A] roll ESC current limit (sets the torque limit)
+  roll_eff: 0.49  # [-] roll gear train efficiency
   spin_k_t: 0.02  # [N m/A] spin motor torque / back-EMF constant (motor side)
   spin_gear: 20.0  # [-] spin gearbox ratio
   spin_r_w: 6.0  # [ohm] spin motor winding resistance
   spin_i_max: 1.5  # [A] spin ESC current limit
   spin_eff: 0.8  # [-] spin gearbox efficiency
-  battery_v_full: 25.2  # [V] open-circuit voltage when full
-  battery_v_empty: 21.0  # [V] open-circuit voltage when empty
-  battery_capacity: 0.45  # [A h] usable capacity
-  battery_r_int: 0.15  # [ohm] internal resistance
+  battery_v_full: 25.2  # [V] open-circuit voltage when full (6 x 4.20 V)
+  battery_v_empty: 21.0  # [V] open-circuit voltage when empty (6 x 3.50 V)
+  battery_capacity: 0.4  # [A h] usable capacity (full to empty)
+  battery_r_int: 0.15  # [ohm] internal resistance of the pack and its wiring
   base_current: 0.35  # [A] receiver, camera, video link and BEC draw
   servo_slew: 5.236  # [rad/s] servo slew rate (60 deg in 0.2 s)
   servo_limit: 1.5708  # [rad] servo travel each side of centre

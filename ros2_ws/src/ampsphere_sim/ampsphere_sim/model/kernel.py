@@ -208,10 +208,17 @@ def _flush_stale_caches() -> None:
     import os
     import sys
 
-    from ampsphere_sim.model import kernel_bodies, kernel_forces, kernel_ground, kernel_util
+    from ampsphere_sim.model import (
+        battery,
+        kernel_bodies,
+        kernel_forces,
+        kernel_ground,
+        kernel_util,
+        motors,
+    )
     from ampsphere_sim.world import compiled
-    modules = (kernel_util, kernel_bodies, kernel_forces, kernel_ground, compiled,
-               sys.modules[__name__])
+    modules = (kernel_util, kernel_bodies, kernel_forces, kernel_ground, compiled, battery,
+               motors, sys.modules[__name__])
     digest = hashlib.sha256()
     for mod in modules:
         with open(mod.__file__, 'rb') as f:

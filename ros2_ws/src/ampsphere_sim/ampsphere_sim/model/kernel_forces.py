@@ -9,9 +9,11 @@ energy-rate slice of dy, order ``layout.ENERGY_TERMS``); outputs into ``aux``.
 
 import math
 
+from ampsphere_sim.model.battery import ocv_compiled
 from ampsphere_sim.model.kernel_bodies import K_AT, K_CP, K_WS
 from ampsphere_sim.model.kernel_util import cross, njit
 from ampsphere_sim.model.layout import A_INDEX, E_INDEX
+from ampsphere_sim.model.motors import CURRENT_LIMIT_SHARPNESS as LIMIT_N
 from ampsphere_sim.world.compiled import (
     fluid_velocity_at,
     WF_AMPLITUDE,
@@ -42,7 +44,7 @@ def motor(mode, value, omega, power, v_sup, k_t, gear, r_w, i_max, eff):
     else:
         v_term = min(max(value, -v_sup), v_sup) * power
         i = (v_term - k_t * gear * omega) / r_w
-        i = min(max(i, -i_max), i_max)
+        i = i / (1.0 + (abs(i) / i_max) ** LIMIT_N) ** (1.0 / LIMIT_N)  # motors.limit_current
         tau = eff * gear * k_t * i
     i_sup = v_term * i / v_sup if v_sup > 0.0 else 0.0
     return tau, i, i_sup
@@ -58,7 +60,7 @@ def motors_battery(y, p, u):
     """
     soc = 1.0 - y[16] / p[45]
     soc = min(max(soc, 0.0), 1.0)
-    ocv = p[44] + (p[43] - p[44]) * soc
+    ocv = ocv_compiled(soc, p[43], p[44])  # the lithium curve of model/battery.py
     v_sup = ocv - p[46] * p[47]
     power = u[4]
     tau_l, i_l, isup_l = motor(u[0], u[1], y[14], power, v_sup, p[33], p[34], p[35], p[36],
