@@ -5,7 +5,6 @@ import math
 from ampsphere_bringup.paper.beyond import (
     ALL_EXPERIMENTS,
     beach_metrics,
-    BEACH_RUN,
     BEYOND_EXPERIMENTS,
     electrical_energy,
     MEDIUM_LAND,
@@ -83,13 +82,15 @@ def test_beach_metrics_count_from_the_last_moment_afloat_to_the_first_on_land():
     medium[60:150] = MEDIUM_LAND
     state = {'t': t, 'medium': medium, 'x': t * 0.1, 'battery_voltage': np.full(t.shape, 24.0),
              'roll_motor_current': np.full(t.shape, 0.5)}
-    m = beach_metrics(state, BEACH_RUN)
+    full = ModelRun('full', roll_duty=1.0)
+    m = beach_metrics(state, full)
     assert m['reached_land'] == 1.0 and m['back_in_water'] == 1.0
+    assert m['time_to_land_s'] == pytest.approx(60.0)
     assert m['time_water_to_land_s'] == pytest.approx(10.0)        # 50 -> 60 s
     assert m['energy_water_to_land_J'] == pytest.approx(10.0 * 24.0 * 0.5)
     assert m['x_afloat_m'] == pytest.approx(5.0) and m['x_land_m'] == pytest.approx(6.0)
     state['medium'] = np.where(medium == MEDIUM_LAND, MEDIUM_SHORE, medium)
-    m = beach_metrics(state, BEACH_RUN)
+    m = beach_metrics(state, full)
     assert m['reached_land'] == 0.0 and math.isnan(m['time_water_to_land_s'])
 
 

@@ -19,16 +19,16 @@ steps:
   - at: 3.0
     setpoints: {speed: 0.4}                # [m/s] swim and climb
     ramp: 3.0
-  - at: 75.0
-    setpoints: {speed: 0.0}                # on land: stop
+  - at: 60.0
+    setpoints: {speed: 0.0}                # on land (x about 13 m): stop
     ramp: 3.0
-  - at: 85.0
+  - at: 70.0
     setpoints: {speed: -0.3}               # astern, down the beach into the water
     ramp: 3.0
-  - at: 135.0
-    setpoints: {speed: 0.0}
+  - at: 130.0
+    setpoints: {speed: 0.0}                # afloat again (x about -3 m)
     ramp: 3.0
-  - at: 142.0
+  - at: 137.0
     sticks: {mode: manual}
-  - at: 145.0
+  - at: 140.0
     end: true

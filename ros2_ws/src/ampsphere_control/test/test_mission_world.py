@@ -30,6 +30,6 @@ def test_beach_landing_goes_ashore_and_back_in_auto():
     assert m.at(10.0).channels_us[CH_MODE] == 2000
     assert m.at(10.0).setpoints['heading'] == 0.0
     assert m.at(40.0).setpoints['speed'] > 0.0
-    assert m.at(80.0).setpoints['speed'] == 0.0
+    assert m.at(66.0).setpoints['speed'] == 0.0
     assert m.at(100.0).setpoints['speed'] < 0.0
     assert m.at(m.end_time).channels_us[CH_MODE] == 1000

@@ -57,9 +57,9 @@ def electrical_energy(t, duty, voltage, current) -> float:
 
 # ---- Beach landing ------------------------------------------------------------------------
 
-BEACH_FORWARD_S = 120.0   # [s] full throttle east (water, slope, land)
+BEACH_FORWARD_S = 50.0    # [s] full throttle east (water, slope, about 5 m onto dry land)
 BEACH_PAUSE_S = 10.0      # [s] neutral on land
-BEACH_ASTERN_S = 100.0    # [s] full astern back into the water
+BEACH_ASTERN_S = 50.0     # [s] full astern back into the water
 BEACH_RUN = ModelRun('beach_landing_model', world='beach', rate=20.0,
                      duration=1.0 + BEACH_FORWARD_S + BEACH_PAUSE_S + BEACH_ASTERN_S,
                      duty_schedule=((0.0, 0.0), (1.0, 1.0), (1.0 + BEACH_FORWARD_S, 0.0),
@@ -84,6 +84,7 @@ def beach_metrics(state, run: ModelRun = BEACH_RUN) -> dict:
     sel = slice(i_afloat, i_land + 1)
     duty = np.array([run.duty_at(v) for v in t[sel]])
     out.update(reached_land=1.0, time_water_to_land_s=float(t[i_land] - t[i_afloat]),
+               time_to_land_s=float(t[i_land] - t[0]),
                energy_water_to_land_J=electrical_energy(
                    t[sel], duty, state['battery_voltage'][sel], state['roll_motor_current'][sel]),
                x_afloat_m=float(state['x'][i_afloat]), x_land_m=float(state['x'][i_land]))

@@ -35,12 +35,14 @@ class GraphRun:
     """One mission through the graph.
 
     :param sets: ``NODE.PARAM=VALUE`` overrides for ``ampsphere up --set``.
+    :param world: a world for ``ampsphere up --world`` (then ``medium`` only describes it).
     """
 
     name: str
     mission: str
     medium: str
     sets: Tuple[str, ...] = ()
+    world: str = ''
 
 
 def run_mission(cli: str, run: GraphRun, bag, log, *, startup_timeout: float = 60.0,
@@ -49,7 +51,8 @@ def run_mission(cli: str, run: GraphRun, bag, log, *, startup_timeout: float = 6
     if bag.exists():
         shutil.rmtree(bag)
     bag.parent.mkdir(parents=True, exist_ok=True)
-    up_cmd = [cli, 'up', '--clock', 'fast', '--medium', run.medium, '--exit-on-death']
+    where = ['--world', run.world] if run.world else ['--medium', run.medium]
+    up_cmd = [cli, 'up', '--clock', 'fast', *where, '--exit-on-death']
     for assignment in run.sets:
         up_cmd += ['--set', assignment]
     log.write(f'\n=== {run.name}: {" ".join(up_cmd[1:])}\n')
