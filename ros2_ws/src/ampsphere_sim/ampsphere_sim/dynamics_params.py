@@ -1,0 +1,147 @@
+"""The dynamics node's own parameters and their checks (pure: no rclpy).
+
+The node declares one ROS parameter per entry of :data:`NODE_PARAMETERS` and checks the whole
+set with :func:`check` at start and on every change; :func:`fast_slots` and
+:func:`publication_slots` turn the rates into the loops' schedules.
+"""
+
+import math
+
+# name, default, unit, description
+NODE_PARAMETERS = (
+    ('medium', 'water', '-', "where the robot is: 'water' or 'land' (changeable at run time)"),
+    ('physics_dt', 0.001, 's', 'physics step (RK4); the real-time loop runs at 1 / physics_dt'),
+    ('publish_rate_hz', 100.0, 'Hz', 'rate of state (and the most any output is published at)'),
+    ('odom_rate_hz', 100.0, 'Hz', 'rate of odom'),
+    ('imu_rate_hz', 100.0, 'Hz', 'rate of imu'),
+    ('joint_states_rate_hz', 100.0, 'Hz', 'rate of joint_states'),
+    ('fast_sensor_rate_hz', 20.0, 'Hz',
+     'fast mode: odom, imu and joint_states at most at this rate of simulated time, which '
+     'saves the fast graph a publication each per tick (0 = their own rates)'),
+    ('battery_rate_hz', 5.0, 'Hz', 'rate of battery'),
+    ('diagnostics_rate_hz', 1.0, 'Hz', 'rate of /diagnostics'),
+    ('clock_mode', 'realtime', '-', "'realtime' (wall clock) or 'fast' (publishes /clock)"),
+    ('speed', 0.0, 'x', 'fast mode: simulated / wall time; 0 = as fast as possible, lockstep'),
+    ('clock_period', 0.01, 's', 'fast mode: simulated time between /clock ticks'),
+    ('lockstep_pipeline', True, '-',
+     'fast lockstep: step from t with the ESC states due by t - clock_period (one tick '
+     'older), so that the physics and the receiver work at once (on two cores); false: '
+     'with those due by t, the receiver answering before the physics may go on'),
+    ('lockstep_timeout', 0.5, 's',
+     'fast lockstep: wall time to wait for a silent participant before going on without it'),
+    ('esc_timeout', 0.5, 's', 'an ESC voltage older than this (node time) is taken as 0 V'),
+    ('realtime_priority', 20, '-',
+     'SCHED_FIFO priority (1-99), if the system allows it (root or CAP_SYS_NICE; else normal '
+     'scheduling, logged): in real time of the physics thread (the middleware threads one '
+     'below); in fast mode of the middleware threads (and with lockstep_fifo of the '
+     'simulation thread); 0 = normal scheduling'),
+    ('lockstep_fifo', False, '-',
+     'fast lockstep: the simulation thread on SCHED_FIFO realtime_priority too, while it has '
+     "a receiver to wait for (with the receiver's sim_fifo: about 10x real time against 8x "
+     'on two cores), at the cost of ordinary processes -- a recorder, echo, your own nodes '
+     '-- getting less CPU (they lost samples and fell silent in tests); off by default'),
+    ('cpu_affinity', '', '-',
+     "real time: CPUs of the physics thread, e.g. '1' or '0,1' ('' = any)"),
+    ('callback_guard', 0.0002, 's',
+     'real time: callbacks are served up to this long before each step starts'),
+    ('startup_timeout', 20.0, 's',
+     'fast lockstep: wall time to hold /clock at its start until the receiver answers'),
+    ('start_paused', False, '-', 'start with the simulation paused'),
+    ('initial_x', 0.0, 'm', 'start position, east'),
+    ('initial_y', 0.0, 'm', 'start position, north'),
+    ('initial_yaw', 0.0, 'rad', 'start heading (ENU yaw of the rolling direction)'),
+    ('model_params_file', '', '-', "model parameter YAML ('' = the shipped calibrated one)"),
+)
+READ_ONLY = {'physics_dt', 'clock_mode', 'clock_period', 'model_params_file',
+             'lockstep_pipeline', 'realtime_priority', 'lockstep_fifo', 'cpu_affinity',
+             'publish_rate_hz', 'odom_rate_hz',
+             'imu_rate_hz', 'joint_states_rate_hz', 'fast_sensor_rate_hz', 'battery_rate_hz',
+             'diagnostics_rate_hz'}
+
+
+def parse_cpus(text):
+    """Return the CPU numbers of a ``cpu_affinity`` value.
+
+    >>> parse_cpus(''), parse_cpus('1'), parse_cpus(' 0, 1 ')
+    ([], [1], [0, 1])
+    """
+    try:
+        cpus = [int(c) for c in str(text).split(',') if c.strip()]
+    except ValueError:
+        raise ValueError(f"cpu_affinity must be CPU numbers like '1' or '0,1', got {text!r}")
+    if any(c < 0 for c in cpus):
+        raise ValueError(f'cpu_affinity: CPU numbers are >= 0, got {text!r}')
+    return cpus
+
+
+def check(p):
+    """Raise ValueError (one line) unless the node parameters ``p`` hold together."""
+    if p['medium'] not in ('water', 'land'):
+        raise ValueError(f"medium must be 'water' or 'land', got {p['medium']!r}")
+    if p['clock_mode'] not in ('realtime', 'fast'):
+        raise ValueError(f"clock_mode must be 'realtime' or 'fast', got {p['clock_mode']!r}")
+    for name in ('physics_dt', 'publish_rate_hz', 'odom_rate_hz', 'imu_rate_hz',
+                 'joint_states_rate_hz', 'battery_rate_hz', 'diagnostics_rate_hz',
+                 'clock_period', 'lockstep_timeout', 'esc_timeout', 'startup_timeout'):
+        if not (math.isfinite(p[name]) and p[name] > 0.0):
+            raise ValueError(f'{name} must be > 0, got {p[name]}')
+    if not (math.isfinite(p['fast_sensor_rate_hz']) and p['fast_sensor_rate_hz'] >= 0.0):
+        raise ValueError(f"fast_sensor_rate_hz must be >= 0, got {p['fast_sensor_rate_hz']}")
+    if not (math.isfinite(p['speed']) and p['speed'] >= 0.0):
+        raise ValueError(f"speed must be >= 0, got {p['speed']}")
+    if p['physics_dt'] > 0.01:
+        raise ValueError(f"physics_dt must be <= 0.01 s, got {p['physics_dt']}")
+    ratio = p['clock_period'] / p['physics_dt']
+    if abs(ratio - round(ratio)) > 1e-6:
+        raise ValueError('clock_period must be a whole number of physics_dt')
+    substeps = fast_slots(p)[0]
+    if round(ratio) % substeps:
+        raise ValueError('clock_period must be a whole number of physics_dt per state '
+                         'period (1 / publish_rate_hz)')
+    for name in ('initial_x', 'initial_y', 'initial_yaw'):
+        if not math.isfinite(p[name]):
+            raise ValueError(f'{name} must be finite')
+    if not 0 <= p['realtime_priority'] <= 99:
+        raise ValueError(f"realtime_priority must be 0-99, got {p['realtime_priority']}")
+    parse_cpus(p['cpu_affinity'])
+    if not (math.isfinite(p['callback_guard'])
+            and 0.0 <= p['callback_guard'] < p['physics_dt']):
+        raise ValueError('callback_guard must be >= 0 and < physics_dt')
+
+
+def fast_slots(p):
+    """Return (physics steps per /clock tick, publish the outputs every n-th tick).
+
+    The outputs go out at publish_rate_hz of simulated time whatever the tick: a tick of
+    two state periods is stepped in two halves, the state published after each.
+
+    >>> fast_slots({'clock_period': 0.02, 'publish_rate_hz': 100.0})
+    (2, 1)
+    >>> fast_slots({'clock_period': 0.01, 'publish_rate_hz': 50.0})
+    (1, 2)
+    """
+    per_tick = p['clock_period'] * p['publish_rate_hz']
+    if per_tick >= 1.0:
+        return max(1, round(per_tick)), 1
+    return 1, max(1, round(1.0 / per_tick))
+
+
+def publication_slots(p, fast):
+    """Return {output: publish on every n-th of the publish_rate_hz slots}.
+
+    >>> p = {'publish_rate_hz': 100.0, 'odom_rate_hz': 100.0, 'imu_rate_hz': 50.0,
+    ...      'joint_states_rate_hz': 100.0, 'fast_sensor_rate_hz': 20.0,
+    ...      'battery_rate_hz': 5.0, 'diagnostics_rate_hz': 1.0}
+    >>> publication_slots(p, fast=False)['imu']
+    2
+    >>> sorted(publication_slots(p, fast=True).items())
+    [('battery', 20), ('diagnostics', 100), ('imu', 5), ('joint_states', 5), ('odom', 5)]
+    """
+    base = p['publish_rate_hz']
+    every = {}
+    for name in ('odom', 'imu', 'joint_states', 'battery', 'diagnostics'):
+        rate = p[f'{name}_rate_hz']
+        if fast and p['fast_sensor_rate_hz'] > 0 and name in ('odom', 'imu', 'joint_states'):
+            rate = min(rate, p['fast_sensor_rate_hz'])
+        every[name] = max(1, round(base / rate))
+    return every

@@ -1,0 +1,72 @@
+"""Services of the dynamics node (modelled on simulation_interfaces).
+
+``reset_simulation``, ``pause_simulation``, ``resume_simulation`` (std_srvs/Trigger) and
+``step_simulation`` (ampsphere_msgs/StepSimulation: advance N physics steps while paused).
+"""
+
+from ampsphere_msgs.srv import StepSimulation
+from ampsphere_sim.model import ParameterError, Simulator
+from ampsphere_sim.model.params import parameter_names
+from std_srvs.srv import Trigger
+
+MAX_STEPS = 10_000_000  # at most this many physics steps per step_simulation call
+
+
+class Services:
+    """Mixin of the dynamics node: reset, pause, resume and step the simulation."""
+
+    def _create_services(self):
+        self.create_service(Trigger, 'reset_simulation', self.reset_callback)
+        self.create_service(Trigger, 'pause_simulation', self.pause_callback)
+        self.create_service(Trigger, 'resume_simulation', self.resume_callback)
+        self.create_service(StepSimulation, 'step_simulation', self.step_callback)
+
+    def _reset_state(self):
+        self.sim.reset({'x': self.p_initial('initial_x'), 'y': self.p_initial('initial_y'),
+                        'psi': self.p_initial('initial_yaw')})
+
+    def p_initial(self, name):
+        return float(self.get_parameter(name).value)
+
+    def reset_callback(self, request, response):
+        try:
+            overrides = {name: self.get_parameter(f'model.{name}').value
+                         for name in parameter_names()}
+            params = self.params.with_overrides(overrides)
+        except ParameterError as exc:
+            response.success, response.message = False, str(exc)
+            return response
+        self.params = params
+        self.sim = Simulator(params, medium=self.p['medium'], max_step=self.p['physics_dt'])
+        self._reset_state()
+        self.last_output = self.sim.output()
+        self.get_logger().info('simulation reset')
+        response.success, response.message = True, 'reset'
+        return response
+
+    def pause_callback(self, request, response):
+        self.paused = True
+        response.success, response.message = True, 'paused'
+        return response
+
+    def resume_callback(self, request, response):
+        self.paused = False
+        response.success, response.message = True, 'running'
+        return response
+
+    def step_callback(self, request, response):
+        if not self.paused:
+            response.success = False
+            response.message = 'pause the simulation first (pause_simulation)'
+            return response
+        steps = int(request.steps)
+        if steps > MAX_STEPS:
+            response.success, response.message = False, 'at most 10000000 steps at once'
+            return response
+        self._apply_inputs()
+        for _ in range(steps):
+            self.last_output = self.sim.step(self.p['physics_dt'])
+            self.sim_time_ns += round(self.p['physics_dt'] * 1e9)
+        self.publish_outputs(self.last_output)
+        response.success, response.message = True, f'stepped {steps}'
+        return response
