@@ -19,6 +19,7 @@ import time
 from ampsphere_msgs.msg import RcFrame, RcOverride
 from ampsphere_ros.latest import header_stamp_ns, LatestMessage
 from ampsphere_sim.dynamics_params import fast_slots
+from ampsphere_sim.input_checks import check_participant_stamp, FUTURE_TOLERANCE_NS
 from ampsphere_sim.lockstep import Lockstep
 import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -65,8 +66,11 @@ class FastLoop:
         for name, reader in self.participants.items():
             for data in reader.take_all():
                 t_ns = header_stamp_ns(data)
-                if t_ns is not None:
-                    self.lockstep.seen(name, t_ns)
+                if t_ns is None or t_ns > self.sim_time_ns + FUTURE_TOLERANCE_NS:
+                    self.input_counts.count(name, check_participant_stamp(t_ns,
+                                                                          self.sim_time_ns))
+                    continue
+                self.lockstep.seen(name, t_ns)
 
     def run_fast(self, executor):
         """Own simulated time: tick /clock, wait for the controllers (lockstep) or pace.

@@ -4,6 +4,8 @@
 terminals) and ``camera/pan`` (std_msgs/Float64 [rad]). In real time the newest ESC state is
 applied, stamped with its arrival (node time); in fast mode the recent ones are kept by stamp
 and a step takes those due by its tick. An ESC voltage older than ``esc_timeout`` is 0 V.
+Every message passes :mod:`ampsphere_sim.input_checks` first: what it refuses or clamps is
+counted by topic and reason (``self.input_counts``, in /diagnostics) and the node goes on.
 """
 
 from collections import deque
@@ -11,6 +13,7 @@ import math
 import time
 
 from ampsphere_msgs.msg import EscState
+from ampsphere_sim.input_checks import check_esc, check_pan, InputCounts
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64
 
@@ -31,6 +34,9 @@ class Inputs:
         self.esc_faults = {'roll': 0, 'spin': 0}
         # Fast mode: the recent ESC states by stamp, so that a step takes those of its tick.
         self.esc_history = {'roll': deque(maxlen=8), 'spin': deque(maxlen=8)}
+        self.input_counts = InputCounts()
+        # [V] no ESC puts out more than a full battery
+        self.esc_v_max = float(getattr(self.params, 'battery_v_full', 30.0))
         esc_qos = LOCKSTEP_INPUT_QOS if lockstep_qos else INPUT_QOS
         self.create_subscription(EscState, 'esc/roll', lambda m: self.esc_callback('roll', m),
                                  esc_qos)
@@ -39,24 +45,36 @@ class Inputs:
         self.create_subscription(Float64, 'camera/pan', self.pan_callback, INPUT_QOS)
 
     def esc_callback(self, name, msg):
-        voltage = float(msg.voltage)
-        if not math.isfinite(voltage):
-            self.get_logger().warning(f'esc/{name}: voltage NaN or inf ignored',
-                                      throttle_duration_sec=2.0)
-            return
+        voltage = msg.voltage
         t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if self.fast:
-            self.esc_history[name].append((t_ns, voltage, int(msg.fault)))
+        fast = self.fast
+        history = self.esc_history[name]
+        verdict, voltage = check_esc(
+            voltage, t_ns, msg.fault, self.sim_time_ns if fast else time.time_ns(),
+            history[-1][0] if history else None, round(self.p['esc_timeout'] * 1e9),
+            self.esc_v_max, fast)
+        if verdict is not None:
+            self.input_counts.count(f'esc/{name}', verdict)
+            if verdict != 'clamped_voltage':
+                self.get_logger().warning(f'esc/{name}: message refused ({verdict})',
+                                          throttle_duration_sec=2.0)
+                return
+        if fast:
+            history.append((t_ns, voltage, msg.fault))
             self.lockstep.seen(f'esc/{name}', t_ns)
         else:
             self.inputs[name] = (voltage, self.node_time())
-            self.esc_faults[name] = int(msg.fault)
+            self.esc_faults[name] = msg.fault
 
     def pan_callback(self, msg):
-        if not math.isfinite(msg.data):
-            self.get_logger().warning('camera/pan NaN or inf ignored', throttle_duration_sec=2.0)
-            return
-        self.sim.set_camera_pan(max(-math.pi, min(math.pi, float(msg.data))))
+        verdict, angle = check_pan(msg.data)
+        if verdict is not None:
+            self.input_counts.count('camera/pan', verdict)
+            if verdict != 'clamped_angle':
+                self.get_logger().warning(f'camera/pan: message refused ({verdict})',
+                                          throttle_duration_sec=2.0)
+                return
+        self.sim.set_camera_pan(angle)
 
     def node_time(self):
         """Return node time [s]: simulated in fast mode, monotonic wall time in real time."""

@@ -37,7 +37,8 @@ class Outputs:
 
     def _make_messages(self):
         """Build the output messages once; each publication only refreshes their values."""
-        self._clock = Clock()
+        # Not ``_clock``: that is rclpy's Node clock (parameter events stamp with it).
+        self._clock_msg = Clock()
         self._state = RobotState()
         self._state.header.frame_id = self.prefix + 'odom'
         self._odom = Odometry()
@@ -53,9 +54,10 @@ class Outputs:
                              self.prefix + 'camera_pan_joint']
 
     def clock_msg(self, t_ns):
-        self._clock.clock.sec = int(t_ns // 1_000_000_000)
-        self._clock.clock.nanosec = int(t_ns % 1_000_000_000)
-        return self._clock
+        clock = self._clock_msg
+        clock.clock.sec = int(t_ns // 1_000_000_000)
+        clock.clock.nanosec = int(t_ns % 1_000_000_000)
+        return clock
 
     def now_stamp(self):
         if self.fast:
@@ -185,5 +187,22 @@ class Outputs:
             KeyValue(key='lockstep_fallbacks', value=str(self.lockstep_fallbacks)),
         ] + [KeyValue(key=f'lockstep_waited_s.{name}', value=f'{seconds:.3f}')
              for name, seconds in sorted(self.lockstep.waited.items())]
-        arr.status = [battery, loop]
+        arr.status = [battery, loop, self._inputs_status(ns)]
         self.diag_pub.publish(arr)
+
+    def _inputs_status(self, ns):
+        """Return the inputs' status: messages refused or clamped by reason, voltages applied."""
+        counts = self.input_counts
+        status = DiagnosticStatus(name=f'{ns}: dynamics inputs', hardware_id='dynamics')
+        rejected, clamped = counts.rejected(), counts.clamped()
+        status.level = DiagnosticStatus.WARN if rejected else DiagnosticStatus.OK
+        status.message = f'{rejected} messages refused, {clamped} clamped'
+        now, timeout = self.node_time(), self.p['esc_timeout']
+        status.values = [KeyValue(key='refused', value=str(rejected)),
+                         KeyValue(key='clamped', value=str(clamped))]
+        for name, (voltage, received) in sorted(self.inputs.items()):
+            applied = voltage if now - received <= timeout else 0.0
+            status.values.append(KeyValue(key=f'{name}_voltage_applied',
+                                          value=f'{applied:.3f}'))
+        status.values += [KeyValue(key=key, value=str(n)) for key, n in counts.items()]
+        return status
