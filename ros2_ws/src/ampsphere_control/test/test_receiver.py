@@ -483,7 +483,7 @@ def test_from_params_builds_calibration_and_failsafe():
 @pytest.mark.parametrize('params, fragment', [
     ({'failsafe_timeout': 0.0}, 'failsafe_timeout must be > 0'),
     ({'override_timeout': -1.0}, 'override_timeout must be > 0'),
-    ({'control_range': float('nan')}, 'control_range must be finite'),
+    ({'control_range': float('nan')}, 'control_range = nan: must be a finite number'),
     ({'mode_manual_below_us': 1800}, 'mode_manual_below_us <= mode_auto_above_us'),
     ({'rc4_failsafe_us': 500}, 'rc4_failsafe_us must be 0'),
     ({'rc1_min': 1600}, 'rc1_min < rc1_trim < rc1_max'),
