@@ -31,16 +31,22 @@ module of their own.
 import time
 
 from ampsphere_ros.clock import make_executor
-from ampsphere_sim.dynamics_params import check, NODE_PARAMETERS, publication_slots, READ_ONLY
+from ampsphere_ros.params import declare_specs, on_set_validator, values, where
+from ampsphere_sim.dynamics_params import (
+    check,
+    CPU_AFFINITY,
+    model_specs,
+    NODE_PARAMETERS,
+    publication_slots,
+)
 from ampsphere_sim.loop_timing import LoopTiming
 from ampsphere_sim.model import load_params, Simulator
-from ampsphere_sim.model.params import parameter_doc, parameter_names
 from ampsphere_sim.ros.fast import CLOCK_QOS, FastLoop
 from ampsphere_sim.ros.inputs import Inputs
 from ampsphere_sim.ros.messages import Outputs
 from ampsphere_sim.ros.realtime import RealtimeLoop
 from ampsphere_sim.ros.services import Services
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
@@ -75,7 +81,6 @@ class DynamicsNode(Inputs, Outputs, Services, RealtimeLoop, FastLoop, Node):
         self._init_inputs(lockstep_qos=self.fast and not p['speed'])
         self._init_lockstep(p['clock_period'])
         self._create_services()
-        self.add_on_set_parameters_callback(self.parameters_callback)
         self.every = publication_slots(p, self.fast)
         self.publish_count = 0
         self._make_messages()
@@ -90,45 +95,57 @@ class DynamicsNode(Inputs, Outputs, Services, RealtimeLoop, FastLoop, Node):
     # ---- parameters -----------------------------------------------------------------------
 
     def _declare_parameters(self):
-        """Declare the node's and the model's parameters; return the node's, checked."""
-        for name, default, unit, text in NODE_PARAMETERS:
-            self.declare_parameter(name, default, ParameterDescriptor(
-                description=f'[{unit}] {text}', read_only=name in READ_ONLY,
-                dynamic_typing=name == 'cpu_affinity'))  # '1' or 1 from the command line
-        self.declare_parameter('frame_prefix', '', ParameterDescriptor(
-            description='[-] prefix of frame ids, e.g. the robot namespace (set by bring-up)'))
-        p = {name: self.get_parameter(name).value for name, *_ in NODE_PARAMETERS}
-        check(p)
+        """Declare the node's and the model's parameters; return the node's, checked.
+
+        A bad value (type, NaN/inf, out of range, or parameters that do not hold together)
+        raises ValueError: one line naming the node, the parameter and the bound.
+        """
+        declare_specs(self, NODE_PARAMETERS)
+        name, default, unit, text = CPU_AFFINITY
+        self.declare_parameter(name, default, ParameterDescriptor(
+            description=f'[{unit}] {text}', read_only=True, dynamic_typing=True))
+        p = values(self, NODE_PARAMETERS)
+        p['cpu_affinity'] = self.get_parameter('cpu_affinity').value
+        self._check(p)
         params = load_params(p['model_params_file'] or None)
+        self.model_specs = model_specs(params)
+        declare_specs(self, self.model_specs)
         overrides = {}
-        for name in parameter_names():
-            value = getattr(params, name)
-            self.declare_parameter(f'model.{name}', value, ParameterDescriptor(
-                description=parameter_doc(name) + ' (read at start and on reset)'))
-            given = self.get_parameter(f'model.{name}').value
-            if given != value:
-                overrides[name] = given
-        self.params = params.with_overrides(overrides) if overrides else params
-        prefix = str(self.get_parameter('frame_prefix').value).strip('/')
+        for spec in self.model_specs:
+            given = self.get_parameter(spec.name).value
+            if given != spec.default:
+                overrides[spec.name[6:]] = given
+        try:
+            self.params = params.with_overrides(overrides) if overrides else params
+        except ValueError as exc:
+            raise ValueError(f'{where(self)}: parameter model.{exc}') from None
+        prefix = str(p['frame_prefix']).strip('/')
         self.prefix = prefix + '/' if prefix else ''
+        on_set_validator(self, NODE_PARAMETERS, self._apply_node_parameters)
+        on_set_validator(self, self.model_specs, self._check_model_parameters)
         return p
 
-    def parameters_callback(self, params):
-        changes = {prm.name: prm.value for prm in params}
-        candidate = dict(self.p)
-        candidate.update({k: v for k, v in changes.items() if k in candidate})
+    def _check(self, p):
         try:
-            check(candidate)
-            model_changes = {k[6:]: v for k, v in changes.items() if k.startswith('model.')}
-            if model_changes:
-                self.params.with_overrides(model_changes)  # validate now, apply on reset
+            check(p)
         except ValueError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
+            raise ValueError(f'{where(self)}: {exc}') from None
+
+    def _apply_node_parameters(self, values):
+        candidate = dict(self.p)
+        candidate.update(values)
+        self._check(candidate)
         if candidate['medium'] != self.p['medium']:
             self.sim.set_medium(candidate['medium'])
             self.get_logger().info(f"medium is now {candidate['medium']}")
         self.p = candidate
-        return SetParametersResult(successful=True)
+
+    def _check_model_parameters(self, values):
+        """Validate model changes now (they apply on reset)."""
+        try:
+            self.params.with_overrides({name[6:]: value for name, value in values.items()})
+        except ValueError as exc:
+            raise ValueError(f'{where(self)}: parameter model.{exc}') from None
 
     # ---- life cycle -----------------------------------------------------------------------
 

@@ -7,56 +7,111 @@ set with :func:`check` at start and on every change; :func:`fast_slots` and
 
 import math
 
-# name, default, unit, description
+from ampsphere_ros.paramspec import is_real, ParamSpec
+from ampsphere_sim.model.params import parameter_doc, parameter_names
+
+TAU = 2.0 * math.pi
+
+# Every number with its valid range (inclusive, in its unit); read_only where a live change
+# makes no sense (the loops read it at start). esc_timeout is a safety timeout: it can be
+# neither disabled nor stretched beyond 2 s.
 NODE_PARAMETERS = (
-    ('medium', 'water', '-', "where the robot is: 'water' or 'land' (changeable at run time)"),
-    ('physics_dt', 0.001, 's', 'physics step (RK4); the real-time loop runs at 1 / physics_dt'),
-    ('publish_rate_hz', 100.0, 'Hz', 'rate of state (and the most any output is published at)'),
-    ('odom_rate_hz', 100.0, 'Hz', 'rate of odom'),
-    ('imu_rate_hz', 100.0, 'Hz', 'rate of imu'),
-    ('joint_states_rate_hz', 100.0, 'Hz', 'rate of joint_states'),
-    ('fast_sensor_rate_hz', 20.0, 'Hz',
-     'fast mode: odom, imu and joint_states at most at this rate of simulated time, which '
-     'saves the fast graph a publication each per tick (0 = their own rates)'),
-    ('battery_rate_hz', 5.0, 'Hz', 'rate of battery'),
-    ('diagnostics_rate_hz', 1.0, 'Hz', 'rate of /diagnostics'),
-    ('clock_mode', 'realtime', '-', "'realtime' (wall clock) or 'fast' (publishes /clock)"),
-    ('speed', 0.0, 'x', 'fast mode: simulated / wall time; 0 = as fast as possible, lockstep'),
-    ('clock_period', 0.01, 's', 'fast mode: simulated time between /clock ticks'),
-    ('lockstep_pipeline', True, '-',
-     'fast lockstep: step from t with the ESC states due by t - clock_period (one tick '
-     'older), so that the physics and the receiver work at once (on two cores); false: '
-     'with those due by t, the receiver answering before the physics may go on'),
-    ('lockstep_timeout', 0.5, 's',
-     'fast lockstep: wall time to wait for a silent participant before going on without it'),
-    ('esc_timeout', 0.5, 's', 'an ESC voltage older than this (node time) is taken as 0 V'),
-    ('realtime_priority', 20, '-',
-     'SCHED_FIFO priority (1-99), if the system allows it (root or CAP_SYS_NICE; else normal '
-     'scheduling, logged): in real time of the physics thread (the middleware threads one '
-     'below); in fast mode of the middleware threads (and with lockstep_fifo of the '
-     'simulation thread); 0 = normal scheduling'),
-    ('lockstep_fifo', False, '-',
-     'fast lockstep: the simulation thread on SCHED_FIFO realtime_priority too, while it has '
-     "a receiver to wait for (with the receiver's sim_fifo: about 10x real time against 8x "
-     'on two cores), at the cost of ordinary processes -- a recorder, echo, your own nodes '
-     '-- getting less CPU (they lost samples and fell silent in tests); off by default'),
-    ('cpu_affinity', '', '-',
-     "real time: CPUs of the physics thread, e.g. '1' or '0,1' ('' = any)"),
-    ('callback_guard', 0.0002, 's',
-     'real time: callbacks are served up to this long before each step starts'),
-    ('startup_timeout', 20.0, 's',
-     'fast lockstep: wall time to hold /clock at its start until the receiver answers'),
-    ('start_paused', False, '-', 'start with the simulation paused'),
-    ('initial_x', 0.0, 'm', 'start position, east'),
-    ('initial_y', 0.0, 'm', 'start position, north'),
-    ('initial_yaw', 0.0, 'rad', 'start heading (ENU yaw of the rolling direction)'),
-    ('model_params_file', '', '-', "model parameter YAML ('' = the shipped calibrated one)"),
+    ParamSpec('medium', 'water', '-',
+              "where the robot is: 'water' or 'land' (changeable at run time)"),
+    ParamSpec('physics_dt', 0.001, 's',
+              'physics step (RK4); the real-time loop runs at 1 / physics_dt',
+              min=1e-5, max=0.01, read_only=True),
+    ParamSpec('publish_rate_hz', 100.0, 'Hz',
+              'rate of state (and the most any output is published at)',
+              min=1.0, max=1000.0, read_only=True),
+    ParamSpec('odom_rate_hz', 100.0, 'Hz', 'rate of odom (and /tf)',
+              min=0.1, max=1000.0, read_only=True),
+    ParamSpec('imu_rate_hz', 100.0, 'Hz', 'rate of imu', min=0.1, max=1000.0, read_only=True),
+    ParamSpec('joint_states_rate_hz', 100.0, 'Hz', 'rate of joint_states',
+              min=0.1, max=1000.0, read_only=True),
+    ParamSpec('fast_sensor_rate_hz', 20.0, 'Hz',
+              'fast mode: odom, imu and joint_states at most at this rate of simulated time, '
+              'which saves the fast graph a publication each per tick (0 = their own rates)',
+              min=0.0, max=1000.0, read_only=True),
+    ParamSpec('battery_rate_hz', 5.0, 'Hz', 'rate of battery', min=0.1, max=100.0,
+              read_only=True),
+    ParamSpec('diagnostics_rate_hz', 1.0, 'Hz', 'rate of /diagnostics', min=0.1, max=100.0,
+              read_only=True),
+    ParamSpec('clock_mode', 'realtime', '-',
+              "'realtime' (wall clock) or 'fast' (publishes /clock)", read_only=True),
+    ParamSpec('speed', 0.0, 'x',
+              'fast mode: simulated / wall time; 0 = as fast as possible, lockstep',
+              min=0.0, max=1000.0),
+    ParamSpec('clock_period', 0.01, 's', 'fast mode: simulated time between /clock ticks',
+              min=1e-4, max=0.1, read_only=True),
+    ParamSpec('lockstep_pipeline', True, '-',
+              'fast lockstep: step from t with the ESC states due by t - clock_period (one '
+              'tick older), so that the physics and the receiver work at once (on two cores); '
+              'false: with those due by t, the receiver answering before the physics may go '
+              'on', read_only=True),
+    ParamSpec('lockstep_timeout', 0.5, 's',
+              'fast lockstep: wall time to wait for a silent participant before going on '
+              'without it', min=0.01, max=10.0),
+    ParamSpec('esc_timeout', 0.5, 's',
+              'an ESC state older than this (node time) is taken as neutral, 0 V (a safety '
+              'timeout: 0.1-2 s, never off)', min=0.1, max=2.0),
+    ParamSpec('realtime_priority', 20, '-',
+              'SCHED_FIFO priority (1-99), if the system allows it (root or CAP_SYS_NICE; else '
+              'normal scheduling, logged): in real time of the physics thread (the middleware '
+              'threads one below); in fast mode of the middleware threads (and with '
+              'lockstep_fifo of the simulation thread); 0 = normal scheduling',
+              min=0, max=99, read_only=True),
+    ParamSpec('lockstep_fifo', False, '-',
+              'fast lockstep: the simulation thread on SCHED_FIFO realtime_priority too, while '
+              "it has a receiver to wait for (with the receiver's sim_fifo: about 10x real "
+              'time against 8x on two cores), at the cost of ordinary processes -- a '
+              'recorder, echo, your own nodes -- getting less CPU (they lost samples and fell '
+              'silent in tests); off by default', read_only=True),
+    ParamSpec('callback_guard', 0.0002, 's',
+              'real time: callbacks are served up to this long before each step starts (less '
+              'than physics_dt)', min=0.0, max=0.01, read_only=True),
+    ParamSpec('startup_timeout', 20.0, 's',
+              'fast lockstep: wall time to hold /clock at its start until the receiver answers',
+              min=0.1, max=600.0, read_only=True),
+    ParamSpec('start_paused', False, '-', 'start with the simulation paused', read_only=True),
+    ParamSpec('initial_x', 0.0, 'm', 'start position, east (read at start and on reset)',
+              min=-1e4, max=1e4),
+    ParamSpec('initial_y', 0.0, 'm', 'start position, north (read at start and on reset)',
+              min=-1e4, max=1e4),
+    ParamSpec('initial_yaw', 0.0, 'rad',
+              'start heading, ENU yaw of the rolling direction (read at start and on reset)',
+              min=-TAU, max=TAU),
+    ParamSpec('model_params_file', '', '-',
+              "model parameter YAML ('' = the shipped calibrated one)", read_only=True),
+    ParamSpec('frame_prefix', '', '-',
+              'prefix of frame ids, e.g. the robot namespace (set by bring-up)', read_only=True),
 )
-READ_ONLY = {'physics_dt', 'clock_mode', 'clock_period', 'model_params_file',
-             'lockstep_pipeline', 'realtime_priority', 'lockstep_fifo', 'cpu_affinity',
-             'publish_rate_hz', 'odom_rate_hz',
-             'imu_rate_hz', 'joint_states_rate_hz', 'fast_sensor_rate_hz', 'battery_rate_hz',
-             'diagnostics_rate_hz'}
+# Declared apart (dynamic typing: '1' or 1 from the command line), read at start.
+CPU_AFFINITY = ('cpu_affinity', '', '-',
+                "real time: CPUs of the physics thread, e.g. '1' or '0,1' ('' = any)")
+READ_ONLY = {spec.name for spec in NODE_PARAMETERS if spec.read_only} | {'cpu_affinity'}
+
+
+def model_specs(params):
+    """Return a ParamSpec ``model.NAME`` for every model parameter, defaults from ``params``.
+
+    Every number is >= 0 (the model's own check refuses a 0 where it needs > 0, and its
+    cross-checks); efficiencies lie in [0, 1], the fins' polar angle in [0, pi/2].
+    """
+    bounds = {'roll_eff': (0.0, 1.0), 'spin_eff': (0.0, 1.0),
+              'fin_polar_angle': (0.0, math.pi / 2)}
+    specs = []
+    for name in parameter_names():
+        value = getattr(params, name)
+        unit, doc = parameter_unit_doc(name)
+        low, high = bounds.get(name, (0, None))
+        if not is_real(value) or value < low:
+            low = high = None
+        elif isinstance(value, float):
+            low = None if low is None else float(low)
+        specs.append(ParamSpec(f'model.{name}', value, unit,
+                               doc + ' (read at start and on reset)', min=low, max=high))
+    return tuple(specs)
 
 
 def parse_cpus(text):
@@ -145,3 +200,10 @@ def publication_slots(p, fast):
             rate = min(rate, p['fast_sensor_rate_hz'])
         every[name] = max(1, round(base / rate))
     return every
+
+
+def parameter_unit_doc(name):
+    """Return (unit, description) of model parameter ``name``."""
+    text = parameter_doc(name)  # '[unit] description'
+    unit, _, doc = text[1:].partition('] ')
+    return unit, doc

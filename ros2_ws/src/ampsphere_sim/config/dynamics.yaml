@@ -1,6 +1,7 @@
 # Dynamics node (ampsphere_sim dynamics): the physics of the robot.
 # Model parameters are `model.<name>` (see `ampsphere simulate --list-params`); by default
-# they come from the shipped calibrated set.
+# they come from the shipped calibrated set. Ranges: `ros2 param describe` (or
+# ampsphere_sim/dynamics_params.py); a value out of range stops the node with one line.
 /**:
   ros__parameters:
     medium: water            # [-] 'water' or 'land' (changeable at run time)
@@ -17,7 +18,7 @@
     clock_period: 0.01       # [s] fast mode: sim time between /clock ticks (0.02: faster)
     lockstep_pipeline: true  # [-] fast lockstep: step with the previous tick's ESC states
     lockstep_timeout: 0.5    # [s] fast lockstep: wall wait for a tick's ESC states
-    esc_timeout: 0.5         # [s] an ESC voltage older than this is taken as 0 V
+    esc_timeout: 0.5         # [s] an ESC state older than this is neutral, 0 V (0.1-2 s)
     startup_timeout: 20.0    # [s] fast lockstep: hold /clock at start until the receiver answers
     realtime_priority: 20    # [-] real time: SCHED_FIFO priority of the physics thread if allowed
     lockstep_fifo: false     # [-] fast lockstep: simulation thread SCHED_FIFO too (faster; starves others)

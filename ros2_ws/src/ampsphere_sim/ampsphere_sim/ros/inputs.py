@@ -49,10 +49,10 @@ class Inputs:
         t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         fast = self.fast
         history = self.esc_history[name]
+        now_ns = self.sim_time_ns if fast else time.time_ns()
         verdict, voltage = check_esc(
-            voltage, t_ns, msg.fault, self.sim_time_ns if fast else time.time_ns(),
-            history[-1][0] if history else None, round(self.p['esc_timeout'] * 1e9),
-            self.esc_v_max, fast)
+            voltage, t_ns, msg.fault, now_ns, history[-1][0] if history else None,
+            round(self.p['esc_timeout'] * 1e9), self.esc_v_max, fast)
         if verdict is not None:
             self.input_counts.count(f'esc/{name}', verdict)
             if verdict != 'clamped_voltage':
@@ -63,7 +63,8 @@ class Inputs:
             history.append((t_ns, voltage, msg.fault))
             self.lockstep.seen(f'esc/{name}', t_ns)
         else:
-            self.inputs[name] = (voltage, self.node_time())
+            # Its age counts from its stamp (wall time), on the node's monotonic clock.
+            self.inputs[name] = (voltage, self.node_time() - max(0, now_ns - t_ns) * 1e-9)
             self.esc_faults[name] = msg.fault
 
     def pan_callback(self, msg):
