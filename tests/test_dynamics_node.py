@@ -182,6 +182,43 @@ def test_real_time_stamps_zero_future_or_stale_are_refused(node_factory):
         == ['1', '1', '1']
 
 
+def test_world_parameter_sets_the_world_and_its_start(node_factory):
+    """If world names a shipped world, then the robot starts where that world says."""
+    from ampsphere_sim.world import load_world
+    beach = load_world('beach')
+    node = node_factory(world='beach')
+    out = node.sim.output().values
+    assert node.sim.world.name == 'beach'
+    assert (out['x'], out['y']) == (beach.start.x, beach.start.y)
+    assert out['psi'] == pytest.approx(math.radians(beach.start.yaw_deg))
+    refused = node.set_parameters([Parameter('medium', value='land')])[0]
+    assert not refused.successful and 'world' in refused.reason
+    # initial_* given live: used on reset, the world's start no longer.
+    assert node.set_parameters([Parameter('initial_x', value=-3.0)])[0].successful
+    from std_srvs.srv import Trigger
+    assert node.reset_callback(Trigger.Request(), Trigger.Response()).success
+    assert node.sim.output().values['x'] == -3.0 and node.sim.world.name == 'beach'
+
+
+def test_empty_world_is_the_medium_world(node_factory):
+    """If world is '' (default), then medium land is flat_land, and initial_x wins."""
+    node = node_factory(medium='land', initial_x=2.5)
+    assert node.sim.world.name == 'flat_land'
+    assert node.sim.output().values['x'] == 2.5
+
+
+def test_bad_world_file_is_one_line(node_factory, tmp_path):
+    """If the world file is bad, then the node is not built; one line names node, key, file."""
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('ground:\n  profile: [[0.0, 0.0], [-1.0, 0.5]]\n  friction: 0.8\n'
+                   'start: {x: 0.0, y: 0.0, yaw_deg: 0.0}\n')
+    with pytest.raises(ValueError) as info:
+        node_factory(world=str(bad))
+    text = str(info.value)
+    assert '\n' not in text and 'dynamics: parameter world' in text
+    assert str(bad) in text and 'profile' in text, text
+
+
 # ---- start-up ------------------------------------------------------------------------------
 
 @pytest.fixture
@@ -203,6 +240,7 @@ nodes:
     ('physics_dt=nan', ('physics_dt', 'finite', '1e-05 to 0.01 s')),
     ('realtime_priority=120', ('realtime_priority', '0 to 99')),
     ('model.m_r=-2.0', ('model.m_r', '>= 0')),
+    ('world=/nonexistent/world.yaml', ('world', '/nonexistent/world.yaml')),
 ])
 def test_bad_parameter_at_start_is_one_line_and_no_node(dynamics_graph, setting, fragments):
     """If a parameter is bad at start, then one FATAL line names node, parameter and bound."""
@@ -340,3 +378,18 @@ def test_fast_graph_refuses_nothing_of_its_own_receiver(processes):
     last = records[-1][1]
     assert float(last['roll_voltage_applied']) > 20.0
     assert last['refused'] == '0' and last['clamped'] == '0', last
+
+
+@pytest.mark.graph
+def test_up_world_reaches_the_dynamics_node(processes):
+    """If up --world beach starts the graph, then the robot floats at the beach's start."""
+    from ampsphere_sim.world import load_world
+    from test_graph_behaviour import start_fast
+    start = load_world('beach').start
+    with GraphProbe(sim_time=True, record=('state',)) as probe:
+        start_fast(processes, probe, '--world', 'beach')
+        wait_for(lambda: probe.states and probe.states[-1].t > 0.5, STARTUP_TIMEOUT,
+                 message='state')
+        state = probe.states[-1]
+    assert state.x == pytest.approx(start.x, abs=1e-3) and state.y == pytest.approx(start.y)
+    assert state.medium == 1  # MEDIUM_WATER: floating in the deep part

@@ -1,6 +1,8 @@
 """``ampsphere_sim dynamics``: the physics of the robot as a ROS 2 node.
 
-Thin node over :class:`ampsphere_sim.model.Simulator`. Inputs: ``esc/roll``, ``esc/spin``
+Thin node over :class:`ampsphere_sim.model.Simulator` in a world (``world``: a shipped name or
+a YAML path, :func:`ampsphere_sim.world.load_world`; '' = ``medium``'s: ``water`` calm_water,
+``land`` flat_land). Inputs: ``esc/roll``, ``esc/spin``
 (ampsphere_msgs/EscState: the signed voltage on each motor's terminals) and ``camera/pan``
 (std_msgs/Float64 [rad]). Outputs: ``state`` (ampsphere_msgs/RobotState), ``odom``
 (nav_msgs/Odometry, ``odom`` -> ``base_link``, base_link = the IDU platform: x forward along
@@ -38,6 +40,8 @@ from ampsphere_sim.dynamics_params import (
     model_specs,
     NODE_PARAMETERS,
     publication_slots,
+    START_PARAMETERS,
+    world_source,
 )
 from ampsphere_sim.loop_timing import LoopTiming
 from ampsphere_sim.model import load_params, Simulator
@@ -46,6 +50,7 @@ from ampsphere_sim.ros.inputs import Inputs
 from ampsphere_sim.ros.messages import Outputs
 from ampsphere_sim.ros.realtime import RealtimeLoop
 from ampsphere_sim.ros.services import Services
+from ampsphere_sim.world import load_world, WorldError
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
 from rclpy.exceptions import ParameterException
@@ -65,7 +70,8 @@ class DynamicsNode(Inputs, Outputs, Services, RealtimeLoop, FastLoop, Node):
         super().__init__('dynamics')
         p = self._declare_parameters()
         self.p = p
-        self.sim = Simulator(self.params, medium=p['medium'], max_step=p['physics_dt'])
+        self.world = self._load_world(p)
+        self.sim = Simulator(self.params, world=self.world, max_step=p['physics_dt'])
         self._reset_state()
         self.paused = bool(p['start_paused'])
         self.fast = p['clock_mode'] == 'fast'
@@ -85,10 +91,11 @@ class DynamicsNode(Inputs, Outputs, Services, RealtimeLoop, FastLoop, Node):
         self.publish_count = 0
         self._make_messages()
         # Load the model's compiled kernels now, not in the first real-time step (20 ms).
-        Simulator(self.params, medium=p['medium'], max_step=p['physics_dt']).step(
+        Simulator(self.params, world=self.world, max_step=p['physics_dt']).step(
             p['physics_dt'])
         self.get_logger().info(
-            f"physics on {p['medium']}, {self.params.n_fins} fins, clock {p['clock_mode']}"
+            f"physics in world {self.world.name}, {self.params.n_fins} fins, "
+            f"clock {p['clock_mode']}"
             + (f", speed {p['speed']:g}x" if self.fast and p['speed'] else
                ', lockstep' if self.fast else '') + (', paused' if self.paused else ''))
 
@@ -121,6 +128,9 @@ class DynamicsNode(Inputs, Outputs, Services, RealtimeLoop, FastLoop, Node):
             raise ValueError(f'{where(self)}: parameter model.{exc}') from None
         prefix = str(p['frame_prefix']).strip('/')
         self.prefix = prefix + '/' if prefix else ''
+        # initial_* given at start (else the world's start), or later at run time.
+        overrides = getattr(self, '_parameter_overrides', None) or {}
+        self.start_given = {name for name, _ in START_PARAMETERS if name in overrides}
         on_set_validator(self, NODE_PARAMETERS, self._apply_node_parameters)
         on_set_validator(self, self.model_specs, self._check_model_parameters)
         return p
@@ -131,13 +141,25 @@ class DynamicsNode(Inputs, Outputs, Services, RealtimeLoop, FastLoop, Node):
         except ValueError as exc:
             raise ValueError(f'{where(self)}: {exc}') from None
 
+    def _load_world(self, p):
+        """Return the World of ``world`` (or of ``medium``); a bad file is one ValueError line."""
+        try:
+            return load_world(world_source(p))
+        except WorldError as exc:
+            raise ValueError(f'{where(self)}: parameter world: {exc}') from None
+
     def _apply_node_parameters(self, values):
         candidate = dict(self.p)
         candidate.update(values)
         self._check(candidate)
         if candidate['medium'] != self.p['medium']:
+            if self.p['world']:
+                raise ValueError(f"{where(self)}: medium applies only with world '' (the "
+                                 f"world is {self.p['world']})")
             self.sim.set_medium(candidate['medium'])
             self.get_logger().info(f"medium is now {candidate['medium']}")
+        self.start_given |= {name for name, _ in START_PARAMETERS
+                             if candidate[name] != self.p[name]}
         self.p = candidate
 
     def _check_model_parameters(self, values):

@@ -9,6 +9,7 @@ import math
 
 from ampsphere_ros.paramspec import is_real, ParamSpec
 from ampsphere_sim.model.params import parameter_doc, parameter_names
+from ampsphere_sim.world import MEDIUM_WORLDS, world_names
 
 TAU = 2.0 * math.pi
 
@@ -16,8 +17,12 @@ TAU = 2.0 * math.pi
 # makes no sense (the loops read it at start). esc_timeout is a safety timeout: it can be
 # neither disabled nor stretched beyond 2 s.
 NODE_PARAMETERS = (
+    ParamSpec('world', '', '-',
+              'the world: a shipped one (' + ', '.join(world_names()) + ') or a world YAML '
+              "file (docs/world.md); '' = the world of medium", read_only=True),
     ParamSpec('medium', 'water', '-',
-              "where the robot is: 'water' or 'land' (changeable at run time)"),
+              "with world '': 'water' (calm_water) or 'land' (flat_land), changeable at run "
+              'time (the robot moves into the other world where it is)'),
     ParamSpec('physics_dt', 0.001, 's',
               'physics step (RK4); the real-time loop runs at 1 / physics_dt',
               min=1e-5, max=0.01, read_only=True),
@@ -74,13 +79,15 @@ NODE_PARAMETERS = (
               'fast lockstep: wall time to hold /clock at its start until the receiver answers',
               min=0.1, max=600.0, read_only=True),
     ParamSpec('start_paused', False, '-', 'start with the simulation paused', read_only=True),
-    ParamSpec('initial_x', 0.0, 'm', 'start position, east (read at start and on reset)',
-              min=-1e4, max=1e4),
-    ParamSpec('initial_y', 0.0, 'm', 'start position, north (read at start and on reset)',
-              min=-1e4, max=1e4),
+    ParamSpec('initial_x', 0.0, 'm',
+              "start position, east, if given (else the world's start); read at start and on "
+              'reset', min=-1e4, max=1e4),
+    ParamSpec('initial_y', 0.0, 'm',
+              "start position, north, if given (else the world's start); read at start and on "
+              'reset', min=-1e4, max=1e4),
     ParamSpec('initial_yaw', 0.0, 'rad',
-              'start heading, ENU yaw of the rolling direction (read at start and on reset)',
-              min=-TAU, max=TAU),
+              "start heading, ENU yaw of the rolling direction, if given (else the world's "
+              'start); read at start and on reset', min=-TAU, max=TAU),
     ParamSpec('model_params_file', '', '-',
               "model parameter YAML ('' = the shipped calibrated one)", read_only=True),
     ParamSpec('frame_prefix', '', '-',
@@ -112,6 +119,19 @@ def model_specs(params):
         specs.append(ParamSpec(f'model.{name}', value, unit,
                                doc + ' (read at start and on reset)', min=low, max=high))
     return tuple(specs)
+
+
+START_PARAMETERS = (('initial_x', 'x'), ('initial_y', 'y'), ('initial_yaw', 'psi'))
+
+
+def world_source(p):
+    """Return the world to load: ``world``, or with world '' the medium's shipped world.
+
+    >>> world_source({'world': '', 'medium': 'land'}), world_source({'world': 'beach',
+    ...                                                               'medium': 'water'})
+    ('flat_land', 'beach')
+    """
+    return p['world'] or MEDIUM_WORLDS[p['medium']]
 
 
 def parse_cpus(text):

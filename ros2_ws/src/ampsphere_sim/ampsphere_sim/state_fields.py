@@ -8,7 +8,8 @@ from ampsphere_sim.model.layout import COORDINATES
 
 MEDIUM_LAND = 0  # RobotState.MEDIUM_LAND
 MEDIUM_WATER = 1  # RobotState.MEDIUM_WATER
-_MEDIA = {'land': MEDIUM_LAND, 'water': MEDIUM_WATER}
+MEDIUM_SHORE = 2  # RobotState.MEDIUM_SHORE: floating and on the ground at once
+_MEDIA = {'land': MEDIUM_LAND, 'water': MEDIUM_WATER, 'shore': MEDIUM_SHORE}
 
 FLOAT_FIELDS = (COORDINATES + tuple(c + '_dot' for c in COORDINATES)
                 + ('speed', 'immersion_depth', 'roll_motor_current', 'spin_motor_current',

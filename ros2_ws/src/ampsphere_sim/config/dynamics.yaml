@@ -4,7 +4,9 @@
 # ampsphere_sim/dynamics_params.py); a value out of range stops the node with one line.
 /**:
   ros__parameters:
-    medium: water            # [-] 'water' or 'land' (changeable at run time)
+    world: ''                # [-] a shipped world (flat_land, calm_water, beach, ramps, waves,
+                             #     river) or a world YAML path; '' = the world of medium
+    medium: water            # [-] with world '': water (calm_water) or land (flat_land)
     physics_dt: 0.001        # [s] physics step (RK4); real-time loop at 1 / physics_dt = 1 kHz
     publish_rate_hz: 100.0   # [Hz] state (and the most any output is published at)
     odom_rate_hz: 100.0      # [Hz] odom
@@ -25,7 +27,7 @@
     cpu_affinity: ''         # [-] real time: CPUs of the physics thread, e.g. '1' ('' = any)
     callback_guard: 0.0002   # [s] real time: callbacks served up to this long before each step
     start_paused: false      # [-] start with the simulation paused
-    initial_x: 0.0           # [m] start position, east
-    initial_y: 0.0           # [m] start position, north
-    initial_yaw: 0.0         # [rad] start heading (ENU yaw)
+    # initial_x: 0.0         # [m] start position, east (unset: the world's start)
+    # initial_y: 0.0         # [m] start position, north (unset: the world's start)
+    # initial_yaw: 0.0       # [rad] start heading, ENU yaw (unset: the world's start)
     model_params_file: ''    # [-] model parameter YAML ('' = shipped calibrated defaults)

@@ -5,6 +5,7 @@
 """
 
 from ampsphere_msgs.srv import StepSimulation
+from ampsphere_sim.dynamics_params import START_PARAMETERS
 from ampsphere_sim.model import ParameterError, Simulator
 from ampsphere_sim.model.params import parameter_names
 from std_srvs.srv import Trigger
@@ -22,8 +23,9 @@ class Services:
         self.create_service(StepSimulation, 'step_simulation', self.step_callback)
 
     def _reset_state(self):
-        self.sim.reset({'x': self.p_initial('initial_x'), 'y': self.p_initial('initial_y'),
-                        'psi': self.p_initial('initial_yaw')})
+        """Put the robot at the world's start, or where initial_* say where given."""
+        self.sim.reset({coordinate: self.p_initial(name) for name, coordinate in START_PARAMETERS
+                        if name in self.start_given})
 
     def p_initial(self, name):
         return float(self.get_parameter(name).value)
@@ -37,7 +39,7 @@ class Services:
             response.success, response.message = False, str(exc)
             return response
         self.params = params
-        self.sim = Simulator(params, medium=self.p['medium'], max_step=self.p['physics_dt'])
+        self.sim = Simulator(params, world=self.sim.world, max_step=self.p['physics_dt'])
         self._reset_state()
         self.last_output = self.sim.output()
         self.get_logger().info('simulation reset')
