@@ -111,7 +111,7 @@ def plan(args):
         # a relative path is made absolute: the nodes may run in another directory.
         world = world_argument(args.world)
         try:
-            load_world(world if world in world_names() else args.world)
+            load_world(args.world)
         except WorldError as exc:
             raise GraphError(str(exc)) from None
     unknown = set(sets) - {n.name for n in graph.nodes}
