@@ -1,0 +1,1 @@
+"""ROS glue of the view (imports rclpy)."""
