@@ -30,6 +30,8 @@ SUBCOMMANDS = {
     'echo': ('ampsphere_bringup.echo', 'main', 'print the messages of a topic (ros2 topic echo)'),
     'bag': ('ampsphere_bag.cli', 'main',
             'record, play, info, export, recover, analyze bags (ros2 bag)'),
+    'view': ('ampsphere_view.cli', 'main',
+             'serve the running graph to Foxglove (3D scene, every topic, teleop)'),
     'bench': ('ampsphere_bringup.bench', 'main', 'run the benchmarks, write out/bench.json'),
 }
 

@@ -23,7 +23,11 @@ from .supervisor import Supervisor
 
 DYNAMICS_NODE = 'dynamics'
 RECEIVER_NODE = 'receiver'
+VIEW_NODE = 'view'
 HOST_NAME = 'graph'  # the one process of --one-process
+# Nodes that always run in a process of their own (off the physics path, and off its GIL
+# with --one-process): they render and serve, they do not close a loop.
+OWN_PROCESS = ('view', 'camera')
 
 
 def default_graph_path():
@@ -75,6 +79,12 @@ def build_parser(prog):
     parser.add_argument('--one-process', action='store_true',
                         help='every node in one process, on one executor (default: one '
                              'process per node)')
+    parser.add_argument('--view', action='store_true',
+                        help='also serve the graph to Foxglove (the view node, its own '
+                             'process): ws://127.0.0.1:8765 by default')
+    parser.add_argument('--port', type=int, default=None,
+                        help='with --view: TCP port of the Foxglove server (0: a free one, '
+                             'printed)')
     parser.add_argument('--exit-on-death', action='store_true',
                         help='stop the whole graph when one node dies')
     parser.add_argument('--dry-run', action='store_true',
@@ -98,15 +108,30 @@ def plan(args):
     frame_prefix = args.frame_prefix
     if frame_prefix is None:
         frame_prefix = namespace.strip('/').replace('/', '_')
+    view = getattr(args, 'view', False)
+    port = getattr(args, 'port', None)
+    if port is not None and not view:
+        raise GraphError('--port needs --view')
+    if port is not None and not 0 <= port <= 65535:
+        raise GraphError(f'--port must lie in 0-65535, got {port}')
     sets = parse_set(args.set)
     unknown = set(sets) - {n.name for n in graph.nodes}
     if unknown:
         raise GraphError(f'--set names unknown node(s): {", ".join(sorted(unknown))}')
     commands, hosted = [], []
+    own = []
     for spec in graph.nodes:
+        if spec.name == VIEW_NODE and view:
+            spec.enabled = True
         if not spec.enabled:
             continue
         extra = {}
+        if spec.name in OWN_PROCESS:
+            extra['frame_prefix'] = frame_prefix
+            if args.medium:
+                extra['medium'] = args.medium
+        if spec.name == VIEW_NODE and port is not None:
+            extra['port'] = port
         if args.clock == 'fast':
             extra['use_sim_time'] = spec.name != DYNAMICS_NODE
         if spec.name == DYNAMICS_NODE:
@@ -122,14 +147,18 @@ def plan(args):
         extra.update(sets.get(spec.name, {}))
         argv = node_command(spec, namespace, resolve_executable, resolve_share, extra)
         commands.append((spec.name, argv))
-        hosted.append([spec.name, spec.package, spec.executable, argv[1:]])
+        if spec.name in OWN_PROCESS:
+            own.append((spec.name, argv))
+        else:
+            hosted.append([spec.name, spec.package, spec.executable, argv[1:]])
     if getattr(args, 'one_process', False):
-        custom = [spec.name for spec in graph.nodes if spec.enabled and spec.command]
+        custom = [spec.name for spec in graph.nodes if spec.enabled and spec.command
+                  and spec.name not in OWN_PROCESS]
         if custom:
             raise GraphError(f'--one-process runs package nodes only, not the command of '
                              f'{", ".join(custom)}')
         return [(HOST_NAME, [sys.executable, '-m', 'ampsphere_bringup.host',
-                             json.dumps(hosted)])]
+                             json.dumps(hosted)])] + own
     return commands
 
 

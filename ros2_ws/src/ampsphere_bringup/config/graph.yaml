@@ -19,3 +19,8 @@ nodes:
     package: ampsphere_control
     executable: spin_pid
     parameters: [ampsphere_control/config/spin_pid.yaml]
+  view:                          # Foxglove view (ampsphere up --view): scene, relay, teleop
+    package: ampsphere_view
+    executable: view
+    parameters: [ampsphere_view/config/view.yaml]
+    enabled: false

@@ -1,0 +1,63 @@
+"""``ampsphere view``: the Foxglove view beside a running graph (the view node, in-process)."""
+
+import argparse
+import re
+import sys
+
+_NS_RE = re.compile(r'^(/[A-Za-z][A-Za-z0-9_]*)+$')
+
+
+def build_parser(prog):
+    parser = argparse.ArgumentParser(
+        prog=prog, description='Serve the running graph to Foxglove: a WebSocket server '
+        '(foxglove.sdk.v1) with the 3D scene, transforms, every topic relayed and teleop. '
+        'Open it in Foxglove with "Open connection" -> "Foxglove WebSocket".')
+    parser.add_argument('--host', default='127.0.0.1',
+                        help='address to listen on (default 127.0.0.1: this machine only)')
+    parser.add_argument('--port', type=int, default=8765,
+                        help='TCP port (default 8765; 0 picks a free port and prints it)')
+    parser.add_argument('--namespace', default='/ampsphere', help='robot namespace of the graph')
+    parser.add_argument('--frame-prefix', default=None,
+                        help='prefix of frame ids (default: the namespace without "/")')
+    parser.add_argument('--medium', choices=('water', 'land'), default=None,
+                        help="the graph's medium (flat world to draw; default water)")
+    parser.add_argument('--world', default=None, help='world to draw (name or YAML path)')
+    parser.add_argument('--set', action='append', default=[], metavar='PARAM=VALUE',
+                        help='any view parameter (repeatable), e.g. trail_seconds=60')
+    return parser
+
+
+def ros_args(args):
+    """Return the view node's --ros-args for the parsed options (ValueError if bad)."""
+    if not 0 <= args.port <= 65535:
+        raise ValueError(f'--port must lie in 0-65535, got {args.port}')
+    ns = args.namespace.rstrip('/')
+    if not _NS_RE.match(ns):
+        raise ValueError(f"--namespace '{args.namespace}' is not an absolute ROS namespace "
+                         'like /ampsphere')
+    prefix = args.frame_prefix if args.frame_prefix is not None else ns.strip('/').replace(
+        '/', '_')
+    out = ['--ros-args', '-r', '__node:=view', '-r', f'__ns:={ns}',
+           '-p', f'host:={args.host}', '-p', f'port:={args.port}',
+           '-p', f'frame_prefix:={prefix}']
+    if args.medium:
+        out += ['-p', f'medium:={args.medium}']
+    if args.world:
+        out += ['-p', f'world:={args.world}']
+    for item in args.set:
+        name, sep, value = item.partition('=')
+        if not sep or not name:
+            raise ValueError(f'--set {item}: expected PARAM=VALUE')
+        out += ['-p', f'{name}:={value}']
+    return out
+
+
+def main(argv=None, prog='ampsphere view'):
+    args = build_parser(prog).parse_args(argv)
+    try:
+        ros = ros_args(args)
+    except ValueError as exc:
+        sys.stderr.write(f'{prog}: error: {exc}\n')
+        return 2
+    from .view_node import main as node_main
+    return node_main(['view'] + ros)

@@ -1,0 +1,231 @@
+"""The view node: the graph in Foxglove (``ampsphere view``, ``ampsphere up --view``).
+
+Thin: parameters (``viewparams.VIEW_SPECS``) in, the Foxglove server (``server.ViewServer``)
+out. Every topic of the graph is relayed as CDR with its ros2msg schema (``ros/relay.py``, on a
+node of its own that no executor serves); the newest ``state`` becomes, at ``scene_rate_hz``
+of wall time, the robot scene (``<ns>/view/scene``) and transforms (``<ns>/view/tf``), and at
+``world_rate_hz`` the ground, water and transmitter (``<ns>/view/world``) -- built by
+``scene.SceneBuilder``, off the physics path (its own process). A Foxglove client may publish
+on any topic (relative names resolve under the namespace), e.g. ``geometry_msgs/Twist`` on
+``cmd_vel`` from the teleop panel, in ``cdr`` (or ``json`` for Twist); the graph's
+``std_srvs`` Trigger and SetBool services are offered as Foxglove services.
+"""
+
+import json
+import os
+import queue
+import threading
+
+from ampsphere_bag.ros.util import import_message
+from ampsphere_msgs.msg import RobotState
+from ampsphere_ros.clock import run_node
+from ampsphere_ros.params import declare_specs, frame_prefix, values
+from ampsphere_sim.model.params import default_params
+from geometry_msgs.msg import Twist
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message, serialize_message
+
+from .ros.relay import Relay
+from .scene import SceneBuilder
+from .server import ViewServer, ViewServerError
+from .viewparams import view_config, VIEW_SPECS
+from .worldview import load_scene_world, WorldViewError
+
+STATE_FIELDS = ('x', 'y', 'z', 'phi', 'theta', 'psi', 'alpha_s', 'alpha_r', 'camera_pan',
+                'medium', 'speed')
+SERVICE_TYPES = ('std_srvs/srv/Trigger', 'std_srvs/srv/SetBool')
+
+
+def state_dict(msg):
+    return {name: getattr(msg, name) for name in STATE_FIELDS}
+
+
+def stamp_ns(msg):
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def srv_definition(type_name):
+    """(request, response) texts of ``pkg/srv/Type`` from its installed ``.srv`` file."""
+    pkg, _, name = type_name.split('/')
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        path = os.path.join(prefix, 'share', pkg, 'srv', name + '.srv')
+        if prefix and os.path.isfile(path):
+            with open(path, encoding='utf-8') as handle:
+                request, _, response = handle.read().partition('\n---')
+            return request, response.lstrip('-').lstrip('\n')
+    raise LookupError(f'no definition of {type_name}')
+
+
+def twist_from_json(data):
+    obj = json.loads(data)
+    msg = Twist()
+    for part in ('linear', 'angular'):
+        vec = obj.get(part, {}) or {}
+        for axis in 'xyz':
+            value = float(vec.get(axis, 0.0))
+            if value != value or value in (float('inf'), float('-inf')):
+                raise ValueError(f'{part}.{axis} is not finite')
+            setattr(getattr(msg, part), axis, value)
+    return msg
+
+
+class ViewNode(Node):
+
+    def __init__(self):
+        super().__init__('view')
+        declare_specs(self, VIEW_SPECS)
+        cfg = view_config(values(self, VIEW_SPECS))
+        self.cfg = cfg
+        self.prefix = frame_prefix(self)
+        ns = self.get_namespace().rstrip('/')
+        self.ns = ns
+        try:
+            world = load_scene_world(cfg['world'], cfg['medium'])
+        except WorldViewError as exc:
+            raise ValueError(str(exc)) from None
+        self.builder = SceneBuilder(
+            default_params(), world, self.prefix, cfg['trail_seconds'],
+            (cfg['transmitter_x'], cfg['transmitter_y']),
+            (cfg['video_range'], cfg['control_range']), cfg['extent'])
+        self.inbox = queue.Queue(maxsize=1000)
+        try:
+            self.server = ViewServer(cfg['host'], cfg['port'], name=f'ampsphere {ns or "/"}',
+                                     scene_topic=f'{ns}/view/scene',
+                                     world_topic=f'{ns}/view/world', tf_topic=f'{ns}/view/tf',
+                                     on_client_message=self._from_client,
+                                     services=cfg['services'])
+        except ViewServerError as exc:
+            raise ValueError(str(exc)) from None
+        self.get_logger().info(f'Foxglove server on {self.server.url} (subprotocol '
+                               f'foxglove.sdk.v1); open it in Foxglove: Open connection -> '
+                               f'Foxglove WebSocket -> {self.server.url}')
+        print(f'view: listening on {self.server.url}', flush=True)
+        self.state_topic = f'{ns}/state'
+        # Not renamed by the process's __node remap (use_global_arguments=False).
+        self.relay_node = rclpy.create_node('view_relay', namespace=ns or '/',
+                                            context=self.context, use_global_arguments=False)
+        self.relay = Relay(self.relay_node, self.server, watch=[self.state_topic],
+                           exclude=cfg['relay_exclude'])
+        if not cfg['relay']:
+            from ampsphere_bag.topics import TopicSelector
+            self.relay.recorder.selector = TopicSelector([self.state_topic])
+        self.relay.start()
+        self.publishers_out = {}
+        self.services_offered = set()
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        # Client messages arrive on the SDK's threads; the executor publishes them (the
+        # EventsExecutor has no guard conditions: a 50 Hz drain, 20 ms of teleop latency).
+        self.create_timer(0.02, self._drain, clock=wall)
+        self.create_timer(1.0 / cfg['scene_rate_hz'], self._tick, clock=wall)
+        self.world_every = max(1, round(cfg['scene_rate_hz'] / cfg['world_rate_hz']))
+        self.ticks = 0
+        if cfg['services']:
+            self.create_timer(2.0, self._offer_services, clock=wall)
+
+    # -- scene -----------------------------------------------------------------------------
+
+    def _tick(self):
+        data = self.relay.sink.take(self.state_topic)
+        if data is None:
+            return
+        msg = deserialize_message(data, RobotState)
+        state, t_ns = state_dict(msg), stamp_ns(msg)
+        b, s = self.builder, self.server
+        b.add_trail(t_ns * 1e-9, state)
+        s.tf.log(b.transforms(state, t_ns), log_time=t_ns)
+        s.scene.log(b.robot_update(t_ns), log_time=t_ns)
+        if self.ticks % self.world_every == 0:
+            s.world.log(b.world_update((state['x'], state['y']), t_ns * 1e-9, t_ns),
+                        log_time=t_ns)
+        self.ticks += 1
+
+    # -- from Foxglove clients -------------------------------------------------------------
+
+    def _from_client(self, topic, schema_name, encoding, data):
+        """SDK thread: queue the message for the executor (publishing is its job)."""
+        try:
+            self.inbox.put_nowait((topic, schema_name, encoding, data))
+        except queue.Full:
+            pass
+
+    def _drain(self):
+        while True:
+            try:
+                topic, schema_name, encoding, data = self.inbox.get_nowait()
+            except queue.Empty:
+                return
+            try:
+                self._publish(topic, schema_name, encoding, data)
+            except Exception as exc:  # noqa: BLE001 - a client's bad message is only dropped
+                self.get_logger().warning(f'message from Foxglove on {topic} dropped: '
+                                          f'{str(exc).splitlines()[0] if str(exc) else exc}',
+                                          throttle_duration_sec=5.0)
+
+    def _publish(self, topic, schema_name, encoding, data):
+        if not topic.startswith('/'):
+            topic = f'{self.ns}/{topic}'
+        key = (topic, schema_name)
+        pub = self.publishers_out.get(key)
+        if pub is None:
+            msg_type = import_message(schema_name)
+            pub = self.create_publisher(msg_type, topic, 10)
+            self.publishers_out[key] = pub
+        if encoding == 'cdr':
+            pub.publish(data)
+        elif encoding == 'json' and pub.msg_type is Twist:
+            pub.publish(twist_from_json(data))
+        else:
+            raise ValueError(f'encoding {encoding!r} of {schema_name} is not supported '
+                             '(cdr; json for geometry_msgs/Twist)')
+
+    # -- services --------------------------------------------------------------------------
+
+    def _offer_services(self):
+        for name, types in self.get_service_names_and_types():
+            if name in self.services_offered or len(types) != 1 or types[0] not in SERVICE_TYPES:
+                continue
+            if self.ns and not name.startswith(self.ns + '/'):
+                continue
+            try:
+                request_def, response_def = srv_definition(types[0])
+                srv_type = _import_srv(types[0])
+                client = self.create_client(srv_type, name)
+                self.server.add_service(name, types[0], request_def, response_def,
+                                        self._service_handler(client, srv_type))
+            except Exception as exc:  # noqa: BLE001 - an unofferable service is skipped
+                self.get_logger().warning(f'service {name} not offered: {exc}')
+            self.services_offered.add(name)
+
+    @staticmethod
+    def _service_handler(client, srv_type):
+        def handle(payload):
+            request = deserialize_message(payload, srv_type.Request)
+            done = threading.Event()
+            future = client.call_async(request)
+            future.add_done_callback(lambda _: done.set())
+            if not done.wait(5.0):
+                raise TimeoutError('the service did not answer within 5 s')
+            return serialize_message(future.result())
+        return handle
+
+    def destroy_node(self):
+        self.relay.close()
+        self.server.stop()
+        self.relay_node.destroy_node()
+        return super().destroy_node()
+
+
+def _import_srv(type_name):
+    import importlib
+    pkg, _, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{pkg}.srv'), name)
+
+
+def main(args=None):
+    return run_node(ViewNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

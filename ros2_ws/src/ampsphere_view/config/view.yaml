@@ -1,0 +1,18 @@
+# The view node (ampsphere view, ampsphere up --view): the graph in Foxglove.
+/**:
+  ros__parameters:
+    host: 127.0.0.1        # [-] address the Foxglove WebSocket server listens on (loopback)
+    port: 8765             # [-] TCP port, 0-65535 (0: a free port, logged)
+    scene_rate_hz: 20.0    # [Hz] robot scene and transforms, (0, 100]
+    world_rate_hz: 2.0     # [Hz] ground / water / transmitter scene, (0, 20]
+    trail_seconds: 30.0    # [s] length of the trail, (0, 3600]
+    extent: 15.0           # [m] half-width of the ground and water patch around the robot
+    world: ''              # [-] world to draw ('' = the medium's)
+    medium: water          # [-] 'water' or 'land' (the world when 'world' is empty)
+    transmitter_x: 0.0     # [m] pilot's transmitter, east (as the receiver's)
+    transmitter_y: 0.0     # [m] pilot's transmitter, north
+    video_range: 60.0      # [m] video range ring (Table 1)
+    control_range: 500.0   # [m] control range ring (Table 1)
+    relay: true            # [-] relay every ROS topic of the graph to Foxglove
+    relay_exclude: ''      # [-] regular expression of topics not to relay
+    services: true         # [-] offer the graph's Trigger / SetBool services to Foxglove
