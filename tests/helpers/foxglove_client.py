@@ -39,8 +39,9 @@ class FoxgloveClient:
     """Connect, keep the advertised channels, subscribe, and collect decoded messages."""
 
     def __init__(self, url, timeout=30.0):
-        self.ws = connect(url, subprotocols=[SUBPROTOCOL], open_timeout=timeout,
-                          max_size=None)
+        self._connection = connect(url, subprotocols=[SUBPROTOCOL], open_timeout=timeout,
+                                   max_size=None)
+        self.ws = self._connection.__enter__()
         assert self.ws.subprotocol == SUBPROTOCOL
         self.server_info = None
         self.channels = {}      # channel id -> advertised channel (JSON)
@@ -54,10 +55,17 @@ class FoxgloveClient:
         self.closed = False
         self.thread = threading.Thread(target=self._read, daemon=True)
         self.thread.start()
+        deadline = time.monotonic() + timeout
+        while self.server_info is None and not self.closed and time.monotonic() < deadline:
+            time.sleep(0.02)
+        if self.server_info is None:
+            self.close()
+            raise AssertionError(f'no serverInfo from {url} within {timeout} s')
 
     def _read(self):
         try:
-            for frame in self.ws:
+            while True:
+                frame = self.ws.recv()
                 if isinstance(frame, str):
                     self._control(json.loads(frame))
                 else:
@@ -156,7 +164,7 @@ class FoxgloveClient:
         self.ws.send(bytes([1]) + struct.pack('<I', channel_id) + payload)
 
     def close(self):
-        self.ws.close()
+        self._connection.__exit__(None, None, None)
         self.thread.join(timeout=5.0)
 
     def __enter__(self):

@@ -1,0 +1,148 @@
+"""The Foxglove view of a running graph, seen by an independent Foxglove WebSocket client.
+
+``./ampsphere up --view --port 0`` starts the graph with the view node; the test connects with
+its own client (``helpers/foxglove_client.py``: ``websockets`` speaking the protocol, protobuf
+and mcap_ros2 decoding from the schemas the server advertises), flies the robot in AUTO by a
+Twist it publishes itself through the server, and checks the scene, the transforms and the
+relayed topics against what the graph publishes on ROS. Checks are on the stamps of the
+messages (simulated time, ``--clock fast``), never on wall-time rates.
+"""
+
+import math
+import re
+
+from ampsphere_sim.model.params import default_params
+from helpers.foxglove_client import FoxgloveClient, twist_cdr
+from helpers.graph_probe import GraphProbe
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+from test_graph_behaviour import engage_auto, RUN_TIMEOUT, start_fast, wait_for
+
+pytestmark = pytest.mark.graph
+
+NS = '/ampsphere'
+SCENE, TF, WORLD = f'{NS}/view/scene', f'{NS}/view/tf', f'{NS}/view/world'
+STATE, ODOM = f'{NS}/state', f'{NS}/odom'
+
+
+def view_url(graph):
+    def find():
+        for line in list(graph.lines):
+            m = re.search(r'view: listening on (ws://127\.0\.0\.1:\d+)', line)
+            if m:
+                return m.group(1)
+        return None
+    return wait_for(find, RUN_TIMEOUT, message='the view to print its URL')
+
+
+def stamp_ns(stamp):
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def pb_ns(ts):
+    return ts.seconds * 1_000_000_000 + ts.nanos
+
+
+def quat_of_state(s):
+    """ENU orientation of the IDU, R = Rz(psi) Ry(theta) Rx(phi), as (x, y, z, w)."""
+    return Rotation.from_euler('ZYX', [s.psi, s.theta, s.phi]).as_quat()
+
+
+def same_rotation(q1, q2, tol=1e-6):
+    return abs(abs(float(np.dot(q1, q2))) - 1.0) < tol
+
+
+def shell_centre(tf_msg):
+    """World position of the shell sphere (pose identity in ``shell``) through the transforms."""
+    by_child = {t.child_frame_id: t for t in tf_msg.transforms}
+    base = by_child['ampsphere/base_link']
+    shell = by_child['ampsphere/shell']
+    assert base.parent_frame_id == 'ampsphere/odom'
+    assert shell.parent_frame_id == 'ampsphere/base_link'
+    r = Rotation.from_quat([base.rotation.x, base.rotation.y, base.rotation.z,
+                            base.rotation.w])
+    t = np.array([base.translation.x, base.translation.y, base.translation.z])
+    return t + r.apply([shell.translation.x, shell.translation.y, shell.translation.z])
+
+
+def test_view_serves_scene_transforms_relay_and_teleop(processes):
+    """If a Foxglove client's own Twist drives the robot, then the view shows it.
+
+    The sphere has the model's diameter and moves as the robot drives, the transforms agree
+    with odom, and the relayed state decodes with its ros2msg schema.
+    """
+    params = default_params()
+    with GraphProbe(sim_time=True, record=('state', 'status')) as probe:
+        graph = start_fast(processes, probe, '--medium', 'land', '--view', '--port', '0')
+        url = view_url(graph)
+        assert url.startswith('ws://127.0.0.1:')
+        with FoxgloveClient(url) as client:
+            assert {'clientPublish', 'time'} <= set(client.server_info['capabilities'])
+            client.wait_topics([SCENE, TF, WORLD, STATE, ODOM, f'{NS}/receiver/status'])
+            chans = {c['topic']: c for c in client.channels.values()}
+            assert chans[SCENE]['schemaName'] == 'foxglove.SceneUpdate'
+            assert chans[TF]['schemaName'] == 'foxglove.FrameTransforms'
+            assert chans[STATE]['schemaName'] == 'ampsphere_msgs/msg/RobotState'
+            assert chans[STATE]['encoding'] == 'cdr'
+            assert chans[STATE]['schemaEncoding'] == 'ros2msg'
+            client.subscribe(SCENE, TF, WORLD, STATE, ODOM)
+
+            _, scene = client.wait_message(SCENE, lambda m: any(e.id == 'shell'
+                                                                for e in m.entities))
+            shell = next(e for e in scene.entities if e.id == 'shell')
+            assert shell.frame_id == 'ampsphere/shell' and shell.frame_locked
+            size = shell.spheres[0].size
+            assert (size.x, size.y, size.z) == pytest.approx((2 * params.radius,) * 3)
+            assert 0.0 < shell.spheres[0].color.a < 1.0  # transparent
+            fins = np.array([[p.x, p.y, p.z] for p in shell.triangles[0].points])
+            assert len(fins) % (3 * params.n_fins) == 0
+            reach = np.linalg.norm(fins, axis=1)
+            assert reach.max() == pytest.approx(params.radius + params.fin_height, abs=1e-9)
+            assert reach.min() >= params.radius - 1e-9
+            _, world = client.wait_message(WORLD)
+            assert {'ground', 'transmitter'} <= {e.id for e in world.entities}
+
+            _, tf0 = client.wait_message(TF)
+            start = shell_centre(tf0)
+
+            # Drive: AUTO from the test's transmitter, the speed from the Foxglove client.
+            engage_auto(probe)
+            client.advertise(7, f'{NS}/cmd_vel', 'geometry_msgs/msg/Twist', 'cdr')
+
+            def moved():
+                client.publish(7, twist_cdr(0.3, 0.0))
+                s = probe.latest(probe.states)
+                return s is not None and math.hypot(s.x, s.y) > 0.5
+
+            wait_for(moved, RUN_TIMEOUT, interval=0.2, message='the robot driven by the Twist')
+            assert probe.latest(probe.states).speed > 0.1
+
+            _, tf1 = client.wait_message(
+                TF, lambda m: np.linalg.norm(shell_centre(m)[:2] - start[:2]) > 0.5)
+            # The relayed state of the same stamp: the transform is that state's pose.
+            t1 = pb_ns(tf1.transforms[0].timestamp)
+            states = {stamp_ns(m.header.stamp): m for _, m in client.received(STATE)}
+            odoms = client.received(ODOM)
+    assert t1 in states, 'the transform is stamped with a relayed state'
+    s = states[t1]
+    base = next(t for t in tf1.transforms if t.child_frame_id == 'ampsphere/base_link')
+    assert (base.translation.x, base.translation.y) == (s.x, s.y)
+    q = [base.rotation.x, base.rotation.y, base.rotation.z, base.rotation.w]
+    assert same_rotation(q, quat_of_state(s))
+    centre = shell_centre(tf1)
+    assert centre[:2] == pytest.approx([s.x, s.y])
+    assert np.linalg.norm(centre[:2] - start[:2]) > 0.5
+    # odom (the graph's own message) has the same pose convention as the transforms.
+    assert odoms
+    checked = 0
+    for _, od in odoms:
+        st = states.get(stamp_ns(od.header.stamp))
+        if st is None:
+            continue
+        p = od.pose.pose
+        assert (p.position.x, p.position.y) == (st.x, st.y)
+        assert same_rotation([p.orientation.x, p.orientation.y, p.orientation.z,
+                              p.orientation.w], quat_of_state(st))
+        checked += 1
+    assert checked > 0
