@@ -1,4 +1,4 @@
-"""``ampsphere bag``: record, play, info, export, recover, analyze -- like ``ros2 bag``.
+"""``ampsphere bag``: record, play, info, export, recover, analyze, viz -- like ``ros2 bag``.
 
 Bags are rosbag2 bag directories (``metadata.yaml`` version 9 + ``<name>_<i>.mcap``) that
 ``ros2 bag`` (Jazzy, mcap storage), Foxglove and the ``mcap`` / ``rosbags`` libraries read.
@@ -246,6 +246,21 @@ def build_parser(prog='ampsphere bag'):
                      help='use another topic for state, odom, esc_roll, esc_spin, receiver')
     ana.add_argument('--max-points', type=_nonneg_int, default=4000,
                      help='points per plotted line at most (default 4000)')
+    viz = sub.add_parser(
+        'viz', help='add the 3D scene of a recorded run (a companion MCAP for Foxglove)',
+        description='Write the 3D scene and transforms of the run in BAG (from its '
+        'ampsphere_msgs/RobotState topic) to BAG/viz/<name>_scene.mcap; open it in Foxglove '
+        "together with the bag's .mcap. The bag itself is not changed.")
+    viz.add_argument('bag', help='bag directory')
+    viz.add_argument('-o', '--output', default=None,
+                     help='companion file (default BAG/viz/<name>_scene.mcap)')
+    viz.add_argument('--topic', default=None, help='RobotState topic (default: the only one)')
+    viz.add_argument('--rate', type=_pos_float, default=20.0,
+                     help='[Hz] of log time, robot scene and transforms (default 20)')
+    viz.add_argument('--world-rate', type=_pos_float, default=2.0,
+                     help='[Hz] ground and water (default 2)')
+    viz.add_argument('--world', default='', help="world to draw (default: the run's medium)")
+    viz.add_argument('--trail', type=_pos_float, default=30.0, help='[s] trail length')
     return parser
 
 
@@ -452,8 +467,21 @@ def cmd_analyze(args, prog, ros_args):
     return 0
 
 
+def cmd_viz(args, prog, ros_args):
+    try:
+        from ampsphere_view.viz import write_viz
+    except ImportError as exc:
+        raise BagError(f'bag viz needs the ampsphere_view package ({exc})') from None
+    path, counts = write_viz(args.bag, args.output, topic=args.topic, rate=args.rate,
+                             world_rate=args.world_rate, world=args.world,
+                             trail_seconds=args.trail)
+    print(f'Wrote {sum(counts.values())} scene messages to {path}; open it in Foxglove '
+          "together with the bag's .mcap file(s)")
+    return 0
+
+
 COMMANDS = {'record': cmd_record, 'play': cmd_play, 'info': cmd_info, 'export': cmd_export,
-            'recover': cmd_recover, 'analyze': cmd_analyze}
+            'recover': cmd_recover, 'analyze': cmd_analyze, 'viz': cmd_viz}
 
 
 def main(argv=None, prog='ampsphere bag'):

@@ -1,0 +1,129 @@
+"""``ampsphere bag viz BAG``: the 3D scene of a recorded run, for Foxglove, beside the bag.
+
+Pure (no rclpy): the bag is read with ``ampsphere_bag``'s reader, its ``RobotState`` messages
+are turned into the same scene and transforms the live view serves (``scene.SceneBuilder``),
+at ``rate`` Hz of the bag's log time, and written to a *companion* MCAP file,
+``BAG/viz/<name>_scene.mcap``: channels ``<ns>/view/scene``, ``<ns>/view/world`` and
+``<ns>/view/tf`` with the SDK's protobuf schemas (``foxglove.SceneUpdate``,
+``foxglove.FrameTransforms``), log times on the bag's timeline.
+
+Why a companion file and not a ros2msg type inside the bag: the recorded bag stays exactly as
+recorded (its files, metadata and checksums untouched, so analysis and ``rosbags`` /
+``ros2 bag`` see the same run), no ``foxglove_msgs`` interface package has to be built for a
+ros2msg copy of the scene, and the scene uses the very schemas of the live view. Foxglove
+opens several files as one timeline: open the bag's ``.mcap`` and the companion together.
+The ``viz/`` subdirectory keeps it out of the bag's storage files (readers list only the
+bag's top-level ``.mcap`` files or its ``metadata.yaml``).
+"""
+
+import os
+
+from ampsphere_bag.errors import BagError
+from ampsphere_bag.reader import BagReader
+from ampsphere_sim.model.params import default_params
+from foxglove.messages import FrameTransforms, SceneUpdate
+from mcap.writer import CompressionType, Writer
+
+from .scene import SceneBuilder
+from .worldview import load_scene_world, medium_name, WorldViewError
+
+STATE_TYPE = 'ampsphere_msgs/msg/RobotState'
+FIELDS = ('x', 'y', 'z', 'phi', 'theta', 'psi', 'alpha_s', 'alpha_r', 'camera_pan', 'medium')
+
+
+def state_topic(reader, topic=None):
+    """Return the bag's RobotState topic (``topic`` if given; BagError if none)."""
+    states = [t.name for t in reader.topics.values() if t.type == STATE_TYPE]
+    if topic is not None:
+        if topic not in states:
+            raise BagError(f'{topic} is not a {STATE_TYPE} topic of the bag '
+                           f'({", ".join(states) or "it has none"})')
+        return topic
+    if not states:
+        raise BagError(f'the bag has no {STATE_TYPE} topic: nothing to draw')
+    return sorted(states)[0]
+
+
+def companion_path(bag_path):
+    bag = os.path.abspath(bag_path).rstrip(os.sep)
+    return os.path.join(bag, 'viz', os.path.basename(bag) + '_scene.mcap')
+
+
+def _state(msg):
+    return {name: getattr(msg, name) for name in FIELDS}
+
+
+class _Out:
+    def __init__(self, path, ns):
+        self.stream = open(path, 'wb')
+        self.writer = Writer(self.stream, compression=CompressionType.ZSTD)
+        self.writer.start(profile='', library='ampsphere_view bag viz')
+        self.ids = {}
+        for topic, cls in ((f'{ns}/view/scene', SceneUpdate), (f'{ns}/view/world', SceneUpdate),
+                           (f'{ns}/view/tf', FrameTransforms)):
+            schema = cls.get_schema()
+            schema_id = self.writer.register_schema(schema.name, schema.encoding,
+                                                    bytes(schema.data))
+            self.ids[topic] = self.writer.register_channel(topic, 'protobuf', schema_id)
+        self.counts = dict.fromkeys(self.ids, 0)
+
+    def write(self, topic, message, t_ns):
+        self.writer.add_message(self.ids[topic], t_ns, message.encode(), t_ns)
+        self.counts[topic] += 1
+
+    def close(self):
+        self.writer.finish()
+        self.stream.close()
+
+
+def write_viz(bag_path, out=None, *, topic=None, rate=20.0, world_rate=2.0, world='',
+              trail_seconds=30.0, transmitter=(0.0, 0.0), ranges=(60.0, 500.0)):
+    """Write the companion scene file of ``bag_path``; return (path, {topic: count})."""
+    if not 0.0 < rate <= 100.0 or not 0.0 < world_rate <= rate:
+        raise BagError('--rate must lie in (0, 100] Hz and --world-rate in (0, rate]')
+    reader = BagReader(bag_path)
+    name = state_topic(reader, topic)
+    ns = name.rsplit('/', 1)[0]
+    pairs = reader.decoded([name])
+    first = next(pairs, None)
+    if first is None:
+        raise BagError(f'{name}: no message decodes: nothing to draw')
+    frame = first[1].header.frame_id
+    prefix = frame[:-len('odom')] if frame.endswith('odom') else ''
+    try:
+        scene_world = load_scene_world(world, medium_name(first[1].medium))
+    except WorldViewError as exc:
+        raise BagError(str(exc)) from None
+    builder = SceneBuilder(default_params(), scene_world, prefix, trail_seconds, transmitter,
+                           ranges)
+    path = os.path.abspath(out) if out else companion_path(bag_path)
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    tmp = path + '.part'
+    sink = _Out(tmp, ns)
+    period = int(round(1e9 / rate))
+    world_period = int(round(1e9 / world_rate))
+    next_scene = next_world = None
+    try:
+        for bag_msg, msg in _chain(first, pairs):
+            t = bag_msg.log_time_ns
+            state = _state(msg)
+            builder.add_trail(t * 1e-9, state)
+            if next_scene is not None and t < next_scene:
+                continue
+            next_scene = t + period if next_scene is None else max(next_scene + period, t)
+            sink.write(f'{ns}/view/tf', builder.transforms(state, t), t)
+            sink.write(f'{ns}/view/scene', builder.robot_update(t), t)
+            if next_world is None or t >= next_world:
+                next_world = t + world_period
+                stamp_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+                sink.write(f'{ns}/view/world', builder.world_update(
+                    (state['x'], state['y']), stamp_s, t), t)
+    finally:
+        sink.close()
+    os.replace(tmp, path)
+    return path, sink.counts
+
+
+def _chain(first, rest):
+    yield first
+    yield from rest
