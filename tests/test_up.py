@@ -79,11 +79,20 @@ def test_up_bad_options_are_one_line_errors(tmp_path):
 
 
 def test_one_process_dry_run_is_one_host_command():
-    """If up --one-process --dry-run, then one 'graph' command hosts every node of the graph."""
+    """If up --one-process --dry-run, then one 'graph' command hosts every node of the graph.
+
+    The onboard camera (and the view, with --view) keep a process of their own: they render,
+    off the physics path and its GIL.
+    """
     proc = run_cli('up', '--one-process', '--clock', 'fast', '--dry-run')
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith('graph: ')
+    assert len(lines) == 2 and lines[0].startswith('graph: ')
+    assert lines[1].startswith('camera: ') and 'lib/ampsphere_view/camera' in lines[1]
+    other = run_cli('up', '--one-process', '--no-camera', '--view', '--port', '0', '--dry-run')
+    other_lines = other.stdout.strip().splitlines()
+    assert [line.split(':')[0] for line in other_lines] == ['graph', 'view'], other.stderr
+    assert 'port:=0' in other_lines[1]
     hosted = json.loads(lines[0].split(' -m ampsphere_bringup.host ', 1)[1])
     assert [n[:3] for n in hosted] == [
         ['dynamics', 'ampsphere_sim', 'dynamics'], ['receiver', 'ampsphere_control', 'receiver'],

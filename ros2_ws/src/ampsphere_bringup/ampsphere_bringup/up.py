@@ -24,6 +24,7 @@ from .supervisor import Supervisor
 DYNAMICS_NODE = 'dynamics'
 RECEIVER_NODE = 'receiver'
 VIEW_NODE = 'view'
+CAMERA_NODE = 'camera'
 HOST_NAME = 'graph'  # the one process of --one-process
 # Nodes that always run in a process of their own (off the physics path, and off its GIL
 # with --one-process): they render and serve, they do not close a loop.
@@ -85,6 +86,8 @@ def build_parser(prog):
     parser.add_argument('--port', type=int, default=None,
                         help='with --view: TCP port of the Foxglove server (0: a free one, '
                              'printed)')
+    parser.add_argument('--no-camera', action='store_true',
+                        help='without the onboard camera node (it renders the world, JPEG)')
     parser.add_argument('--exit-on-death', action='store_true',
                         help='stop the whole graph when one node dies')
     parser.add_argument('--dry-run', action='store_true',
@@ -123,6 +126,8 @@ def plan(args):
     for spec in graph.nodes:
         if spec.name == VIEW_NODE and view:
             spec.enabled = True
+        if spec.name == CAMERA_NODE and getattr(args, 'no_camera', False):
+            spec.enabled = False
         if not spec.enabled:
             continue
         extra = {}

@@ -19,6 +19,10 @@ nodes:
     package: ampsphere_control
     executable: spin_pid
     parameters: [ampsphere_control/config/spin_pid.yaml]
+  camera:                        # onboard camera: renders the world, JPEG (up --no-camera: off)
+    package: ampsphere_view
+    executable: camera
+    parameters: [ampsphere_view/config/camera.yaml]
   view:                          # Foxglove view (ampsphere up --view): scene, relay, teleop
     package: ampsphere_view
     executable: view

@@ -25,6 +25,8 @@ SAND = np.array([0.78, 0.70, 0.52], dtype=np.float32)
 WATER_DEEP = np.array([0.05, 0.22, 0.40], dtype=np.float32)
 HFOV = math.radians(70.0)  # [rad] default horizontal field of view
 SUN_ELEVATION = math.radians(12.0)  # [rad]
+WATER_REFLECTANCE = 0.75  # [-] the sky's reflection in water is this much darker
+FOG_DISTANCES = 3.0  # [-] haze: 1 - exp(-d / (3 max_distance)), 28 % at max_distance
 SUN_COLOR = np.array([1.0, 0.98, 0.85], dtype=np.float32)
 
 
@@ -195,8 +197,8 @@ class Renderer:
             refl = dw - 2.0 * np.einsum('ij,ij->i', dw, n)[:, None] * n
             refl[:, 2] = np.abs(refl[:, 2])
             sky = self._sky(refl.astype(np.float32))
-            out[wet] = WATER_DEEP * (1.0 - fresnel) + sky * fresnel
-        fog = (1.0 - np.exp(-t_hit / (0.35 * self.max_distance)))[:, None]
+            out[wet] = WATER_DEEP * (1.0 - fresnel) + WATER_REFLECTANCE * sky * fresnel
+        fog = (1.0 - np.exp(-t_hit / (FOG_DISTANCES * self.max_distance)))[:, None]
         return out * (1.0 - fog) + SKY_HORIZON * fog
 
 
