@@ -38,7 +38,8 @@ def twist_cdr(linear_x=0.0, angular_z=0.0):
 class FoxgloveClient:
     """Connect, keep the advertised channels, subscribe, and collect decoded messages."""
 
-    def __init__(self, url, timeout=30.0):
+    def __init__(self, url, timeout=30.0, decode=True):
+        self.decode = decode
         self._connection = connect(url, subprotocols=[SUBPROTOCOL], open_timeout=timeout,
                                    max_size=None)
         self.ws = self._connection.__enter__()
@@ -112,6 +113,8 @@ class FoxgloveClient:
                 self.times.append(t)
 
     def _decoder(self, ch):
+        if not self.decode:
+            return len
         if ch['encoding'] == 'protobuf':
             cls = protobuf_class(ch['schemaName'], ch['schema'])
             return cls.FromString
