@@ -7,7 +7,8 @@ message), renders the world with ``camera.Renderer`` (pure NumPy) and publishes
 ``camera/camera_info`` (sensor_msgs/CameraInfo), stamped with the state's time, frame
 ``<prefix>camera_optical``. Beyond the video range the receiver's ``video_link_ok`` is false
 and the world is no longer sent: once a second a 'NO SIGNAL' frame says so, as the pilot's
-video receiver shows. It runs in its own process, niced (``nice``), off the physics path; in
+video receiver shows. It renders only while someone subscribes to the image. It runs in its
+own process, niced (``nice``), off the physics path; in
 fast mode it still renders at ``rate_hz`` of wall time (frames stamped with simulated time).
 """
 
@@ -84,6 +85,8 @@ class CameraNode(Node):
         return info
 
     def _frame(self):
+        if self.image_pub.get_subscription_count() == 0:
+            return  # nobody watches: no rendering (like image_transport's lazy publishers)
         msg = self.state.take()
         if msg is None:
             return

@@ -7,6 +7,7 @@ Pure (no rclpy): it owns one SDK ``Context`` with its channels and one server on
 * any number of relayed ROS topics: a channel per topic with its ``ros2msg`` schema (the full
   definition rosbag2 stores) and ``cdr`` messages, as foxglove_bridge offers them;
 * the server time (capability ``time``) from ``/clock`` when the graph runs on it;
+* ``on_watch(topic, +1 | -1)`` when a client subscribes to / unsubscribes from a channel;
 * client publishing (capability ``clientPublish``, encodings ``cdr`` and ``json``): every
   message a client sends on a channel it advertised goes to ``on_client_message(topic,
   schema_name, encoding, data)``;
@@ -36,10 +37,19 @@ class ViewServerError(RuntimeError):
 class _Listener:
     """The SDK's ServerListener: tracks client channels, hands their messages on."""
 
-    def __init__(self, on_client_message):
+    def __init__(self, on_client_message, on_watch=None):
         self.on_client_message = on_client_message
+        self.on_watch = on_watch
         self.channels = {}
         self.lock = threading.Lock()
+
+    def on_subscribe(self, client, channel):
+        if self.on_watch is not None:
+            self.on_watch(channel.topic, +1)
+
+    def on_unsubscribe(self, client, channel):
+        if self.on_watch is not None:
+            self.on_watch(channel.topic, -1)
 
     def on_client_advertise(self, client, channel):
         with self.lock:
@@ -66,7 +76,7 @@ class ViewServer:
 
     def __init__(self, host='127.0.0.1', port=8765, *, name='ampsphere', scene_topic='/scene',
                  world_topic='/world', tf_topic='/tf_foxglove', on_client_message=None,
-                 services=False):
+                 on_watch=None, services=False):
         if not isinstance(port, int) or not 0 <= port <= 65535:
             raise ViewServerError(f'port must be an integer 0-65535, got {port!r}')
         self.context = foxglove.Context()
@@ -74,7 +84,7 @@ class ViewServer:
         self.world = SceneUpdateChannel(world_topic, context=self.context)
         self.tf = FrameTransformsChannel(tf_topic, context=self.context)
         self.relayed = {}
-        self.listener = _Listener(on_client_message)
+        self.listener = _Listener(on_client_message, on_watch)
         caps = [Capability.ClientPublish, Capability.Time]
         if services:
             caps.append(Capability.Services)

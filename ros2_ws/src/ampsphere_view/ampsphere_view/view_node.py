@@ -1,8 +1,9 @@
 """The view node: the graph in Foxglove (``ampsphere view``, ``ampsphere up --view``).
 
 Thin: parameters (``viewparams.VIEW_SPECS``) in, the Foxglove server (``server.ViewServer``)
-out. Every topic of the graph is relayed as CDR with its ros2msg schema (``ros/relay.py``, on a
-node of its own that no executor serves); the newest ``state`` becomes, at ``scene_rate_hz``
+out. Every topic of the graph is offered, relayed as CDR with its ros2msg schema while a client
+subscribes to it (``ros/relay.py``, on a node of its own that no executor serves); the newest
+``state`` becomes, at ``scene_rate_hz``
 of wall time, the robot scene (``<ns>/view/scene``) and transforms (``<ns>/view/tf``), and at
 ``world_rate_hz`` the ground, water and transmitter (``<ns>/view/world``) -- built by
 ``scene.SceneBuilder``, off the physics path (its own process). A Foxglove client may publish
@@ -78,6 +79,11 @@ class ViewNode(Node):
         declare_specs(self, VIEW_SPECS)
         cfg = view_config(values(self, VIEW_SPECS))
         self.cfg = cfg
+        if cfg['nice']:
+            try:
+                os.nice(cfg['nice'])
+            except OSError:
+                pass
         self.prefix = frame_prefix(self)
         ns = self.get_namespace().rstrip('/')
         self.ns = ns
@@ -95,7 +101,7 @@ class ViewNode(Node):
                                      scene_topic=f'{ns}/view/scene',
                                      world_topic=f'{ns}/view/world', tf_topic=f'{ns}/view/tf',
                                      on_client_message=self._from_client,
-                                     services=cfg['services'])
+                                     on_watch=self._on_watch, services=cfg['services'])
         except ViewServerError as exc:
             raise ValueError(str(exc)) from None
         self.get_logger().info(f'Foxglove server on {self.server.url} (subprotocol '
@@ -107,10 +113,7 @@ class ViewNode(Node):
         self.relay_node = rclpy.create_node('view_relay', namespace=ns or '/',
                                             context=self.context, use_global_arguments=False)
         self.relay = Relay(self.relay_node, self.server, watch=[self.state_topic],
-                           exclude=cfg['relay_exclude'])
-        if not cfg['relay']:
-            from ampsphere_bag.topics import TopicSelector
-            self.relay.recorder.selector = TopicSelector([self.state_topic])
+                           exclude=cfg['relay_exclude'], advertise=cfg['relay'])
         self.relay.start()
         self.publishers_out = {}
         self.services_offered = set()
@@ -119,6 +122,7 @@ class ViewNode(Node):
         # EventsExecutor has no guard conditions: a 50 Hz drain, 20 ms of teleop latency).
         self.create_timer(0.02, self._drain, clock=wall)
         self.create_timer(1.0 / cfg['scene_rate_hz'], self._tick, clock=wall)
+        self.create_timer(1.0, self.relay.advertise_graph, clock=wall)
         self.world_every = max(1, round(cfg['scene_rate_hz'] / cfg['world_rate_hz']))
         self.ticks = 0
         if cfg['services']:
@@ -142,6 +146,11 @@ class ViewNode(Node):
         self.ticks += 1
 
     # -- from Foxglove clients -------------------------------------------------------------
+
+    def _on_watch(self, topic, delta):
+        """SDK thread: a client (un)subscribed a channel; relayed topics follow."""
+        if topic in self.relay.sink.topics:
+            self.relay.watch(topic, delta)
 
     def _from_client(self, topic, schema_name, encoding, data):
         """SDK thread: queue the message for the executor (publishing is its job)."""

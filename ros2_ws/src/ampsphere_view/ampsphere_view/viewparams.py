@@ -20,8 +20,11 @@ VIEW_SPECS = (
     ParamSpec('transmitter_y', 0.0, 'm', "pilot's transmitter, north (as the receiver's)"),
     ParamSpec('video_range', 60.0, 'm', 'video range ring radius, > 0 (Table 1)'),
     ParamSpec('control_range', 500.0, 'm', 'control range ring radius, > 0 (Table 1)'),
-    ParamSpec('relay', True, '-', 'relay every ROS topic of the graph to Foxglove'),
-    ParamSpec('relay_exclude', '', '-', 'regular expression of topics not to relay'),
+    ParamSpec('relay', True, '-', 'offer every ROS topic of the graph to Foxglove (each is '
+              'subscribed to while a client watches it); false: only the scene'),
+    ParamSpec('relay_exclude', '', '-', 'regular expression of topics not to offer'),
+    ParamSpec('nice', 5, '-', 'niceness added to the view process, 0-19 (it yields the CPU '
+              'to the graph)'),
     ParamSpec('services', True, '-', "offer the graph's Trigger / SetBool services to "
               'Foxglove clients'),
 )
@@ -65,6 +68,8 @@ def view_config(params):
             raise ValueError(f'{name}: must be finite, got {cfg[name]!r}')
     if cfg['medium'] not in ('water', 'land'):
         raise ValueError(f"medium: must be 'water' or 'land', got {cfg['medium']!r}")
+    if not 0 <= cfg['nice'] <= 19:
+        raise ValueError(f'nice: must lie in 0-19, got {cfg["nice"]}')
     return cfg
 
 

@@ -13,6 +13,7 @@
     transmitter_y: 0.0     # [m] pilot's transmitter, north
     video_range: 60.0      # [m] video range ring (Table 1)
     control_range: 500.0   # [m] control range ring (Table 1)
-    relay: true            # [-] relay every ROS topic of the graph to Foxglove
-    relay_exclude: ''      # [-] regular expression of topics not to relay
+    relay: true            # [-] offer every ROS topic (subscribed while a client watches it)
+    relay_exclude: ''      # [-] regular expression of topics not to offer
+    nice: 5                # [-] niceness added to the view process, 0-19
     services: true         # [-] offer the graph's Trigger / SetBool services to Foxglove

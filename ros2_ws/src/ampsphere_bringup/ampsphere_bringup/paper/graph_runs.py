@@ -49,7 +49,10 @@ def run_mission(cli: str, run: GraphRun, bag, log, *, startup_timeout: float = 6
     if bag.exists():
         shutil.rmtree(bag)
     bag.parent.mkdir(parents=True, exist_ok=True)
-    up_cmd = [cli, 'up', '--clock', 'fast', '--medium', run.medium, '--exit-on-death']
+    # No onboard camera: the recorder subscribes to everything, and the report renders its
+    # camera frame from the bag (ampsphere_view) instead of recording 10 JPEGs a second.
+    up_cmd = [cli, 'up', '--clock', 'fast', '--medium', run.medium, '--exit-on-death',
+              '--no-camera']
     for assignment in run.sets:
         up_cmd += ['--set', assignment]
     log.write(f'\n=== {run.name}: {" ".join(up_cmd[1:])}\n')

@@ -1,11 +1,13 @@
-"""Relay every topic of the graph to the Foxglove server as it is (CDR + ros2msg schema).
+"""Relay the topics of the graph to the Foxglove server as they are (CDR + ros2msg schema).
 
-The subscribing is ``ampsphere_bag``'s recorder (``record_node.Recorder``: one rcl wait set,
-raw takes, QoS adapted to the publishers, new topics picked up within 0.1 s) with this sink in
-place of its bag writer: ``add_topic`` advertises a channel with the full message definition
-(``ampsphere_bag.msgdefs``, the text rosbag2 stores), ``write`` logs the bytes. The sink also
-keeps the newest raw ``state`` for the scene and follows ``/clock`` (log times and the
-server's time are then simulated time).
+Every topic of the graph is advertised (a channel with the full message definition,
+``ampsphere_bag.msgdefs``, the text rosbag2 stores); it is subscribed to on ROS only while a
+Foxglove client subscribes to its channel (as foxglove_bridge does), so that an unwatched
+topic costs its publisher no extra reader -- except ``state`` (the scene) and ``/clock``
+(simulated time), which the view always reads. The subscribing is ``ampsphere_bag``'s
+recorder (``record_node.Recorder``: one rcl wait set, raw takes, QoS adapted to the
+publishers) with :class:`RelaySink` in place of its bag writer; its selector takes what is
+wanted now and its discovery also drops what no longer is.
 """
 
 import logging
@@ -15,11 +17,40 @@ import threading
 from ampsphere_bag.errors import BagError
 from ampsphere_bag.msgdefs import full_type, MessageDefinitionSource
 from ampsphere_bag.record_node import Recorder
-from ampsphere_bag.topics import TopicSelector
 from ampsphere_ros.latest import header_stamp_ns
 
 _LOG = logging.getLogger(__name__)
 CLOCK_TOPIC = '/clock'
+
+
+class WantedTopics:
+    """The recorder's selector: the always-read topics plus what clients subscribe to now."""
+
+    def __init__(self, always=()):
+        self.always = set(always)
+        self.watched = {}  # topic -> number of client subscriptions
+        self.lock = threading.Lock()
+        self.topics = []  # no explicitly requested topics (Recorder.missing)
+
+    def take(self, name, types):
+        with self.lock:
+            return name in self.always or self.watched.get(name, 0) > 0
+
+    def watch(self, name, delta):
+        with self.lock:
+            self.watched[name] = max(0, self.watched.get(name, 0) + delta)
+
+
+class LazyRecorder(Recorder):
+    """A recorder that also unsubscribes from topics its selector no longer takes."""
+
+    def discover(self):
+        for name in [n for n in self.subs if not self.selector.take(n, ())]:
+            sub = self.subs.pop(name)
+            self._by_pointer.pop(sub.pointer, None)
+            self.node.destroy_subscription(sub.subscription)
+            self._wait_set = None
+        return super().discover()
 
 
 class RelaySink:
@@ -35,10 +66,17 @@ class RelaySink:
         self.topics = {}
 
     def add_topic(self, name, type_name, qos_profiles=None, type_hash=None, **_):
-        type_name = full_type(type_name)
-        definition = self.defs.full_text(type_name)  # BagError if unknown: topic skipped
-        self.server.relay_topic(name, type_name, definition)
-        self.topics[name] = type_name
+        self.advertise(name, type_name)
+
+    def advertise(self, name, type_name):
+        """Offer ``name`` to clients (BagError if its definition is not installed)."""
+        with self.lock:
+            if name in self.topics:
+                return
+            type_name = full_type(type_name)
+            definition = self.defs.full_text(type_name)
+            self.server.relay_topic(name, type_name, definition)
+            self.topics[name] = type_name
 
     def write(self, topic, data, log_time_ns, publish_time_ns=None, sequence=0):
         if topic == CLOCK_TOPIC:
@@ -62,22 +100,49 @@ class RelaySink:
 
 
 class Relay:
-    """The recorder loop in its own thread, on its own node (never added to an executor)."""
+    """The recorder loop in its own thread, on its own node (never added to an executor).
 
-    def __init__(self, node, server, watch=(), exclude=''):
+    ``watch``: topics always read (their newest bytes kept); ``advertise``: offer every
+    topic of the graph to clients (else only the watched ones); ``exclude``: a regular
+    expression of topics never offered.
+    """
+
+    def __init__(self, node, server, watch=(), exclude='', advertise=True):
         self.sink = RelaySink(server, watch)
         try:
-            re.compile(exclude or '^$')
+            self.exclude = re.compile(exclude) if exclude else None
         except re.error as exc:
             raise ValueError(f'relay_exclude: not a regular expression: {exc}') from None
-        selector = TopicSelector(all_topics=True, exclude_regex=exclude or None)
-        self.recorder = Recorder(node, self.sink, selector, polling_interval=0.2, depth=10,
-                                 announce=lambda text: _LOG.debug('%s', text))
+        self.node = node
+        self.advertise_all = advertise
+        self.wanted = WantedTopics(set(watch) | {CLOCK_TOPIC})
+        self.recorder = LazyRecorder(node, self.sink, self.wanted, polling_interval=0.2,
+                                     depth=10, announce=lambda text: _LOG.debug('%s', text))
+        self._skipped = set()
         self.stop = False
         self.thread = threading.Thread(target=self._run, name='relay', daemon=True)
 
     def start(self):
         self.thread.start()
+
+    def advertise_graph(self):
+        """Offer every topic of the graph to clients (call now and then; in any thread)."""
+        if not self.advertise_all:
+            return
+        for name, types in self.node.get_topic_names_and_types():
+            if len(types) != 1 or name in self._skipped or name in self.sink.topics:
+                continue
+            if self.exclude is not None and self.exclude.search(name):
+                continue
+            try:
+                self.sink.advertise(name, types[0])
+            except BagError as exc:
+                self._skipped.add(name)
+                _LOG.warning('not relaying %s: %s', name, exc)
+
+    def watch(self, topic, delta):
+        """Count a client (un)subscribing ``topic`` (+1 | -1): it is read while watched."""
+        self.wanted.watch(topic, delta)
 
     def _run(self):
         class _Stop:
