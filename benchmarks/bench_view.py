@@ -4,10 +4,12 @@ The same phases as ``bench_graph.py`` (same code), each run for three setups, on
 other, so that the machine's load is shared alike:
 
 * ``bare``: ``ampsphere up --no-camera`` (the graph as before issue 12);
-* ``camera``: ``ampsphere up`` (the onboard camera node renders at 10 Hz, JPEG);
-* ``view``: ``ampsphere up --view`` with a Foxglove client connected (this process, through
-  the test suite's independent client) subscribed to the scene, world, transforms, the
-  relayed ``state`` and the camera images.
+* ``camera``: ``ampsphere up`` (the onboard camera node, nobody watching: it idles);
+* ``view``: ``ampsphere up --view --no-camera`` with a Foxglove client connected (this
+  process, through the test suite's independent client) subscribed to the scene, world,
+  transforms and the relayed ``state``;
+* ``view_camera``: ``ampsphere up --view`` with the client also watching the camera images
+  (the camera renders 10 JPEGs a second).
 
 Figures: ``physics_deadline_miss_percent.SETUP`` (real time, 1 kHz loop, target < 0.1 %),
 ``graph_cpu_percent.SETUP`` (every process of ``up``, real time), ``graph_rtf_fast.SETUP``
@@ -30,7 +32,6 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / 'tests'))
 
 from ampsphere_bringup.domain import claim_domain_id  # noqa: E402
-import bench_graph  # noqa: E402
 from bench_graph import fast_phase, Probe, realtime_phase  # noqa: E402
 
 WATCHED = ('/ampsphere/view/scene', '/ampsphere/view/world', '/ampsphere/view/tf',
@@ -48,6 +49,7 @@ class Watcher:
 
     def __init__(self, port):
         self.port = port
+        self.camera = False  # also watch the camera images
         self.stop = threading.Event()
         self.received = 0
         self.thread = threading.Thread(target=self._run, daemon=True)
@@ -65,7 +67,8 @@ class Watcher:
             try:
                 client.wait_topics(WATCHED[:3], timeout=60.0)
                 time.sleep(2.0)  # the relay picks the graph's topics up
-                client.subscribe(*[t for t in WATCHED if t in client.by_topic])
+                client.subscribe(*[t for t in WATCHED if t in client.by_topic
+                                   and (self.camera or 'camera' not in t)])
                 while not self.stop.is_set() and not client.closed:
                     time.sleep(0.2)
                     self.received = sum(len(v) for v in client.messages.values())
@@ -81,7 +84,9 @@ class Watcher:
 
 def setups():
     port = free_port()
-    return {'bare': ['--no-camera'], 'camera': [], 'view': ['--view', '--port', str(port)]}, port
+    view = ['--view', '--port', str(port)]
+    return {'bare': ['--no-camera'], 'camera': [], 'view': view + ['--no-camera'],
+            'view_camera': view}, port
 
 
 def miss(d):
@@ -101,12 +106,12 @@ def main(argv=None):
     rt, fast = {}, {name: [] for name in configs}
     try:
         for name, args in configs.items():  # real time: misses and CPU
-            if short:
-                bench_graph.SAMPLES = 200
+            watcher.camera = name == 'view_camera'
             _, cpu, diag = realtime_phase(probe, *args, latency=False)
             rt[name] = (miss(diag), cpu, int(diag.get('steps', 0)))
         for _ in range(runs):  # fast lockstep, interleaved
             for name, args in configs.items():
+                watcher.camera = name == 'view_camera'
                 fast[name].append(fast_phase(probe, *args)[0])
     finally:
         watcher.close()
