@@ -69,8 +69,10 @@ def test_bag_viz_adds_the_scene_over_the_whole_run(tmp_path):
                 tfs.append((message.log_time, decoded))
     assert scenes and tfs
     end = T0 + int(DURATION * 1e9)
-    assert scenes[0][0] == T0 and end - scenes[-1][0] <= 50_000_000  # the whole run, at 20 Hz
-    assert len(scenes) == pytest.approx(DURATION * 20, abs=2)
+    assert tfs[0][0] == T0 and end - tfs[-1][0] <= 50_000_000  # the whole run, at 20 Hz
+    assert len(tfs) == pytest.approx(DURATION * 20, abs=2)
+    assert scenes[0][0] == T0 and end - scenes[-1][0] <= 500_000_000  # entities at 2 Hz
+    assert len(scenes) == pytest.approx(DURATION * 2, abs=1)
     shell = next(e for e in scenes[-1][1].entities if e.id == 'shell')
     assert shell.spheres[0].size.x == pytest.approx(0.35)
     for t, tf in tfs:

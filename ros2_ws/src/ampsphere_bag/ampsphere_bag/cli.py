@@ -256,9 +256,11 @@ def build_parser(prog='ampsphere bag'):
                      help='companion file (default BAG/viz/<name>_scene.mcap)')
     viz.add_argument('--topic', default=None, help='RobotState topic (default: the only one)')
     viz.add_argument('--rate', type=_pos_float, default=20.0,
-                     help='[Hz] of log time, robot scene and transforms (default 20)')
-    viz.add_argument('--world-rate', type=_pos_float, default=2.0,
-                     help='[Hz] ground and water (default 2)')
+                     help='[Hz] of log time, transforms (default 20)')
+    viz.add_argument('--entity-rate', type=_pos_float, default=2.0,
+                     help='[Hz] robot entities and trail (default 2)')
+    viz.add_argument('--world-rate', type=_pos_float, default=1.0,
+                     help='[Hz] ground and water (default 1)')
     viz.add_argument('--world', default='', help="world to draw (default: the run's medium)")
     viz.add_argument('--trail', type=_pos_float, default=30.0, help='[s] trail length')
     return parser
@@ -473,7 +475,8 @@ def cmd_viz(args, prog, ros_args):
     except ImportError as exc:
         raise BagError(f'bag viz needs the ampsphere_view package ({exc})') from None
     path, counts = write_viz(args.bag, args.output, topic=args.topic, rate=args.rate,
-                             world_rate=args.world_rate, world=args.world,
+                             entity_rate=args.entity_rate, world_rate=args.world_rate,
+                             world=args.world,
                              trail_seconds=args.trail)
     print(f'Wrote {sum(counts.values())} scene messages to {path}; open it in Foxglove '
           "together with the bag's .mcap file(s)")

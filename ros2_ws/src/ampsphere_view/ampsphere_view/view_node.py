@@ -3,9 +3,10 @@
 Thin: parameters (``viewparams.VIEW_SPECS``) in, the Foxglove server (``server.ViewServer``)
 out. Every topic of the graph is offered, relayed as CDR with its ros2msg schema while a client
 subscribes to it (``ros/relay.py``, on a node of its own that no executor serves); the newest
-``state`` becomes, at ``scene_rate_hz``
-of wall time, the robot scene (``<ns>/view/scene``) and transforms (``<ns>/view/tf``), and at
-``world_rate_hz`` the ground, water and transmitter (``<ns>/view/world``) -- built by
+``state`` (read on demand) becomes, at ``scene_rate_hz`` of wall time, the transforms
+(``<ns>/view/tf``) and the server's time, at ``entity_rate_hz`` the robot's entities
+(``<ns>/view/scene``: frame-locked, they persist in Foxglove and move with the transforms) and
+at ``world_rate_hz`` the ground, water and transmitter (``<ns>/view/world``) -- built by
 ``scene.SceneBuilder``, off the physics path (its own process). A Foxglove client may publish
 on any topic (relative names resolve under the namespace), e.g. ``geometry_msgs/Twist`` on
 ``cmd_vel`` from the teleop panel, in ``cdr`` (or ``json`` for Twist); the graph's
@@ -20,7 +21,9 @@ import threading
 from ampsphere_bag.ros.util import import_message
 from ampsphere_msgs.msg import RobotState
 from ampsphere_ros.clock import run_node
+from ampsphere_ros.latest import LatestMessage
 from ampsphere_ros.params import declare_specs, frame_prefix, values
+from ampsphere_ros.qos import LATEST
 from ampsphere_sim.model.params import default_params
 from geometry_msgs.msg import Twist
 import rclpy
@@ -112,8 +115,14 @@ class ViewNode(Node):
         # Not renamed by the process's __node remap (use_global_arguments=False).
         self.relay_node = rclpy.create_node('view_relay', namespace=ns or '/',
                                             context=self.context, use_global_arguments=False)
-        self.relay = Relay(self.relay_node, self.server, watch=[self.state_topic],
-                           exclude=cfg['relay_exclude'], advertise=cfg['relay'])
+        # The scene reads the newest state on demand (no message of it reaches Python unless
+        # the timer takes it); the relay subscribes to it only while a client watches it.
+        self.state = LatestMessage(self, RobotState, 'state', LATEST, raw=True)
+        self.graph_time_ns = None
+        sim = bool(self.get_parameter('use_sim_time').value)
+        self.relay = Relay(self.relay_node, self.server, exclude=cfg['relay_exclude'],
+                           advertise=cfg['relay'], max_rate_hz=cfg['relay_max_rate_hz'],
+                           clock=(lambda: self.graph_time_ns) if sim else None)
         self.relay.start()
         self.publishers_out = {}
         self.services_offered = set()
@@ -123,23 +132,33 @@ class ViewNode(Node):
         self.create_timer(0.02, self._drain, clock=wall)
         self.create_timer(1.0 / cfg['scene_rate_hz'], self._tick, clock=wall)
         self.create_timer(1.0, self.relay.advertise_graph, clock=wall)
+        self.entity_every = max(1, round(cfg['scene_rate_hz'] / cfg['entity_rate_hz']))
         self.world_every = max(1, round(cfg['scene_rate_hz'] / cfg['world_rate_hz']))
         self.ticks = 0
+        self.last = None
         if cfg['services']:
             self.create_timer(2.0, self._offer_services, clock=wall)
 
     # -- scene -----------------------------------------------------------------------------
 
     def _tick(self):
-        data = self.relay.sink.take(self.state_topic)
+        data = self.state.take()
+        if data is None:
+            data = self.last  # paused or slow graph: the scene stays for new clients
         if data is None:
             return
+        self.last = data
         msg = deserialize_message(data, RobotState)
         state, t_ns = state_dict(msg), stamp_ns(msg)
+        self.graph_time_ns = t_ns
         b, s = self.builder, self.server
         b.add_trail(t_ns * 1e-9, state)
+        s.broadcast_time(t_ns)
         s.tf.log(b.transforms(state, t_ns), log_time=t_ns)
-        s.scene.log(b.robot_update(t_ns), log_time=t_ns)
+        # Entities are frame-locked and persist in Foxglove: sent now and then, for new
+        # clients and the trail; the transforms move them in between.
+        if self.ticks % self.entity_every == 0:
+            s.scene.log(b.robot_update(t_ns), log_time=t_ns)
         if self.ticks % self.world_every == 0:
             s.world.log(b.world_update((state['x'], state['y']), t_ns * 1e-9, t_ns),
                         log_time=t_ns)

@@ -8,9 +8,13 @@ VIEW_SPECS = (
     ParamSpec('host', '127.0.0.1', '-', 'address the Foxglove WebSocket server listens on '
               '(loopback unless you name another host)'),
     ParamSpec('port', 8765, '-', 'TCP port of the server, 0-65535 (0: a free port, logged)'),
-    ParamSpec('scene_rate_hz', 20.0, 'Hz', 'rate of the robot scene and transforms, (0, 100]'),
-    ParamSpec('world_rate_hz', 2.0, 'Hz', 'rate of the ground / water / transmitter scene, '
-              '(0, 20]'),
+    ParamSpec('scene_rate_hz', 20.0, 'Hz', 'rate of the transforms (and server time), (0, 100]'),
+    ParamSpec('entity_rate_hz', 2.0, 'Hz', "rate of the robot's entities and trail (they "
+              'persist in Foxglove and move with the transforms), (0, scene_rate_hz]'),
+    ParamSpec('world_rate_hz', 1.0, 'Hz', 'rate of the ground / water / transmitter scene, '
+              '(0, scene_rate_hz]'),
+    ParamSpec('relay_max_rate_hz', 100.0, 'Hz', 'a relayed topic faster than this (of wall '
+              'time: fast mode) is decimated to it; 0 = never, >= 0'),
     ParamSpec('trail_seconds', 30.0, 's', 'length of the trail, (0, 3600]'),
     ParamSpec('extent', 15.0, 'm', 'half-width of the ground and water patch drawn around '
               'the robot, (0, 500]'),
@@ -58,7 +62,9 @@ def view_config(params):
     if not 0 <= cfg['port'] <= 65535:
         raise ValueError(f'port: must lie in 0-65535, got {cfg["port"]}')
     _range(cfg, 'scene_rate_hz', 0.0, 100.0)
-    _range(cfg, 'world_rate_hz', 0.0, 20.0)
+    _range(cfg, 'entity_rate_hz', 0.0, cfg['scene_rate_hz'])
+    _range(cfg, 'world_rate_hz', 0.0, cfg['scene_rate_hz'])
+    _range(cfg, 'relay_max_rate_hz', 0.0, 1e6, lo_open=False)
     _range(cfg, 'trail_seconds', 0.0, 3600.0)
     _range(cfg, 'extent', 0.0, 500.0)
     _range(cfg, 'video_range', 0.0, 1e6)

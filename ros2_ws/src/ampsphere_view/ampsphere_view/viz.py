@@ -76,11 +76,17 @@ class _Out:
         self.stream.close()
 
 
-def write_viz(bag_path, out=None, *, topic=None, rate=20.0, world_rate=2.0, world='',
-              trail_seconds=30.0, transmitter=(0.0, 0.0), ranges=(60.0, 500.0)):
-    """Write the companion scene file of ``bag_path``; return (path, {topic: count})."""
-    if not 0.0 < rate <= 100.0 or not 0.0 < world_rate <= rate:
-        raise BagError('--rate must lie in (0, 100] Hz and --world-rate in (0, rate]')
+def write_viz(bag_path, out=None, *, topic=None, rate=20.0, entity_rate=2.0, world_rate=1.0,
+              world='', trail_seconds=30.0, transmitter=(0.0, 0.0), ranges=(60.0, 500.0)):
+    """Write the companion scene file of ``bag_path``; return (path, {topic: count}).
+
+    Transforms at ``rate``, the robot's (frame-locked) entities and trail at ``entity_rate``,
+    the world at ``world_rate`` [Hz of log time], as the live view sends them.
+    """
+    if not 0.0 < rate <= 100.0 or not 0.0 < world_rate <= rate \
+            or not 0.0 < entity_rate <= rate:
+        raise BagError('--rate must lie in (0, 100] Hz, --entity-rate and --world-rate in '
+                       '(0, rate]')
     reader = BagReader(bag_path)
     name = state_topic(reader, topic)
     ns = name.rsplit('/', 1)[0]
@@ -102,7 +108,8 @@ def write_viz(bag_path, out=None, *, topic=None, rate=20.0, world_rate=2.0, worl
     sink = _Out(tmp, ns)
     period = int(round(1e9 / rate))
     world_period = int(round(1e9 / world_rate))
-    next_scene = next_world = None
+    entity_period = int(round(1e9 / entity_rate))
+    next_scene = next_world = next_entity = None
     try:
         for bag_msg, msg in _chain(first, pairs):
             t = bag_msg.log_time_ns
@@ -112,7 +119,9 @@ def write_viz(bag_path, out=None, *, topic=None, rate=20.0, world_rate=2.0, worl
                 continue
             next_scene = t + period if next_scene is None else max(next_scene + period, t)
             sink.write(f'{ns}/view/tf', builder.transforms(state, t), t)
-            sink.write(f'{ns}/view/scene', builder.robot_update(t), t)
+            if next_entity is None or t >= next_entity:
+                next_entity = t + entity_period
+                sink.write(f'{ns}/view/scene', builder.robot_update(t), t)
             if next_world is None or t >= next_world:
                 next_world = t + world_period
                 stamp_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9

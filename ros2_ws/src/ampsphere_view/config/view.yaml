@@ -3,8 +3,10 @@
   ros__parameters:
     host: 127.0.0.1        # [-] address the Foxglove WebSocket server listens on (loopback)
     port: 8765             # [-] TCP port, 0-65535 (0: a free port, logged)
-    scene_rate_hz: 20.0    # [Hz] robot scene and transforms, (0, 100]
-    world_rate_hz: 2.0     # [Hz] ground / water / transmitter scene, (0, 20]
+    scene_rate_hz: 20.0    # [Hz] transforms and server time, (0, 100]
+    entity_rate_hz: 2.0    # [Hz] robot entities and trail (frame-locked: they persist)
+    world_rate_hz: 1.0     # [Hz] ground / water / transmitter scene, (0, scene_rate_hz]
+    relay_max_rate_hz: 100.0  # [Hz] relayed topics faster than this are decimated; 0 = never
     trail_seconds: 30.0    # [s] length of the trail, (0, 3600]
     extent: 15.0           # [m] half-width of the ground and water patch around the robot
     world: ''              # [-] world to draw ('' = the medium's)

@@ -3,24 +3,24 @@
 Every topic of the graph is advertised (a channel with the full message definition,
 ``ampsphere_bag.msgdefs``, the text rosbag2 stores); it is subscribed to on ROS only while a
 Foxglove client subscribes to its channel (as foxglove_bridge does), so that an unwatched
-topic costs its publisher no extra reader -- except ``state`` (the scene) and ``/clock``
-(simulated time), which the view always reads. The subscribing is ``ampsphere_bag``'s
-recorder (``record_node.Recorder``: one rcl wait set, raw takes, QoS adapted to the
-publishers) with :class:`RelaySink` in place of its bag writer; its selector takes what is
-wanted now and its discovery also drops what no longer is.
+topic costs its publisher no extra reader and the view nothing. A topic faster than
+``max_rate_hz`` of wall time (fast mode) is decimated to it. Log times are the receive time,
+or the graph's time (``clock``: the newest state's stamp) on simulated time. The subscribing
+is ``ampsphere_bag``'s recorder (``record_node.Recorder``: one rcl wait set, raw takes, QoS
+adapted to the publishers) with :class:`RelaySink` in place of its bag writer; its selector
+takes what is wanted now and its discovery also drops what no longer is.
 """
 
 import logging
 import re
 import threading
+import time
 
 from ampsphere_bag.errors import BagError
 from ampsphere_bag.msgdefs import full_type, MessageDefinitionSource
 from ampsphere_bag.record_node import Recorder
-from ampsphere_ros.latest import header_stamp_ns
 
 _LOG = logging.getLogger(__name__)
-CLOCK_TOPIC = '/clock'
 
 
 class WantedTopics:
@@ -56,14 +56,14 @@ class LazyRecorder(Recorder):
 class RelaySink:
     """What the recorder writes to: the server's relay channels (duck-types BagWriter)."""
 
-    def __init__(self, server, watch=()):
+    def __init__(self, server, max_rate_hz=0.0, clock=None):
         self.server = server
         self.defs = MessageDefinitionSource()
-        self.watch = set(watch)
-        self.latest = {}
         self.lock = threading.Lock()
-        self.sim_time_ns = None
         self.topics = {}
+        self.min_gap_ns = int(1e9 / max_rate_hz) if max_rate_hz > 0 else 0
+        self.last_ns = {}
+        self.clock = clock
 
     def add_topic(self, name, type_name, qos_profiles=None, type_hash=None, **_):
         self.advertise(name, type_name)
@@ -79,21 +79,15 @@ class RelaySink:
             self.topics[name] = type_name
 
     def write(self, topic, data, log_time_ns, publish_time_ns=None, sequence=0):
-        if topic == CLOCK_TOPIC:
-            t = header_stamp_ns(data)  # Clock's first field is a Time: same layout
-            if t is not None:
-                self.sim_time_ns = t
-                self.server.broadcast_time(t)
-        if self.sim_time_ns is not None:
-            log_time_ns = self.sim_time_ns
-        if topic in self.watch:
-            with self.lock:
-                self.latest[topic] = bytes(data)
+        if self.min_gap_ns:
+            now = time.monotonic_ns()
+            if now - self.last_ns.get(topic, -self.min_gap_ns) < self.min_gap_ns:
+                return
+            self.last_ns[topic] = now
+        if self.clock is not None:
+            graph_ns = self.clock()
+            log_time_ns = graph_ns if graph_ns is not None else log_time_ns
         self.server.relay(topic, data, log_time_ns)
-
-    def take(self, topic):
-        with self.lock:
-            return self.latest.get(topic)
 
     def poll(self, now_ns=None):
         pass
@@ -102,20 +96,20 @@ class RelaySink:
 class Relay:
     """The recorder loop in its own thread, on its own node (never added to an executor).
 
-    ``watch``: topics always read (their newest bytes kept); ``advertise``: offer every
-    topic of the graph to clients (else only the watched ones); ``exclude``: a regular
-    expression of topics never offered.
+    ``advertise``: offer every topic of the graph to clients (else none); ``exclude``: a
+    regular expression of topics never offered; ``max_rate_hz``: decimate faster topics;
+    ``clock``: callable returning the graph time [ns] for log times (None: receive time).
     """
 
-    def __init__(self, node, server, watch=(), exclude='', advertise=True):
-        self.sink = RelaySink(server, watch)
+    def __init__(self, node, server, exclude='', advertise=True, max_rate_hz=0.0, clock=None):
+        self.sink = RelaySink(server, max_rate_hz, clock)
         try:
             self.exclude = re.compile(exclude) if exclude else None
         except re.error as exc:
             raise ValueError(f'relay_exclude: not a regular expression: {exc}') from None
         self.node = node
         self.advertise_all = advertise
-        self.wanted = WantedTopics(set(watch) | {CLOCK_TOPIC})
+        self.wanted = WantedTopics()
         self.recorder = LazyRecorder(node, self.sink, self.wanted, polling_interval=0.2,
                                      depth=10, announce=lambda text: _LOG.debug('%s', text))
         self._skipped = set()
