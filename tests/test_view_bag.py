@@ -32,6 +32,7 @@ def make_run(path):
                 'header': {'stamp': {'sec': t // 10**9, 'nanosec': t % 10**9},
                            'frame_id': 'ampsphere/odom'},
                 'x': SPEED * i * 0.01, 'alpha_s': SPEED * i * 0.01 / 0.175, 'medium': 0,
+                'z': 0.175,  # the shell's centre on flat land (absolute ENU height)
                 'speed': SPEED}, t)
 
 

@@ -146,10 +146,16 @@ def plan(args):
         if not spec.enabled:
             continue
         extra = {}
-        if spec.name in OWN_PROCESS:
+        if spec.name in OWN_PROCESS:  # they draw the dynamics' world
             extra['frame_prefix'] = frame_prefix
             if args.medium:
                 extra['medium'] = args.medium
+            if world is not None:
+                extra['world'] = world
+        if spec.name == VIEW_NODE:  # the range rings around the receiver's transmitter
+            for key in ('transmitter_x', 'transmitter_y', 'video_range', 'control_range'):
+                if key in sets.get(RECEIVER_NODE, {}):
+                    extra[key] = sets[RECEIVER_NODE][key]
         if spec.name == VIEW_NODE and port is not None:
             extra['port'] = port
         if args.clock == 'fast':

@@ -2,6 +2,7 @@
 
 import math
 
+from ampsphere_sim.model.geometry import static_immersion
 from ampsphere_sim.model.params import default_params
 from ampsphere_view.camera import (
     CameraModel,
@@ -19,10 +20,20 @@ LEVEL = {'x': 0.0, 'y': 0.0, 'z': 0.0, 'phi': 0.0, 'theta': 0.0, 'psi': 0.0,
          'camera_pan': 0.0}
 
 
+def rest_z(p, world):
+    """Return the state's z at rest: absolute with the world module, else heave 0."""
+    if world.world is None:
+        return 0.0
+    if world.has_water:
+        return world.water_level + p.radius - static_immersion(p.total_mass, p.radius, p.rho_w)
+    return p.radius
+
+
 def frame(state, medium='water', **kw):
     p = default_params()
     world = load_scene_world('', medium)
     model = CameraModel(**kw)
+    state = dict(state, z=rest_z(p, world))
     pos, rot = camera_pose(state, world.height_offset(p, medium))
     jpeg = encode_jpeg(Renderer(model, world).render(pos, rot, 0.0))
     return model, decode_jpeg(jpeg)
