@@ -74,7 +74,9 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
     """
     params = default_params()
     with GraphProbe(sim_time=True, record=('state', 'status')) as probe:
-        graph = start_fast(processes, probe, '--medium', 'land', '--view', '--port', '0')
+        # Every state relayed (no decimation): the test matches transforms to states.
+        graph = start_fast(processes, probe, '--medium', 'land', '--view', '--port', '0',
+                           '--set', 'view.relay_max_rate_hz=0.0')
         url = view_url(graph)
         assert url.startswith('ws://127.0.0.1:')
         with FoxgloveClient(url) as client:
