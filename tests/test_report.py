@@ -26,16 +26,15 @@ import numpy as np
 import pytest
 from test_bag_graph import read_rosbags
 
-LABELS = ('Fig. 12', 'Fig. 7', 'Fig. 8', 'Fig. 10', 'Table 1', 'PID')  # with checks
-VIEW_LABEL = 'View'  # the 3D snapshot and camera frame, no checks
+LABELS = ('Fig. 12', 'Fig. 7', 'Fig. 8', 'Fig. 10', 'Table 1', 'PID')
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 
 
 # ---- pure -------------------------------------------------------------------------------------
 
 
-def test_the_experiments_are_defined_with_distinct_runs():
-    assert tuple(e.label for e in EXPERIMENTS) == LABELS + (VIEW_LABEL,)
+def test_the_six_experiments_are_defined_with_distinct_runs():
+    assert tuple(e.label for e in EXPERIMENTS) == LABELS
     # A run shared by experiments (same name) is run once, so it must be the same run.
     by_name = {}
     for run in (r for e in EXPERIMENTS for r in e.runs):
@@ -176,7 +175,7 @@ def test_demo_shows_progress_and_writes_the_report_with_every_experiment(demo):
     steps = re.findall(r'^\[(\d+)/(\d+)\] ', stdout, flags=re.M)
     assert steps and steps[-1][0] == steps[-1][1]  # the progress display reached its end
     page = (out / 'report.html').read_text()
-    for label in LABELS + (VIEW_LABEL,):
+    for label in LABELS + ('View',):  # View: the 3D snapshot and camera frame (issue 12)
         assert re.search(rf'<h2 id="[^"]+">{re.escape(label)}: ', page), label
     assert len(re.findall(r'src="data:image/png;base64,', page)) >= len(LABELS) + 2
     assert not re.search(r'(src|href)="(https?:)?//', page)

@@ -49,7 +49,7 @@ class Progress:
 
 
 def _select(labels):
-    from .paper.beyond import ALL_EXPERIMENTS as EXPERIMENTS
+    from .paper.view import ALL_EXPERIMENTS as EXPERIMENTS  # beyond's, and the View
     if not labels:
         return list(EXPERIMENTS)
     wanted = [w.strip().lower() for w in labels.split(',') if w.strip()]

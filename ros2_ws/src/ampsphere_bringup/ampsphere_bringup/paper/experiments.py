@@ -562,35 +562,6 @@ def analyse_pid(runs: Dict[str, Run]) -> Section:
                    [('Step responses through the graph.', _png(fig))], checks, metrics)
 
 
-# ---- The view --------------------------------------------------------------------------------
-
-VIEW_RUNS = FIG12_RUNS[:1]  # shares the Fig. 12 run (the beach run once issue 11's worlds land)
-
-
-def analyse_view(runs: Dict[str, Run]) -> Section:
-    """Return the view's section: a 3D snapshot and an onboard-camera frame of a run."""
-    from ampsphere_view.snapshot import camera_png, scene_png, TRACK_FIELDS
-    from ampsphere_view.worldview import load_scene_world, medium_name
-
-    name = 'beach' if 'beach' in runs else VIEW_RUNS[0].name
-    track = runs[name].topic('state', TRACK_FIELDS + ('speed',))
-    index = int(np.argmax(track['speed']))  # at top speed
-    params = default_params()
-    world = load_scene_world('', medium_name(track['medium'][index]))
-    t = track['t'][index] - track['t'][0]
-    text = ('What <code>ampsphere up --view</code> serves to Foxglove and what the onboard '
-            f'camera sees, at t = {t:.1f} s of the run <code>{name}</code>, drawn from its bag '
-            'by the same geometry (the shell of the model radius, its 16 fins from the '
-            "model's fin outlines, the pendulum arm and rotator, the trail) and the camera's "
-            'own ray caster (<code>ampsphere bag viz</code> writes the whole run for '
-            'Foxglove).')
-    return Section('View', 'The view: the robot in 3D and its onboard camera', text,
-                   [('3D snapshot of the scene (left: close up; right: the trail).',
-                     scene_png(track, index, params, world)),
-                    ('The onboard camera at the same instant (320x240).',
-                     camera_png(track, index, params, world))])
-
-
 EXPERIMENTS: Sequence[Experiment] = (
     Experiment('Fig. 12', 'straight line on water, with and without fins', FIG12_RUNS,
                analyse_fig12),
@@ -599,8 +570,6 @@ EXPERIMENTS: Sequence[Experiment] = (
     Experiment('Fig. 10', 'curvilinear motion on land', FIG10_RUNS, analyse_fig10),
     Experiment('Table 1', 'speeds, endurance, range', TABLE1_RUNS, analyse_table1),
     Experiment('PID', 'speed and heading steps in AUTO', PID_RUNS, analyse_pid),
-    Experiment('View', 'the 3D view and the onboard camera of a run', VIEW_RUNS,
-               analyse_view),
 )
 
 
