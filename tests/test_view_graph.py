@@ -14,6 +14,7 @@ import re
 from ampsphere_sim.model.params import default_params
 from helpers.foxglove_client import FoxgloveClient, twist_cdr
 from helpers.graph_probe import GraphProbe
+from mcap_ros2._dynamic import generate_dynamic
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -70,7 +71,8 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
     """If a Foxglove client's own Twist drives the robot, then the view shows it.
 
     The sphere has the model's diameter and moves as the robot drives, the transforms agree
-    with odom, and the relayed state decodes with its ros2msg schema.
+    with odom, the relayed state decodes with its ros2msg schema, a parameter of the graph is
+    read and set, and the reset_simulation service called from Foxglove takes the robot back.
     """
     params = default_params()
     with GraphProbe(sim_time=True, record=('state', 'status')) as probe:
@@ -122,10 +124,28 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
 
             _, tf1 = client.wait_message(
                 TF, lambda m: np.linalg.norm(shell_centre(m)[:2] - start[:2]) > 0.5)
+
+            # Parameters and services of the graph, through Foxglove.
+            name = f'{NS}/receiver.video_range'
+            assert client.get_parameters([name], 'get1') == {name: 60.0}
+            assert client.set_parameters({name: 61}, 'set1') == {name: 61.0}  # stays a double
+            assert client.get_parameters([name], 'get2') == {name: 61.0}
+            assert f'{NS}/roll_pid.kp' in client.get_parameters([], 'all')
+            srv = client.services[f'{NS}/reset_simulation']
+            assert srv['type'] == 'std_srvs/srv/Trigger'
+            encoding, payload = client.call_service(f'{NS}/reset_simulation',
+                                                    bytes([0, 1, 0, 0, 0]), 1)
+            decode = generate_dynamic('std_srvs/srv/Trigger_Response',
+                                      srv['response']['schema'])['std_srvs/srv/Trigger_Response']
+            assert encoding == 'cdr' and decode(payload).success
             # The relayed state of the same stamp: the transform is that state's pose.
             t1 = pb_ns(tf1.transforms[0].timestamp)
             states = {stamp_ns(m.header.stamp): m for _, m in client.received(STATE)}
             odoms = client.received(ODOM)
+            client.publish(7, twist_cdr(0.0, 0.0))
+            wait_for(lambda: math.hypot(probe.latest(probe.states).x,
+                                        probe.latest(probe.states).y) < 0.05, RUN_TIMEOUT,
+                     message='the robot back at the start after reset_simulation')
     assert t1 in states, 'the transform is stamped with a relayed state'
     s = states[t1]
     base = next(t for t in tf1.transforms if t.child_frame_id == 'ampsphere/base_link')

@@ -52,6 +52,8 @@ class FoxgloveClient:
         self.messages = {}      # topic -> [(log_time_ns, decoded)]
         self.times = []         # server times [ns]
         self.services = {}
+        self.replies = {}       # request id -> parameterValues reply
+        self.service_replies = {}  # call id -> (encoding, payload) or failure message
         self.lock = threading.Lock()
         self.closed = False
         self.thread = threading.Thread(target=self._read, daemon=True)
@@ -92,6 +94,10 @@ class FoxgloveClient:
             elif op == 'advertiseServices':
                 for srv in msg['services']:
                     self.services[srv['name']] = srv
+            elif op == 'parameterValues':
+                self.replies[msg.get('id')] = msg['parameters']
+            elif op == 'serviceCallFailure':
+                self.service_replies[msg['callId']] = msg.get('message', 'failed')
 
     def _binary(self, frame):
         op = frame[0]
@@ -111,6 +117,11 @@ class FoxgloveClient:
             (t,) = struct.unpack_from('<Q', frame, 1)
             with self.lock:
                 self.times.append(t)
+        elif op == 3:  # service call response
+            _, call_id, n = struct.unpack_from('<III', frame, 1)
+            encoding = bytes(frame[13:13 + n]).decode()
+            with self.lock:
+                self.service_replies[call_id] = (encoding, bytes(frame[13 + n:]))
 
     def _decoder(self, ch):
         if not self.decode:
@@ -165,6 +176,38 @@ class FoxgloveClient:
 
     def publish(self, channel_id, payload):
         self.ws.send(bytes([1]) + struct.pack('<I', channel_id) + payload)
+
+    def _wait(self, table, key, timeout):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            with self.lock:
+                if key in table:
+                    return table.pop(key)
+            time.sleep(0.05)
+        raise AssertionError(f'no reply {key!r} within {timeout} s')
+
+    def get_parameters(self, names, request_id, timeout=30.0):
+        self.ws.send(json.dumps({'op': 'getParameters', 'parameterNames': list(names),
+                                 'id': request_id}))
+        return {p['name']: p.get('value') for p in self._wait(self.replies, request_id,
+                                                               timeout)}
+
+    def set_parameters(self, values, request_id, timeout=30.0):
+        self.ws.send(json.dumps({'op': 'setParameters', 'id': request_id, 'parameters': [
+            {'name': k, 'value': v} for k, v in values.items()]}))
+        return {p['name']: p.get('value') for p in self._wait(self.replies, request_id,
+                                                               timeout)}
+
+    def call_service(self, name, payload, call_id, encoding='cdr', timeout=30.0):
+        """Call service ``name``; return (encoding, payload) or raise on a failure."""
+        service_id = self.services[name]['id']
+        enc = encoding.encode()
+        self.ws.send(bytes([2]) + struct.pack('<III', service_id, call_id, len(enc)) + enc
+                     + payload)
+        reply = self._wait(self.service_replies, call_id, timeout)
+        if isinstance(reply, str):
+            raise AssertionError(f'service {name} failed: {reply}')
+        return reply
 
     def close(self):
         self._connection.__exit__(None, None, None)

@@ -160,6 +160,13 @@ class SceneBuilder:
         self.trail = deque()
         self._fins = fin_triangles(params)
         self._static = self._static_entities()
+        # Built once: the bodies never change shape (frame-locked, their stamp is not used).
+        self._static_list = [SceneEntity(frame_id=self.frame(frame), id=name,
+                                         frame_locked=True, **parts)
+                             for name, (frame, parts) in self._static.items()]
+        self._ground_cache = {}
+        self._calm_cache = {}
+        self._transmitter_entity = None
 
     def frame(self, name):
         return self.prefix + name
@@ -219,9 +226,7 @@ class SceneBuilder:
     def robot_update(self, t_ns):
         """SceneUpdate of the robot's bodies and its trail, stamped ``t_ns``."""
         stamp = timestamp(t_ns)
-        entities = [SceneEntity(timestamp=stamp, frame_id=self.frame(frame), id=name,
-                                frame_locked=True, **parts)
-                    for name, (frame, parts) in self._static.items()]
+        entities = list(self._static_list)
         if len(self.trail) >= 2:
             entities.append(SceneEntity(
                 timestamp=stamp, frame_id=self.frame('odom'), id='trail', frame_locked=True,
@@ -251,24 +256,44 @@ class SceneBuilder:
         xs = cx + np.linspace(-self.extent, self.extent, self.cells + 1)
         ys = cy + np.linspace(-self.extent, self.extent, self.cells + 1)
         gx, gy = np.meshgrid(xs, ys, indexing='xy')
-        ground = self.world.ground(gx, gy)
-        stamp = timestamp(t_ns)
         odom = self.frame('odom')
-        pts, idx = grid_mesh(ground, xs, ys)
-        entities = [SceneEntity(timestamp=stamp, frame_id=odom, id='ground', frame_locked=True,
-                                triangles=[TriangleListPrimitive(
-                                    pose=_IDENTITY, points=_points(pts), indices=idx,
-                                    color=_color(GROUND_COLOR))])]
-        if self.world.has_water:
-            water = self.world.water(gx, gy, t)
-            water = np.where(water > ground, water, np.nan)
-            pts, idx = grid_mesh(water, xs, ys)
-            entities.append(SceneEntity(
-                timestamp=stamp, frame_id=odom, id='water', frame_locked=True,
+        key = (round(cx / step), round(cy / step))
+        if key not in self._ground_cache:  # the patch only changes with its grid cell
+            if len(self._ground_cache) > 64:
+                self._ground_cache.clear()
+            ground = np.asarray(self.world.ground(gx, gy), dtype=float)
+            pts, idx = grid_mesh(ground, xs, ys)
+            self._ground_cache[key] = (ground, SceneEntity(
+                frame_id=odom, id='ground', frame_locked=True,
                 triangles=[TriangleListPrimitive(pose=_IDENTITY, points=_points(pts),
-                                                 indices=idx, color=_color(WATER_COLOR))]))
-        entities.append(self._transmitter(stamp, odom))
+                                                 indices=idx, color=_color(GROUND_COLOR))]))
+        ground, ground_entity = self._ground_cache[key]
+        entities = [ground_entity]
+        if self.world.has_water:
+            calm = key if self._calm() else None
+            water_entity = self._calm_cache.get(calm) if calm is not None else None
+            if water_entity is None:
+                water = np.asarray(self.world.water(gx, gy, t), dtype=float)
+                water = np.where(water > ground, water, np.nan)
+                pts, idx = grid_mesh(water, xs, ys)
+                water_entity = SceneEntity(
+                    frame_id=odom, id='water', frame_locked=True,
+                    triangles=[TriangleListPrimitive(pose=_IDENTITY, points=_points(pts),
+                                                     indices=idx, color=_color(WATER_COLOR))])
+                if calm is not None:
+                    if len(self._calm_cache) > 64:
+                        self._calm_cache.clear()
+                    self._calm_cache[calm] = water_entity
+            entities.append(water_entity)
+        if self._transmitter_entity is None:
+            self._transmitter_entity = self._transmitter(timestamp(t_ns), odom)
+        entities.append(self._transmitter_entity)
         return SceneUpdate(entities=entities)
+
+    def _calm(self):
+        """Whether the water surface is still (no waves): its mesh then never changes."""
+        waves = getattr(getattr(self.world.world, 'water', None), 'waves', None)
+        return waves is None or not float(getattr(waves, 'height', 0.0) or 0.0) > 0.0
 
     def _transmitter(self, stamp, odom):
         tx, ty = self.transmitter

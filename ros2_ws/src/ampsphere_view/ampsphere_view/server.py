@@ -11,6 +11,8 @@ Pure (no rclpy): it owns one SDK ``Context`` with its channels and one server on
 * client publishing (capability ``clientPublish``, encodings ``cdr`` and ``json``): every
   message a client sends on a channel it advertised goes to ``on_client_message(topic,
   schema_name, encoding, data)``;
+* parameters (capability ``parameters``): ``parameters.get(names)`` / ``.set(items)`` with
+  ``[(name, python value)]`` (the view's ``ros/params_bridge.ParamBridge``);
 * services (capability ``services``): :meth:`ViewServer.add_service` with a handler of the
   request's bytes.
 
@@ -34,12 +36,22 @@ class ViewServerError(RuntimeError):
     """The server could not start (a port in use, a bad host); one line."""
 
 
+def to_parameter(name, value):
+    """Return the foxglove.Parameter of a Python value (a double stays a double)."""
+    if isinstance(value, float):
+        return foxglove.Parameter(name, value=value, type=foxglove.ParameterType.Float64)
+    if isinstance(value, list) and value and all(isinstance(v, float) for v in value):
+        return foxglove.Parameter(name, value=value, type=foxglove.ParameterType.Float64Array)
+    return foxglove.Parameter(name, value=value)
+
+
 class _Listener:
     """The SDK's ServerListener: tracks client channels, hands their messages on."""
 
-    def __init__(self, on_client_message, on_watch=None):
+    def __init__(self, on_client_message, on_watch=None, parameters=None):
         self.on_client_message = on_client_message
         self.on_watch = on_watch
+        self.parameters = parameters
         self.channels = {}
         self.lock = threading.Lock()
 
@@ -50,6 +62,17 @@ class _Listener:
     def on_unsubscribe(self, client, channel):
         if self.on_watch is not None:
             self.on_watch(channel.topic, -1)
+
+    def on_get_parameters(self, client, param_names, request_id=None):
+        if self.parameters is None:
+            return []
+        return [to_parameter(n, v) for n, v in self.parameters.get(list(param_names))]
+
+    def on_set_parameters(self, client, parameters, request_id=None):
+        if self.parameters is None:
+            return []
+        items = [(p.name, p.get_value()) for p in parameters]
+        return [to_parameter(n, v) for n, v in self.parameters.set(items)]
 
     def on_client_advertise(self, client, channel):
         with self.lock:
@@ -76,7 +99,7 @@ class ViewServer:
 
     def __init__(self, host='127.0.0.1', port=8765, *, name='ampsphere', scene_topic='/scene',
                  world_topic='/world', tf_topic='/tf_foxglove', on_client_message=None,
-                 on_watch=None, services=False):
+                 on_watch=None, services=False, parameters=None):
         if not isinstance(port, int) or not 0 <= port <= 65535:
             raise ViewServerError(f'port must be an integer 0-65535, got {port!r}')
         self.context = foxglove.Context()
@@ -84,10 +107,12 @@ class ViewServer:
         self.world = SceneUpdateChannel(world_topic, context=self.context)
         self.tf = FrameTransformsChannel(tf_topic, context=self.context)
         self.relayed = {}
-        self.listener = _Listener(on_client_message, on_watch)
+        self.listener = _Listener(on_client_message, on_watch, parameters)
         caps = [Capability.ClientPublish, Capability.Time]
         if services:
             caps.append(Capability.Services)
+        if parameters is not None:
+            caps.append(Capability.Parameters)
         try:
             self.server = foxglove.start_server(
                 name=name, host=host, port=port, capabilities=caps,

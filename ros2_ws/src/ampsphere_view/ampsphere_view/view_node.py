@@ -10,7 +10,8 @@ at ``world_rate_hz`` the ground, water and transmitter (``<ns>/view/world``) -- 
 ``scene.SceneBuilder``, off the physics path (its own process). A Foxglove client may publish
 on any topic (relative names resolve under the namespace), e.g. ``geometry_msgs/Twist`` on
 ``cmd_vel`` from the teleop panel, in ``cdr`` (or ``json`` for Twist); the graph's
-``std_srvs`` Trigger and SetBool services are offered as Foxglove services.
+``std_srvs`` Trigger and SetBool services are offered as Foxglove services, and its nodes'
+parameters as Foxglove parameters (``/ampsphere/receiver.video_range``).
 """
 
 import json
@@ -31,6 +32,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 
+from .ros.params_bridge import ParamBridge
 from .ros.relay import Relay
 from .scene import SceneBuilder
 from .server import ViewServer, ViewServerError
@@ -51,14 +53,17 @@ def stamp_ns(msg):
 
 
 def srv_definition(type_name):
-    """(request, response) texts of ``pkg/srv/Type`` from its installed ``.srv`` file."""
+    """Return the (request, response) texts of ``pkg/srv/Type`` from its ``.srv`` file."""
     pkg, _, name = type_name.split('/')
     for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
         path = os.path.join(prefix, 'share', pkg, 'srv', name + '.srv')
         if prefix and os.path.isfile(path):
             with open(path, encoding='utf-8') as handle:
-                request, _, response = handle.read().partition('\n---')
-            return request, response.lstrip('-').lstrip('\n')
+                lines = handle.read().splitlines()
+            cut = next((i for i, line in enumerate(lines) if line.strip() == '---'),
+                       len(lines))
+            return ''.join(f'{line}\n' for line in lines[:cut]), \
+                ''.join(f'{line}\n' for line in lines[cut + 1:])
     raise LookupError(f'no definition of {type_name}')
 
 
@@ -104,7 +109,9 @@ class ViewNode(Node):
                                      scene_topic=f'{ns}/view/scene',
                                      world_topic=f'{ns}/view/world', tf_topic=f'{ns}/view/tf',
                                      on_client_message=self._from_client,
-                                     on_watch=self._on_watch, services=cfg['services'])
+                                     on_watch=self._on_watch, services=cfg['services'],
+                                     parameters=ParamBridge(self, ns) if cfg['parameters']
+                                     else None)
         except ViewServerError as exc:
             raise ValueError(str(exc)) from None
         self.get_logger().info(f'Foxglove server on {self.server.url} (subprotocol '
@@ -128,8 +135,9 @@ class ViewNode(Node):
         self.services_offered = set()
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         # Client messages arrive on the SDK's threads; the executor publishes them (the
-        # EventsExecutor has no guard conditions: a 50 Hz drain, 20 ms of teleop latency).
-        self.create_timer(0.02, self._drain, clock=wall)
+        # EventsExecutor has no guard conditions: a 20 Hz drain, 50 ms of teleop latency;
+        # Foxglove's teleop panel publishes at 10 Hz).
+        self.create_timer(0.05, self._drain, clock=wall)
         self.create_timer(1.0 / cfg['scene_rate_hz'], self._tick, clock=wall)
         self.create_timer(1.0, self.relay.advertise_graph, clock=wall)
         self.entity_every = max(1, round(cfg['scene_rate_hz'] / cfg['entity_rate_hz']))

@@ -31,6 +31,8 @@ VIEW_SPECS = (
               'to the graph)'),
     ParamSpec('services', True, '-', "offer the graph's Trigger / SetBool services to "
               'Foxglove clients'),
+    ParamSpec('parameters', True, '-', "offer the graph nodes' parameters to Foxglove "
+              'clients (get and set, as NODE.PARAM)'),
 )
 
 CAMERA_SPECS = (

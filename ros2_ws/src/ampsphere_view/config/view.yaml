@@ -19,3 +19,4 @@
     relay_exclude: ''      # [-] regular expression of topics not to offer
     nice: 5                # [-] niceness added to the view process, 0-19
     services: true         # [-] offer the graph's Trigger / SetBool services to Foxglove
+    parameters: true       # [-] offer the graph nodes' parameters (get / set) to Foxglove

@@ -110,7 +110,7 @@ class Relay:
         self.node = node
         self.advertise_all = advertise
         self.wanted = WantedTopics()
-        self.recorder = LazyRecorder(node, self.sink, self.wanted, polling_interval=0.2,
+        self.recorder = LazyRecorder(node, self.sink, self.wanted, polling_interval=0.5,
                                      depth=10, announce=lambda text: _LOG.debug('%s', text))
         self._skipped = set()
         self.stop = False
