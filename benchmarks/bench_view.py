@@ -14,8 +14,8 @@ other, so that the machine's load is shared alike:
 Figures: ``physics_deadline_miss_percent.SETUP`` (real time, 1 kHz loop, target < 0.1 %),
 ``graph_cpu_percent.SETUP`` (every process of ``up``, real time), ``graph_rtf_fast.SETUP``
 (fast lockstep flying water_straight) and ``rtf_loss_percent.SETUP`` against ``bare``
-(target <= 10 %). Real time: 10 s each. Fast: three runs each, interleaved, the median
-reported (``--short``: one; ``--runs N``: N). Prints one JSON object.
+(target <= 10 %). Real time: 10 s each. Fast: one run each (``--runs N``: N, interleaved,
+the median reported). Prints one JSON object.
 """
 
 import json
@@ -96,8 +96,7 @@ def miss(d):
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
-    short = '--short' in argv
-    runs = 1 if short else 3
+    runs = 1  # make bench: one fast run per setup (``--runs 3`` for a median of three)
     if '--runs' in argv:
         runs = int(argv[argv.index('--runs') + 1])
     os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id())
