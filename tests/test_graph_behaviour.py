@@ -432,7 +432,7 @@ def test_sigint_to_up_stops_the_real_graph(processes):
         wait_for(lambda: probe.statuses and probe.states, STARTUP_TIMEOUT,
                  message='receiver/status and state')
         pids = graph.node_pids()
-        assert sorted(pids) == ['dynamics', 'receiver', 'roll_pid', 'spin_pid']
+        assert sorted(pids) == ['camera', 'dynamics', 'receiver', 'roll_pid', 'spin_pid']
         everything = set(descendants(graph.proc.pid)) | set(pids.values())
         assert all(alive(pid) for pid in pids.values())
         graph.proc.send_signal(signal.SIGINT)

@@ -143,8 +143,9 @@ def test_one_process_graph_runs_and_stops(processes):
     """
     from helpers.graph_probe import channels, GraphProbe
     with GraphProbe(sim_time=True, record=('state', 'esc')) as probe:
-        up = processes.start([AMPSPHERE, 'up', '--one-process', '--clock', 'fast'],
-                             stdout=subprocess.DEVNULL)
+        # Without the onboard camera, which keeps a process of its own (the dry-run test).
+        up = processes.start([AMPSPHERE, 'up', '--one-process', '--clock', 'fast',
+                              '--no-camera'], stdout=subprocess.DEVNULL)
         lines = []
 
         def graph_up():
