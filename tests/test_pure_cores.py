@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 SRC = Path(__file__).resolve().parent.parent / 'ros2_ws' / 'src'
-PRODUCT_PACKAGES = ('ampsphere_sim', 'ampsphere_control', 'ampsphere_bag')
+PRODUCT_PACKAGES = ('ampsphere_sim', 'ampsphere_control', 'ampsphere_bag', 'ampsphere_view')
 
 
 def _imports_rclpy(path):

@@ -24,12 +24,13 @@ REQUIREMENTS = (ROOT / 'requirements.txt').read_text()
 ROSDEP_KEYS = {
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib', 'setuptools': 'python3-setuptools',
-    'zstandard': 'python3-zstandard', 'lz4': 'python3-lz4',
+    'zstandard': 'python3-zstandard', 'lz4': 'python3-lz4', 'PIL': 'python3-pil',
+    'mpl_toolkits': 'python3-matplotlib',
 }
 # Libraries with no rosdep key: a package.xml cannot name them (rosdep would fail on an unknown
 # key), so they must be pinned in requirements.txt, which the README tells apt users to install.
 PIP_ONLY = {'fluids': 'fluids', 'numba': 'numba', 'mcap': 'mcap',
-            'mcap_ros2': 'mcap-ros2-support', 'rosbags': 'rosbags'}
+            'mcap_ros2': 'mcap-ros2-support', 'rosbags': 'rosbags', 'foxglove': 'foxglove-sdk'}
 
 
 def _package_xml(pkg):

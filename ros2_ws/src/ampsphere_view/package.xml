@@ -17,6 +17,9 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-pil</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <!-- foxglove-sdk has no rosdep key: pinned in requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>
 

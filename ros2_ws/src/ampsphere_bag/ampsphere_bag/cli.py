@@ -470,8 +470,11 @@ def cmd_analyze(args, prog, ros_args):
 
 
 def cmd_viz(args, prog, ros_args):
+    # Provided by ampsphere_view when it is installed (it depends on this package, not the
+    # other way round: a lookup by name, no dependency cycle).
+    import importlib
     try:
-        from ampsphere_view.viz import write_viz
+        write_viz = importlib.import_module('ampsphere_view.viz').write_viz
     except ImportError as exc:
         raise BagError(f'bag viz needs the ampsphere_view package ({exc})') from None
     path, counts = write_viz(args.bag, args.output, topic=args.topic, rate=args.rate,
