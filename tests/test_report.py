@@ -189,9 +189,9 @@ def test_demo_shows_progress_and_writes_the_report_with_every_experiment(demo):
     steps = re.findall(r'^\[(\d+)/(\d+)\] ', stdout, flags=re.M)
     assert steps and steps[-1][0] == steps[-1][1]  # the progress display reached its end
     page = (out / 'report.html').read_text()
-    for label in LABELS:
+    for label in LABELS + ('View',):  # View: the 3D snapshot and camera frame (issue 12)
         assert re.search(rf'<h2 id="[^"]+">{re.escape(label)}: ', page), label
-    assert len(re.findall(r'src="data:image/png;base64,', page)) >= len(LABELS)
+    assert len(re.findall(r'src="data:image/png;base64,', page)) >= len(LABELS) + 2
     assert not re.search(r'(src|href)="(https?:)?//', page)
     for run in unique_runs():
         assert (out / 'bags' / run.name / 'metadata.yaml').exists(), run.name

@@ -34,7 +34,12 @@ from .supervisor import Supervisor
 
 DYNAMICS_NODE = 'dynamics'
 RECEIVER_NODE = 'receiver'
+VIEW_NODE = 'view'
+CAMERA_NODE = 'camera'
 HOST_NAME = 'graph'  # the one process of --one-process
+# Nodes that always run in a process of their own (off the physics path, and off its GIL
+# with --one-process): they render and serve, they do not close a loop.
+OWN_PROCESS = ('view', 'camera')
 
 
 def default_graph_path():
@@ -91,6 +96,14 @@ def build_parser(prog):
     parser.add_argument('--one-process', action='store_true',
                         help='every node in one process, on one executor (default: one '
                              'process per node)')
+    parser.add_argument('--view', action='store_true',
+                        help='also serve the graph to Foxglove (the view node, its own '
+                             'process): ws://127.0.0.1:8765 by default')
+    parser.add_argument('--port', type=int, default=None,
+                        help='with --view: TCP port of the Foxglove server (0: a free one, '
+                             'printed)')
+    parser.add_argument('--no-camera', action='store_true',
+                        help='without the onboard camera node (it renders the world, JPEG)')
     parser.add_argument('--exit-on-death', action='store_true',
                         help='stop the whole graph when a node that does not respawn dies')
     parser.add_argument('--respawn', action='append', default=[], metavar='NODE',
@@ -144,6 +157,12 @@ def plan_graph(args):
     frame_prefix = args.frame_prefix
     if frame_prefix is None:
         frame_prefix = namespace.strip('/').replace('/', '_')
+    view = getattr(args, 'view', False)
+    port = getattr(args, 'port', None)
+    if port is not None and not view:
+        raise GraphError('--port needs --view')
+    if port is not None and not 0 <= port <= 65535:
+        raise GraphError(f'--port must lie in 0-65535, got {port}')
     sets = parse_set(args.set)
     world = None
     if getattr(args, 'world', None) is not None:
@@ -158,10 +177,27 @@ def plan_graph(args):
     if unknown:
         raise GraphError(f'--set names unknown node(s): {", ".join(sorted(unknown))}')
     commands, hosted = [], []
+    own = []
     for spec in graph.nodes:
+        if spec.name == VIEW_NODE and view:
+            spec.enabled = True
+        if spec.name == CAMERA_NODE and getattr(args, 'no_camera', False):
+            spec.enabled = False
         if not spec.enabled:
             continue
         extra = {}
+        if spec.name in OWN_PROCESS:  # they draw the dynamics' world
+            extra['frame_prefix'] = frame_prefix
+            if args.medium:
+                extra['medium'] = args.medium
+            if world is not None:
+                extra['world'] = world
+        if spec.name == VIEW_NODE:  # the range rings around the receiver's transmitter
+            for key in ('transmitter_x', 'transmitter_y', 'video_range', 'control_range'):
+                if key in sets.get(RECEIVER_NODE, {}):
+                    extra[key] = sets[RECEIVER_NODE][key]
+        if spec.name == VIEW_NODE and port is not None:
+            extra['port'] = port
         if args.clock == 'fast':
             extra['use_sim_time'] = spec.name != DYNAMICS_NODE
         if spec.name == DYNAMICS_NODE:
@@ -179,17 +215,21 @@ def plan_graph(args):
         extra.update(sets.get(spec.name, {}))
         argv = node_command(spec, namespace, resolve_executable, resolve_share, extra)
         commands.append((spec.name, argv))
-        hosted.append([spec.name, spec.package, spec.executable, argv[1:]])
+        if spec.name in OWN_PROCESS:
+            own.append((spec.name, argv))
+        else:
+            hosted.append([spec.name, spec.package, spec.executable, argv[1:]])
     if getattr(args, 'one_process', False):
-        custom = [spec.name for spec in graph.nodes if spec.enabled and spec.command]
+        custom = [spec.name for spec in graph.nodes if spec.enabled and spec.command
+                  and spec.name not in OWN_PROCESS]
         if custom:
             raise GraphError(f'--one-process runs package nodes only, not the command of '
                              f'{", ".join(custom)}')
         host = [(HOST_NAME, [sys.executable, '-m', 'ampsphere_bringup.host',
-                             json.dumps(hosted)])]
+                             json.dumps(hosted)])] + own
         if any(spec.respawn for spec in graph.nodes if spec.enabled):
             args.respawn = list(getattr(args, 'respawn', None) or []) + [HOST_NAME]
-        return host, respawn_plan(args, graph, [HOST_NAME])
+        return host, respawn_plan(args, graph, [name for name, _ in host])
     return commands, respawn_plan(args, graph, [name for name, _ in commands])
 
 

@@ -1,0 +1,153 @@
+"""Relay the topics of the graph to the Foxglove server as they are (CDR + ros2msg schema).
+
+Every topic of the graph is advertised (a channel with the full message definition,
+``ampsphere_bag.msgdefs``, the text rosbag2 stores); it is subscribed to on ROS only while a
+Foxglove client subscribes to its channel (as foxglove_bridge does), so that an unwatched
+topic costs its publisher no extra reader and the view nothing. A topic faster than
+``max_rate_hz`` of wall time (fast mode) is decimated to it. Log times are the receive time,
+or the graph's time (``clock``: the newest state's stamp) on simulated time. The subscribing
+is ``ampsphere_bag``'s recorder (``record_node.Recorder``: one rcl wait set, raw takes, QoS
+adapted to the publishers) with :class:`RelaySink` in place of its bag writer; its selector
+takes what is wanted now and its discovery also drops what no longer is.
+"""
+
+import logging
+import re
+import threading
+import time
+
+from ampsphere_bag.errors import BagError
+from ampsphere_bag.msgdefs import full_type, MessageDefinitionSource
+from ampsphere_bag.record_node import Recorder
+
+_LOG = logging.getLogger(__name__)
+
+
+class WantedTopics:
+    """The recorder's selector: the always-read topics plus what clients subscribe to now."""
+
+    def __init__(self, always=()):
+        self.always = set(always)
+        self.watched = {}  # topic -> number of client subscriptions
+        self.lock = threading.Lock()
+        self.topics = []  # no explicitly requested topics (Recorder.missing)
+
+    def take(self, name, types):
+        with self.lock:
+            return name in self.always or self.watched.get(name, 0) > 0
+
+    def watch(self, name, delta):
+        with self.lock:
+            self.watched[name] = max(0, self.watched.get(name, 0) + delta)
+
+
+class LazyRecorder(Recorder):
+    """A recorder that also unsubscribes from topics its selector no longer takes."""
+
+    def discover(self):
+        for name in [n for n in self.subs if not self.selector.take(n, ())]:
+            sub = self.subs.pop(name)
+            self._by_pointer.pop(sub.pointer, None)
+            self.node.destroy_subscription(sub.subscription)
+            self._wait_set = None
+        return super().discover()
+
+
+class RelaySink:
+    """What the recorder writes to: the server's relay channels (duck-types BagWriter)."""
+
+    def __init__(self, server, max_rate_hz=0.0, clock=None):
+        self.server = server
+        self.defs = MessageDefinitionSource()
+        self.lock = threading.Lock()
+        self.topics = {}
+        self.min_gap_ns = int(1e9 / max_rate_hz) if max_rate_hz > 0 else 0
+        self.last_ns = {}
+        self.clock = clock
+
+    def add_topic(self, name, type_name, qos_profiles=None, type_hash=None, **_):
+        self.advertise(name, type_name)
+
+    def advertise(self, name, type_name):
+        """Offer ``name`` to clients (BagError if its definition is not installed)."""
+        with self.lock:
+            if name in self.topics:
+                return
+            type_name = full_type(type_name)
+            definition = self.defs.full_text(type_name)
+            self.server.relay_topic(name, type_name, definition)
+            self.topics[name] = type_name
+
+    def write(self, topic, data, log_time_ns, publish_time_ns=None, sequence=0):
+        if self.min_gap_ns:
+            now = time.monotonic_ns()
+            if now - self.last_ns.get(topic, -self.min_gap_ns) < self.min_gap_ns:
+                return
+            self.last_ns[topic] = now
+        if self.clock is not None:
+            graph_ns = self.clock()
+            log_time_ns = graph_ns if graph_ns is not None else log_time_ns
+        self.server.relay(topic, data, log_time_ns)
+
+    def poll(self, now_ns=None):
+        pass
+
+
+class Relay:
+    """The recorder loop in its own thread, on its own node (never added to an executor).
+
+    ``advertise``: offer every topic of the graph to clients (else none); ``exclude``: a
+    regular expression of topics never offered; ``max_rate_hz``: decimate faster topics;
+    ``clock``: callable returning the graph time [ns] for log times (None: receive time).
+    """
+
+    def __init__(self, node, server, exclude='', advertise=True, max_rate_hz=0.0, clock=None):
+        self.sink = RelaySink(server, max_rate_hz, clock)
+        try:
+            self.exclude = re.compile(exclude) if exclude else None
+        except re.error as exc:
+            raise ValueError(f'relay_exclude: not a regular expression: {exc}') from None
+        self.node = node
+        self.advertise_all = advertise
+        self.wanted = WantedTopics()
+        self.recorder = LazyRecorder(node, self.sink, self.wanted, polling_interval=0.5,
+                                     depth=10, announce=lambda text: _LOG.debug('%s', text))
+        self._skipped = set()
+        self.stop = False
+        self.thread = threading.Thread(target=self._run, name='relay', daemon=True)
+
+    def start(self):
+        self.thread.start()
+
+    def advertise_graph(self):
+        """Offer every topic of the graph to clients (call now and then; in any thread)."""
+        if not self.advertise_all:
+            return
+        for name, types in self.node.get_topic_names_and_types():
+            if len(types) != 1 or name in self._skipped or name in self.sink.topics:
+                continue
+            if self.exclude is not None and self.exclude.search(name):
+                continue
+            try:
+                self.sink.advertise(name, types[0])
+            except BagError as exc:
+                self._skipped.add(name)
+                _LOG.warning('not relaying %s: %s', name, exc)
+
+    def watch(self, topic, delta):
+        """Count a client (un)subscribing ``topic`` (+1 | -1): it is read while watched."""
+        self.wanted.watch(topic, delta)
+
+    def _run(self):
+        class _Stop:
+            def __bool__(inner):
+                return self.stop
+        try:
+            self.recorder.run(_Stop())
+        except BagError as exc:
+            _LOG.error('relay stopped: %s', exc)
+
+    def close(self):
+        self.stop = True
+        self.thread.join(timeout=2.0)
+        self.recorder.close()
