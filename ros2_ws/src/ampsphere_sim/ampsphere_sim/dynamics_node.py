@@ -50,6 +50,8 @@ from ampsphere_sim.ros.inputs import Inputs
 from ampsphere_sim.ros.messages import Outputs
 from ampsphere_sim.ros.realtime import RealtimeLoop
 from ampsphere_sim.ros.services import Services
+from ampsphere_sim.ros.sim_interfaces import SimulationInterfaces
+from ampsphere_sim.ros.tf import TfFrames
 from ampsphere_sim.world import load_world, WorldError
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
@@ -64,7 +66,8 @@ OUTPUT_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 
 
-class DynamicsNode(Inputs, Outputs, Services, RealtimeLoop, FastLoop, Node):
+class DynamicsNode(Inputs, Outputs, TfFrames, Services, SimulationInterfaces, RealtimeLoop,
+                   FastLoop, Node):
 
     def __init__(self):
         super().__init__('dynamics')
@@ -84,12 +87,14 @@ class DynamicsNode(Inputs, Outputs, Services, RealtimeLoop, FastLoop, Node):
         self.sim_start = 0.0
 
         self._create_publishers(OUTPUT_QOS, CLOCK_QOS)
+        self._make_messages()
         self._init_inputs(lockstep_qos=self.fast and not p['speed'])
         self._init_lockstep(p['clock_period'])
+        self._init_tf()
         self._create_services()
+        self._init_sim_interfaces()
         self.every = publication_slots(p, self.fast)
         self.publish_count = 0
-        self._make_messages()
         # Load the model's compiled kernels now, not in the first real-time step (20 ms).
         Simulator(self.params, world=self.world, max_step=p['physics_dt']).step(
             p['physics_dt'])
@@ -180,6 +185,7 @@ class DynamicsNode(Inputs, Outputs, Services, RealtimeLoop, FastLoop, Node):
 
     def destroy_node(self):
         self._destroy_participants()
+        self._destroy_sim_interfaces()
         super().destroy_node()
 
 

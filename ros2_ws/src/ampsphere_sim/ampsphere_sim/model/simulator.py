@@ -193,6 +193,22 @@ class Simulator:
         self._energy0 = self.mechanical_energy() - self._energy_terms_sum()
         self._refresh_aux()
 
+    def place(self, values: dict) -> None:
+        """Set named coordinates / velocities in place (time, battery and world kept).
+
+        The energy bookkeeping restarts from the new state, as after :meth:`set_world`.
+        """
+        names = COORDINATES + tuple(c + '_dot' for c in COORDINATES)
+        checked = {}
+        for name, value in values.items():
+            if name not in names:
+                raise ValueError('state: unknown coordinate %r' % name)
+            checked[names.index(name)] = _finite(name, value)
+        for index, value in checked.items():
+            self._y[index] = value
+        self._energy0 = self.mechanical_energy() - self._energy_terms_sum()
+        self._refresh_aux()
+
     @property
     def state(self) -> np.ndarray:
         """Copy of the full state vector (layout.N_STATE)."""

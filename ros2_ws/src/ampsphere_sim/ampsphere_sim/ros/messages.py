@@ -9,7 +9,7 @@ import math
 import time
 
 from ampsphere_msgs.msg import RobotState
-from ampsphere_sim.frames import body_rates, quaternion_zyx, world_to_body
+from ampsphere_sim.frames import body_rates, idu_quaternion, world_to_body
 from ampsphere_sim.state_fields import robot_state_fields
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -81,10 +81,14 @@ class Outputs:
             setattr(state, name, value)
         self.state_pub.publish(state)
         # Outputs nobody reads are not even built (a publication costs ~0.04 ms).
-        publish_odom = n % every['odom'] == 0 and self.odom_pub.get_subscription_count() > 0
+        publish_odom = False
+        if n % every['odom'] == 0:  # /tf at the odometry rate
+            publish_odom = self.odom_pub.get_subscription_count() > 0
+            if self.tf_pub.get_subscription_count() > 0:
+                self.publish_tf(v, t_msg)
         publish_imu = n % every['imu'] == 0 and self.imu_pub.get_subscription_count() > 0
         if publish_odom or publish_imu:
-            quat = quaternion_zyx(v['psi'], v['theta'], v['phi'])
+            quat = idu_quaternion(v['psi'], v['phi'], v['theta'])
             rates = body_rates(v)
         if publish_odom:
             self._publish_odom(v, t_msg, quat, rates)
