@@ -326,3 +326,11 @@ def test_bag_record_all_carries_tf_and_tf_static(processes, tmp_path):
     assert PREFIX + 'fin_0' in children and PREFIX + 'camera_mount' in children
     assert {t.child_frame_id for t in decoded['/tf'][-1].transforms} == {
         PREFIX + 'base_link', PREFIX + 'shell', PREFIX + 'rotator', PREFIX + 'camera'}
+    # An MCAP reader with only the schemas in the file (as @mcap/core-style readers do).
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    (path,) = bag.glob('*.mcap')
+    with open(path, 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        mcap_static = [m for _, _, _, m in reader.iter_decoded_messages(topics=['/tf_static'])]
+    assert {t.child_frame_id for m in mcap_static for t in m.transforms} == children
