@@ -84,7 +84,8 @@ def test_rk4_converges_under_step_halving():
 
 
 @pytest.mark.parametrize('overrides', [
-    {'radius': 0.15, 'm_r': 1.0, 'l_oa': 0.06},
+    # A lighter pendulum (m_r g l_OA = 0.59 N m) gets an ESC current limit set for it.
+    {'radius': 0.15, 'm_r': 1.0, 'l_oa': 0.06, 'roll_i_max': 0.15},
     {'radius': 0.22, 'm_r': 3.0, 'm_s': 2.5},
     {'m_r': 1.5, 'n_fins': 8},
     {'n_fins': 24, 'fin_shape': 'rectangle'},
@@ -100,7 +101,8 @@ def test_other_robots_stay_finite_and_physical(overrides, medium):
             assert np.all(np.isfinite(values.astype(float))), name
     assert r['speed'][-1] > 0.05
     assert np.max(np.abs(r['theta'])) < math.pi / 2
-    assert np.max(np.abs(r['z'])) < p.radius
+    rest = Simulator(p, medium=medium).state[2]
+    assert np.max(np.abs(r['z'] - rest)) < 0.5 * p.radius
 
 
 def test_spinning_mode_conserves_angular_momentum_on_water():
@@ -133,8 +135,12 @@ def test_curve_on_land_leans_and_flags_fin_contact():
     assert np.max(np.abs(r['phi'])) > 1e-3
     sim = Simulator(medium='land')
     assert not sim.fins_touch_ground
-    sim.reset({'phi': sim.derived.touch_lean + 0.01})
+    # phi < 0 lowers the +y hemisphere, whose fin at azimuth pi points straight down.
+    sim.reset({'phi': -(sim.derived.touch_lean - 0.02)})
+    assert not sim.fins_touch_ground
+    sim.reset({'phi': -(sim.derived.touch_lean + 0.01)})
     assert sim.fins_touch_ground
+    assert sim.output()['normal_force'] > 0.0
 
 
 def test_motor_model_and_power_switch():

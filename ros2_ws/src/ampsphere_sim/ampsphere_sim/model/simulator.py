@@ -40,7 +40,7 @@ from ampsphere_sim.model.layout import (
     U_VAL_L,
     U_VAL_R,
 )
-from ampsphere_sim.model.motors import PanServo
+from ampsphere_sim.model.motors import MotorConstants, PanServo
 from ampsphere_sim.model.params import default_params, ModelParams
 from ampsphere_sim.world import load_world, MEDIUM_WORLDS, World
 from ampsphere_sim.world.compiled import pack_world
@@ -61,6 +61,15 @@ def _finite(name: str, value: float) -> float:
     if not math.isfinite(value):
         raise ValueError('%s: must be finite, got %r' % (name, value))
     return value
+
+
+def _warn_flip(params: ModelParams) -> None:
+    """Warn when the roll drive's torque limit exceeds what the pendulum can hold."""
+    limit = MotorConstants.from_params(params, 'roll').torque_limit
+    hold = params.m_r * params.g * params.l_oa
+    if limit >= hold:
+        LOG.warning("roll_i_max: the roll torque limit %.3g N m exceeds the pendulum's "
+                    'm_r g l_OA = %.3g N m; full throttle can flip the pendulum over', limit, hold)
 
 
 def _medium_world(medium: str) -> World:
@@ -131,6 +140,7 @@ class Simulator:
             raise ValueError('max_step: must be > 0 s, got %r' % max_step)
         self.params = default_params() if params is None else params
         self.derived = derive(self.params)
+        _warn_flip(self.params)
         self.backend = backend
         self.max_step = float(max_step)
         self._p = pack(self.params, self.derived)
@@ -172,7 +182,7 @@ class Simulator:
         self._refresh_aux()
 
     def rest_height(self, x: float, y: float) -> float:
-        """Static equilibrium z [m] of the upright robot at (x, y): ground, water or both."""
+        """Return the static equilibrium z [m] at (x, y): on the ground, floating or both."""
         return rest_height(self.params, self.derived, self.world, x, y)
 
     @property
