@@ -182,6 +182,28 @@ def test_real_time_stamps_zero_future_or_stale_are_refused(node_factory):
         == ['1', '1', '1']
 
 
+def test_lockstep_ignores_a_far_future_stamp_of_the_pilot(node_factory):
+    """If an rc/frame carries a far-future stamp, then the lockstep does not take it; counted."""
+    from ampsphere_msgs.msg import RcFrame
+    node = node_factory(clock_mode='fast')
+    pub = node.create_publisher(RcFrame, 'rc/frame', 10)
+    frames = node.lockstep.participants['rc/frame']
+    wait_for(lambda: pub.get_subscription_count() > 0, 30, message='the raw rc/frame reader')
+    for t_ns in (10**18, 20_000_000):
+        msg = RcFrame()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
+        pub.publish(msg)
+
+    def polled():
+        node.poll_participants()
+        return frames.last_ns is not None
+
+    wait_for(polled, 30, message='the good frame taken')
+    _, values = _applied(node)
+    assert frames.last_ns == 20_000_000
+    assert values['rc/frame.future_stamp'] == '1'
+
+
 def test_world_parameter_sets_the_world_and_its_start(node_factory):
     """If world names a shipped world, then the robot starts where that world says."""
     from ampsphere_sim.world import load_world
