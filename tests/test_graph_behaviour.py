@@ -565,7 +565,7 @@ def test_runtime_pid_gain_validation(processes):
 
 @pytest.mark.parametrize('node, setting, reason', [
     ('dynamics', 'dynamics.medium=lava', "medium must be 'water' or 'land'"),
-    ('roll_pid', 'roll_pid.kp=-2.0', 'kp must be >= 0'),
+    ('roll_pid', 'roll_pid.kp=-2.0', 'parameter kp = -2 output/unit is out of range'),
 ])
 def test_bad_startup_parameter_is_one_fatal_line(node, setting, reason):
     """If a node gets a bad parameter at start, it exits 2 with one line; up reports it."""

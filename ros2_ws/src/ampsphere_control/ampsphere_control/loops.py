@@ -47,8 +47,11 @@ from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
 LOOP_PARAMETERS = PID_PARAMETERS + (
     ParamSpec('output_sign', 1, '-',
-              '+1 or -1: sign from the PID output to the stick (pulse = 1500 + 500 * sign * u)'),
-    ParamSpec('rate_hz', 20.0, 'Hz', 'rate at which the node steps the loop'),
+              '+1 or -1: sign from the PID output to the stick (pulse = 1500 + 500 * sign * u); '
+              'the wiring of the loop, read-only (flipped live it would drive the robot away)',
+              min=-1, max=1, read_only=True),
+    ParamSpec('rate_hz', 20.0, 'Hz', 'rate at which the node steps the loop',
+              min=1.0, max=200.0),
 )
 
 
@@ -72,28 +75,33 @@ ROLL_LOOP_PARAMETERS = _with_defaults(
 HEADING_PARAMETERS = (
     ParamSpec('rotator_emf', 0.4, 'V s/rad',
               'spin motor voltage per rad/s of rotator speed (back-EMF at the rotator, '
-              'spin_gear * spin_k_t); 0 disables the rotator hold'),
+              'spin_gear * spin_k_t); 0 disables the rotator hold', min=0.0, max=10.0),
     ParamSpec('rotator_deadband', 0.04, 'stick',
               'spin ESC deadband as a stick (esc deadband_us / 500 us), added to the hold '
-              'stick of a turning rotator'),
+              'stick of a turning rotator', min=0.0, max=0.99),
     ParamSpec('yaw_inertia_ratio', 9.6, '-',
               '(yaw inertia of shell, IDU and rotator) / rotator inertia: momentum-neutral '
-              'rotator speed = alpha_r_dot + ratio * psi_dot'),
+              'rotator speed = alpha_r_dot + ratio * psi_dot', min=1.0, max=1000.0),
     ParamSpec('moving_rate', 0.01, 'rad/s',
               'yaw rate above which the robot counts as turning: the hold follows the '
-              'momentum (and ki integrates); below it the hold is kept and bled'),
+              'momentum (and ki integrates); below it the hold is kept and bled',
+              min=0.0, max=10.0),
     ParamSpec('momentum_bleed', 0.05, 'stick/s',
               'rate at which the hold is bled towards 0 while the robot is not turning '
-              '(dumps rotator momentum below the pivot breakaway on land); 0 disables it'),
+              '(dumps rotator momentum below the pivot breakaway on land); 0 disables it',
+              min=0.0, max=10.0),
     ParamSpec('breakaway_offset', 0.05, 'stick',
               "added in the error's direction while |error| > breakaway_band, so a small "
-              'error still overcomes the pivot friction; 0 disables it'),
+              'error still overcomes the pivot friction; 0 disables it', min=0.0, max=0.99),
     ParamSpec('breakaway_band', 0.0175, 'rad',
-              'heading error within which breakaway_offset is off (its switching off brakes)'),
+              'heading error within which breakaway_offset is off (its switching off brakes)',
+              min=0.0, max=math.pi),
 )
-SPIN_LOOP_PARAMETERS = _with_defaults(
-    LOOP_PARAMETERS, kp=1.1, ki=0.0, kd=0.5, kff=0.0, i_min=-0.5, i_max=0.5,
-    d_filter_tau=0.0, angle_wrap=True, output_sign=-1) + HEADING_PARAMETERS
+SPIN_LOOP_PARAMETERS = tuple(
+    replace(spec, read_only=True) if spec.name == 'angle_wrap' else spec  # a heading wraps
+    for spec in _with_defaults(
+        LOOP_PARAMETERS, kp=1.1, ki=0.0, kd=0.5, kff=0.0, i_min=-0.5, i_max=0.5,
+        d_filter_tau=0.0, angle_wrap=True, output_sign=-1)) + HEADING_PARAMETERS
 NOMINAL_SUPPLY_VOLTAGE = 24.0  # [V] battery voltage assumed when the loop is given none
 
 

@@ -45,19 +45,27 @@ from ampsphere_control.channels import require_finite
 from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
 ANTI_WINDUP_STRATEGIES = ('conditional', 'back_calculation')
+GAIN_MAX = 100.0  # [output per unit] upper bound of every gain
 
 PID_PARAMETERS = (
-    ParamSpec('kp', 0.0, 'output/unit', 'proportional gain (output per unit of error)'),
-    ParamSpec('ki', 0.0, 'output/(unit s)', 'integral gain'),
-    ParamSpec('kd', 0.0, 'output s/unit', 'derivative gain, on the measurement'),
-    ParamSpec('kff', 0.0, 'output/unit', 'feed-forward gain: output += kff * setpoint'),
-    ParamSpec('u_min', -1.0, 'output', 'lower output limit'),
-    ParamSpec('u_max', 1.0, 'output', 'upper output limit'),
-    ParamSpec('i_min', -1.0, 'output', 'lower limit of the integral term'),
-    ParamSpec('i_max', 1.0, 'output', 'upper limit of the integral term'),
-    ParamSpec('d_filter_tau', 0.0, 's', 'derivative low-pass time constant; 0 disables it'),
+    # Gains: finite and bounded (the output is a stick in [-1, 1]; 100 per unit of error
+    # saturates it at 1 cm/s or 0.6 deg).
+    ParamSpec('kp', 0.0, 'output/unit', 'proportional gain (output per unit of error)',
+              min=0.0, max=GAIN_MAX),
+    ParamSpec('ki', 0.0, 'output/(unit s)', 'integral gain', min=0.0, max=GAIN_MAX),
+    ParamSpec('kd', 0.0, 'output s/unit', 'derivative gain, on the measurement',
+              min=0.0, max=GAIN_MAX),
+    ParamSpec('kff', 0.0, 'output/unit', 'feed-forward gain: output += kff * setpoint',
+              min=0.0, max=GAIN_MAX),
+    ParamSpec('u_min', -1.0, 'output', 'lower output limit', min=-1.0, max=1.0),
+    ParamSpec('u_max', 1.0, 'output', 'upper output limit', min=-1.0, max=1.0),
+    ParamSpec('i_min', -1.0, 'output', 'lower limit of the integral term', min=-1.0, max=1.0),
+    ParamSpec('i_max', 1.0, 'output', 'upper limit of the integral term', min=-1.0, max=1.0),
+    ParamSpec('d_filter_tau', 0.0, 's', 'derivative low-pass time constant; 0 disables it',
+              min=0.0, max=10.0),
     ParamSpec('anti_windup', 'conditional', '-', "'conditional' or 'back_calculation'"),
-    ParamSpec('kt', 1.0, '1/s', 'back-calculation tracking gain (anti_windup back_calculation)'),
+    ParamSpec('kt', 1.0, '1/s', 'back-calculation tracking gain (anti_windup back_calculation)',
+              min=0.0, max=GAIN_MAX),
     ParamSpec('angle_wrap', False, '-', 'wrap the error to [-pi, pi) (heading loops)'),
 )
 

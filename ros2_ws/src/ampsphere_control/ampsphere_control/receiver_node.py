@@ -44,34 +44,31 @@ NODE_PARAMETERS = (
               'rate of the ESC / servo update and EscState, as a receiver puts out a servo '
               'pulse every 20 ms (in real time also on every accepted frame); under '
               'use_sim_time on the ticks at whole multiples of its period, so a lockstep '
-              'simulation steps with exactly the update due (a whole number of ticks)'),
-    ParamSpec('status_rate_hz', 20.0, 'Hz', 'rate of receiver/status'),
-    ParamSpec('diagnostics_rate_hz', 1.0, 'Hz', 'rate of /diagnostics'),
-    ParamSpec('power_on', True, '-', 'initial state of the wireless power switch'),
+              'simulation steps with exactly the update due (a whole number of ticks); at '
+              'least 10 Hz, so the failsafe and an expired override reach the ESCs within '
+              '0.1 s', min=10.0, max=500.0),
+    ParamSpec('status_rate_hz', 20.0, 'Hz', 'rate of receiver/status', min=1.0, max=200.0),
+    ParamSpec('diagnostics_rate_hz', 1.0, 'Hz', 'rate of /diagnostics', min=0.1, max=10.0),
+    ParamSpec('power_on', True, '-',
+              'initial state of the wireless power switch (at run time: the power service)',
+              read_only=True),
     ParamSpec('nominal_supply_voltage', 24.0, 'V',
-              'ESC supply before the first robot state reports the battery voltage'),
+              'ESC supply before the first robot state reports the battery voltage',
+              min=0.0, max=48.0),
     ParamSpec('realtime_priority', 10, '-',
               'SCHED_FIFO priority (1-99), if the system allows it (root or CAP_SYS_NICE; else '
               'normal scheduling, logged), of the whole receiver process in real time, so that '
               'it answers a frame at once on a busy machine, and of its middleware threads '
-              'only under use_sim_time (unless sim_fifo); 0 = normal scheduling; read at start'),
+              'only under use_sim_time (unless sim_fifo); 0 = normal scheduling; read at start',
+              min=0, max=99, read_only=True),
     ParamSpec('sim_fifo', False, '-',
               'under use_sim_time the whole process on SCHED_FIFO realtime_priority too (with '
               "the dynamics node's lockstep_fifo: about 10x real time against 8x on two cores, "
-              'at the cost of ordinary processes getting less CPU); read at start'),
+              'at the cost of ordinary processes getting less CPU); read at start',
+              read_only=True),
 )
 STATE_PERIOD = 0.05  # [s] node time: the robot state (position, battery) is read this often
 ALL_PARAMETERS = RECEIVER_PARAMETERS + ESC_PARAMETERS + SERVO_PARAMETERS + NODE_PARAMETERS
-
-
-def _validate_node_params(p):
-    for name in ('esc_rate_hz', 'status_rate_hz', 'diagnostics_rate_hz'):
-        if not (math.isfinite(p[name]) and p[name] > 0.0):
-            raise ValueError(f'{name} must be > 0 [Hz], got {p[name]}')
-    if not (math.isfinite(p['nominal_supply_voltage']) and p['nominal_supply_voltage'] >= 0):
-        raise ValueError('nominal_supply_voltage must be >= 0 [V]')
-    if not 0 <= p['realtime_priority'] <= 99:
-        raise ValueError(f"realtime_priority must be 0-99, got {p['realtime_priority']}")
 
 
 class ReceiverNode(Node):
@@ -79,8 +76,7 @@ class ReceiverNode(Node):
     def __init__(self):
         super().__init__('receiver')
         declare_specs(self, ALL_PARAMETERS)
-        p = values(self, ALL_PARAMETERS)
-        _validate_node_params(p)
+        p = values(self, ALL_PARAMETERS)  # each checked against its spec's range
         self.receiver = Receiver.from_params(p)
         esc_config = EscConfig.from_params(p)
         self.escs = {'roll': Esc(esc_config), 'spin': Esc(esc_config)}
@@ -138,7 +134,6 @@ class ReceiverNode(Node):
     # ---- parameters -----------------------------------------------------------------------
 
     def apply_parameters(self, p):
-        _validate_node_params(p)
         config = ReceiverConfig.from_params(p)
         esc_config = EscConfig.from_params(p)
         servo_config = ServoConfig.from_params(p)

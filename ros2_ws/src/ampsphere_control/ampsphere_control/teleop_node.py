@@ -12,6 +12,7 @@ Publishes ``rc/frame`` (ampsphere_msgs/RcFrame) at ``frame_rate_hz`` with its
   transmitter sends neutral frames and the node exits.
 """
 
+from dataclasses import replace
 import math
 import os
 import sys
@@ -41,7 +42,7 @@ from ampsphere_ros.clock import (
     start_realtime,
 )
 from ampsphere_ros.latest import LatestMessage
-from ampsphere_ros.params import declare_specs, values
+from ampsphere_ros.params import declare_specs, on_set_validator, values
 from ampsphere_ros.paramspec import ParamSpec
 from ampsphere_ros.qos import COMMAND, LATEST, RADIO
 from geometry_msgs.msg import Twist
@@ -54,13 +55,18 @@ from std_msgs.msg import Float64
 NODE_PARAMETERS = (
     ParamSpec('wait_for_receiver', 10.0, 's',
               '[wall time] mission mode: wait up to this long for the receiver to report the '
-              'link before starting'),
-    ParamSpec('neutral_tail', 0.5, 's', 'neutral frames sent after a mission ends'),
-    ParamSpec('setpoint_repeat', 1.0, 's', 'mission setpoints are re-sent at least this often'),
+              'link before starting', min=0.0, max=600.0),
+    ParamSpec('neutral_tail', 0.5, 's', 'neutral frames sent after a mission ends',
+              min=0.0, max=60.0),
+    ParamSpec('setpoint_repeat', 1.0, 's', 'mission setpoints are re-sent at least this often',
+              min=0.0, max=60.0),
     realtime_priority_spec(0, 'transmitter'),
 )
-ALL_PARAMETERS = (TRANSMITTER_PARAMETERS + KEYBOARD_PARAMETERS + MISSION_PARAMETERS
-                  + NODE_PARAMETERS)
+# The node reads all of them at start (the transmitter, the mission and the keyboard are
+# built once): read-only, so a live change is refused rather than silently ignored.
+ALL_PARAMETERS = tuple(
+    replace(spec, read_only=True) for spec in (
+        TRANSMITTER_PARAMETERS + KEYBOARD_PARAMETERS + MISSION_PARAMETERS + NODE_PARAMETERS))
 
 
 def missions_dir():
@@ -74,11 +80,9 @@ class TeleopNode(Node):
 
     def __init__(self):
         super().__init__('teleop')
-        declare_specs(self, ALL_PARAMETERS)
+        declare_specs(self, ALL_PARAMETERS)  # ranges checked (ValueError, one line)
         self.p = values(self, ALL_PARAMETERS)
-        for name in ('wait_for_receiver', 'neutral_tail', 'setpoint_repeat'):
-            if not (math.isfinite(self.p[name]) and self.p[name] >= 0.0):
-                raise ValueError(f'{name} must be >= 0 [s], got {self.p[name]}')
+        on_set_validator(self, ALL_PARAMETERS)  # all read-only: refused with the reason
         self.tx = Transmitter(TransmitterConfig.from_params(self.p))
         self.frame_pub = self.create_publisher(RcFrame, 'rc/frame', RADIO)
         self.speed_pub = self.create_publisher(Float64, 'setpoint/speed', COMMAND)

@@ -121,12 +121,13 @@ def test_heading_loop_without_rates_is_a_plain_pid():
 
 
 @pytest.mark.parametrize('params, fragment', [
-    ({'rotator_emf': -0.1}, 'rotator_emf must be >= 0'),
-    ({'rotator_deadband': 1.0}, 'rotator_deadband must be < 1'),
-    ({'yaw_inertia_ratio': 0.5}, 'yaw_inertia_ratio must be >= 1'),
+    ({'rotator_emf': -0.1},
+     r'rotator_emf = -0.1 V s/rad is out of range \(valid: 0 to 10 V s/rad\)'),
+    ({'rotator_deadband': 1.0}, r'rotator_deadband = 1 stick is out of range \(valid: 0 to 0.99'),
+    ({'yaw_inertia_ratio': 0.5}, r'yaw_inertia_ratio = 0.5 is out of range \(valid: 1 to 1000\)'),
     ({'momentum_bleed': math.inf}, 'momentum_bleed'),
-    ({'breakaway_offset': 1.5}, 'breakaway_offset must be < 1'),
-    ({'breakaway_band': -0.01}, 'breakaway_band must be >= 0'),
+    ({'breakaway_offset': 1.5}, 'breakaway_offset = 1.5 stick is out of range'),
+    ({'breakaway_band': -0.01}, 'breakaway_band = -0.01 rad is out of range'),
 ])
 def test_heading_parameters_are_validated(params, fragment):
     """If a heading parameter is impossible, then expect ValueError naming it."""

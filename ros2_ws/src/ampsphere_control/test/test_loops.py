@@ -123,7 +123,7 @@ def test_heading_loop_requires_angle_wrap():
 
 @pytest.mark.parametrize('params, fragment', [
     ({'output_sign': 0}, 'output_sign must be 1 or -1'),
-    ({'rate_hz': 0.0}, 'rate_hz must be > 0'),
+    ({'rate_hz': 0.0}, r'rate_hz = 0 Hz is out of range \(valid: 1 to 200 Hz\)'),
     ({'u_min': 1.0, 'u_max': 0.0}, 'u_min'),
 ])
 def test_loop_params_validation(params, fragment):

@@ -215,8 +215,11 @@ def test_impossible_config_fails_in_constructor(kwargs, fragment):
 
 
 @pytest.mark.parametrize('changes, ok, fragment', [
-    ({'kp': 3.0}, True, ''), ({'kp': -3.0}, False, 'kp must be >= 0'),
-    ({'u_max': -2.0}, False, 'must not exceed u_max'), ({'gain': 1.0}, False, 'unknown'),
+    ({'kp': 3.0}, True, ''), ({'kp': -3.0}, False, 'kp = -3 output/unit is out of range'),
+    ({'u_min': 0.5, 'u_max': 0.2}, False, 'must not exceed u_max'),
+    ({'u_max': -2.0}, False, 'u_max = -2 output is out of range (valid: -1 to 1 output)'),
+    ({'kp': 1e9}, False, 'out of range'), ({'ki': float('inf')}, False, 'finite'),
+    ({'gain': 1.0}, False, 'unknown'),
     ({'ki': 'fast'}, False, 'must be of type float'), ({'kd': 1}, True, ''),
 ])
 def test_runtime_update_validation(changes, ok, fragment):

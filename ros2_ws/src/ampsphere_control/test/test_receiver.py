@@ -481,13 +481,17 @@ def test_from_params_builds_calibration_and_failsafe():
 
 
 @pytest.mark.parametrize('params, fragment', [
-    ({'failsafe_timeout': 0.0}, 'failsafe_timeout must be > 0'),
-    ({'override_timeout': -1.0}, 'override_timeout must be > 0'),
+    ({'failsafe_timeout': 0.0},
+     r'receiver: parameter failsafe_timeout = 0 s is out of range \(valid: 0.1 to 2 s\)'),
+    ({'override_timeout': -1.0}, 'override_timeout = -1 s is out of range'),
     ({'control_range': float('nan')}, 'control_range = nan: must be a finite number'),
     ({'mode_manual_below_us': 1800}, 'mode_manual_below_us <= mode_auto_above_us'),
     ({'rc4_failsafe_us': 500}, 'rc4_failsafe_us must be 0'),
     ({'rc1_min': 1600}, 'rc1_min < rc1_trim < rc1_max'),
-    ({'bound_transmitter_id': 2 ** 32}, 'bound_transmitter_id must be an integer'),
+    ({'bound_transmitter_id': 2 ** 32}, 'bound_transmitter_id = 4294967296 is out of range'),
+    ({'failsafe_timeout': 1e9},
+     r'failsafe_timeout = 1e\+09 s is out of range \(valid: 0.1 to 2 s\)'),
+    ({'override_timeout': 2.5}, 'override_timeout = 2.5 s is out of range'),
     ({'failsafe_timeout': 'long'}, 'parameter failsafe_timeout must be of type float'),
     ({'rc2_reversed': 1}, 'parameter rc2_reversed must be of type bool'),
 ])

@@ -148,7 +148,7 @@ def realtime_priority_spec(default, what):
                      f'SCHED_FIFO priority (1-99) of the whole {what} process, if the system '
                      'allows it (root or CAP_SYS_NICE; else normal scheduling, logged), so '
                      'that in fast lockstep it runs the moment its /clock tick arrives; 0 = '
-                     'normal scheduling; read at start')
+                     'normal scheduling; read at start', min=0, max=99, read_only=True)
 
 
 def start_realtime(priority):

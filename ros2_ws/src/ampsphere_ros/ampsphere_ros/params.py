@@ -121,7 +121,8 @@ def frame_prefix(node):
     """Declare ``frame_prefix`` and return it ready to prepend ('' or 'robot1/')."""
     if not node.has_parameter('frame_prefix'):
         node.declare_parameter('frame_prefix', '', ParameterDescriptor(
-            description='[-] prefix of frame ids, e.g. the robot namespace (set by bring-up)'))
+            description='[-] prefix of frame ids, e.g. the robot namespace (set by bring-up); '
+            'read at start', read_only=True))
     prefix = str(node.get_parameter('frame_prefix').value).strip('/')
     return prefix + '/' if prefix else ''
 

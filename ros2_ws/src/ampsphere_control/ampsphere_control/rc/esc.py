@@ -31,8 +31,15 @@ from dataclasses import dataclass
 import enum
 from typing import Mapping
 
-from ampsphere_control.channels import PULSE_NEUTRAL_US, require_finite
+from ampsphere_control.channels import (
+    PULSE_NEUTRAL_US,
+    PULSE_VALID_MAX_US,
+    PULSE_VALID_MIN_US,
+    require_finite,
+)
 from ampsphere_ros.paramspec import ParamSpec, resolve_params
+
+_PULSE = {'min': PULSE_VALID_MIN_US, 'max': PULSE_VALID_MAX_US}  # [us] valid pulse range
 
 
 class EscFault(enum.IntEnum):
@@ -58,18 +65,23 @@ class EscOutput:
 
 
 ESC_PARAMETERS = (
-    ParamSpec('neutral_us', 1500, 'us', 'input pulse at zero duty'),
-    ParamSpec('deadband_us', 20, 'us', 'half-width of the zero-duty band around neutral'),
-    ParamSpec('min_us', 1000, 'us', 'input pulse at full reverse (duty -1)'),
-    ParamSpec('max_us', 2000, 'us', 'input pulse at full forward (duty +1)'),
+    ParamSpec('neutral_us', 1500, 'us', 'input pulse at zero duty', **_PULSE),
+    ParamSpec('deadband_us', 20, 'us', 'half-width of the zero-duty band around neutral',
+              min=0, max=500),
+    ParamSpec('min_us', 1000, 'us', 'input pulse at full reverse (duty -1)', **_PULSE),
+    ParamSpec('max_us', 2000, 'us', 'input pulse at full forward (duty +1)', **_PULSE),
     ParamSpec('slew_time', 0.5, 's',
-              'time for the duty to go from 0 to full scale; 0 disables the slew limit'),
+              'time for the duty to go from 0 to full scale; 0 disables the slew limit',
+              min=0.0, max=10.0),
     ParamSpec('arm_time', 0.0, 's',
-              'safe start: input must stay neutral this long to arm; 0 arms at once'),
+              'safe start: input must stay neutral this long to arm; 0 arms at once',
+              min=0.0, max=10.0),
     ParamSpec('cutoff_voltage', 19.2, 'V',
-              'undervoltage cut-off (6S lithium at 3.2 V per cell); 0 disables it'),
+              'undervoltage cut-off (6S lithium at 3.2 V per cell); 0 disables it',
+              min=0.0, max=48.0),
     ParamSpec('cutoff_hysteresis', 0.5, 'V',
-              'supply must recover to cutoff_voltage + this to clear the undervoltage fault'),
+              'supply must recover to cutoff_voltage + this to clear the undervoltage fault',
+              min=0.0, max=10.0),
 )
 
 

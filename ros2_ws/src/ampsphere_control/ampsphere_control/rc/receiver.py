@@ -129,35 +129,54 @@ class ReceiverStatusData:
     outputs_us: Tuple[int, ...]  # [us] what each output drives now
 
 
+_PULSE = {'min': PULSE_VALID_MIN_US, 'max': PULSE_VALID_MAX_US}  # [us] valid pulse range
+
+
 def _channel_parameters(n: int, failsafe_us: int) -> tuple:
     rc = f'rc{n}'
     return (
-        ParamSpec(f'{rc}_min', 1000, 'us', f'CH{n} RC{n}_MIN: pulse at full negative stick'),
-        ParamSpec(f'{rc}_trim', 1500, 'us', f'CH{n} RC{n}_TRIM: pulse at stick centre'),
-        ParamSpec(f'{rc}_max', 2000, 'us', f'CH{n} RC{n}_MAX: pulse at full positive stick'),
+        ParamSpec(f'{rc}_min', 1000, 'us', f'CH{n} RC{n}_MIN: pulse at full negative stick',
+                  **_PULSE),
+        ParamSpec(f'{rc}_trim', 1500, 'us', f'CH{n} RC{n}_TRIM: pulse at stick centre',
+                  **_PULSE),
+        ParamSpec(f'{rc}_max', 2000, 'us', f'CH{n} RC{n}_MAX: pulse at full positive stick',
+                  **_PULSE),
         ParamSpec(f'{rc}_reversed', False, '-', f'CH{n} RC{n}_REVERSED: flip the direction'),
-        ParamSpec(f'{rc}_dz', 0, 'us', f'CH{n} RC{n}_DZ: dead zone half-width around trim'),
+        ParamSpec(f'{rc}_dz', 0, 'us', f'CH{n} RC{n}_DZ: dead zone half-width around trim',
+                  min=0, max=500),
         ParamSpec(f'{rc}_failsafe_us', failsafe_us, 'us',
-                  f'CH{n} output in failsafe; 0 holds the last output'),
+                  f'CH{n} output in failsafe; 0 holds the last output (else '
+                  f'{PULSE_VALID_MIN_US} to {PULSE_VALID_MAX_US} us)',
+                  min=0, max=PULSE_VALID_MAX_US),
     )
 
 
+# Safety timeouts can be neither disabled nor stretched: a failsafe or an override that lasts
+# for ever is no failsafe (issue 16: failsafe_timeout = 1e9 through the parameter service).
+SAFETY_TIMEOUT_RANGE = {'min': 0.1, 'max': 2.0}  # [s]
 RECEIVER_PARAMETERS = (
     ParamSpec('bound_transmitter_id', DEFAULT_TRANSMITTER_ID, '-',
-              'the only transmitter id whose frames count (default 0x5A17)'),
+              'the only transmitter id whose frames count (default 0x5A17)',
+              min=0, max=SEQUENCE_MODULUS - 1),
     ParamSpec('failsafe_timeout', DEFAULT_FAILSAFE_TIMEOUT, 's',
-              'no accepted frame for this long enters failsafe (RC_FS_TIMEOUT)'),
+              'no accepted frame for this long enters failsafe (RC_FS_TIMEOUT)',
+              **SAFETY_TIMEOUT_RANGE),
     ParamSpec('override_timeout', DEFAULT_OVERRIDE_TIMEOUT, 's',
-              'an override counts while younger than this (RC_OVERRIDE_TIME)'),
+              'an override counts while younger than this (RC_OVERRIDE_TIME)',
+              **SAFETY_TIMEOUT_RANGE),
     ParamSpec('control_range', DEFAULT_CONTROL_RANGE, 'm',
-              'frames are lost beyond this distance from the transmitter'),
+              'frames are lost beyond this distance from the transmitter', min=1.0, max=1e5),
     ParamSpec('video_range', DEFAULT_VIDEO_RANGE, 'm',
-              'camera video link is lost beyond this distance from the transmitter'),
-    ParamSpec('transmitter_x', 0.0, 'm', 'transmitter position, east (world frame)'),
-    ParamSpec('transmitter_y', 0.0, 'm', 'transmitter position, north (world frame)'),
-    ParamSpec('mode_manual_below_us', 1300, 'us', 'CH5 below this selects MANUAL'),
-    ParamSpec('mode_auto_above_us', 1700, 'us', 'CH5 above this selects AUTO'),
-    ParamSpec('frame_rate_window', 1.0, 's', 'averaging window of frame_rate_hz'),
+              'camera video link is lost beyond this distance from the transmitter',
+              min=1.0, max=1e5),
+    ParamSpec('transmitter_x', 0.0, 'm', 'transmitter position, east (world frame)',
+              min=-1e6, max=1e6),
+    ParamSpec('transmitter_y', 0.0, 'm', 'transmitter position, north (world frame)',
+              min=-1e6, max=1e6),
+    ParamSpec('mode_manual_below_us', 1300, 'us', 'CH5 below this selects MANUAL', **_PULSE),
+    ParamSpec('mode_auto_above_us', 1700, 'us', 'CH5 above this selects AUTO', **_PULSE),
+    ParamSpec('frame_rate_window', 1.0, 's', 'averaging window of frame_rate_hz',
+              min=0.1, max=10.0),
     ParamSpec('resync_sequence_after_failsafe', True, '-',
               'after a failsafe accept any sequence (transmitter restarted its counter)'),
 ) + sum((_channel_parameters(n, PULSE_NEUTRAL_US if n in (1, 2) else FAILSAFE_HOLD)

@@ -10,16 +10,20 @@ from dataclasses import dataclass
 import math
 from typing import Mapping
 
-from ampsphere_control.channels import require_finite
+from ampsphere_control.channels import PULSE_VALID_MAX_US, PULSE_VALID_MIN_US, require_finite
 from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
 SERVO_PARAMETERS = (
-    ParamSpec('pan_pulse_min_us', 1000, 'us', 'CH3 pulse at the pan angle pan_angle_min'),
-    ParamSpec('pan_pulse_max_us', 2000, 'us', 'CH3 pulse at the pan angle pan_angle_max'),
-    ParamSpec('pan_angle_min', -math.pi / 2.0, 'rad', 'pan angle at pan_pulse_min_us'),
-    ParamSpec('pan_angle_max', math.pi / 2.0, 'rad', 'pan angle at pan_pulse_max_us'),
+    ParamSpec('pan_pulse_min_us', 1000, 'us', 'CH3 pulse at the pan angle pan_angle_min',
+              min=PULSE_VALID_MIN_US, max=PULSE_VALID_MAX_US),
+    ParamSpec('pan_pulse_max_us', 2000, 'us', 'CH3 pulse at the pan angle pan_angle_max',
+              min=PULSE_VALID_MIN_US, max=PULSE_VALID_MAX_US),
+    ParamSpec('pan_angle_min', -math.pi / 2.0, 'rad', 'pan angle at pan_pulse_min_us',
+              min=-math.pi, max=math.pi),
+    ParamSpec('pan_angle_max', math.pi / 2.0, 'rad', 'pan angle at pan_pulse_max_us',
+              min=-math.pi, max=math.pi),
     ParamSpec('pan_max_rate', 5.236, 'rad/s',
-              'servo slew rate (0.2 s per 60 deg); 0 moves instantly'),
+              'servo slew rate (0.2 s per 60 deg); 0 moves instantly', min=0.0, max=100.0),
 )
 
 

@@ -23,7 +23,7 @@ from rclpy.node import Node
 
 COMMON_PARAMETERS = (
     ParamSpec('cmd_vel_timeout', 0.5, 's',
-              'a cmd_vel yaw rate older than this counts as zero'),
+              'a cmd_vel yaw rate older than this counts as zero', min=0.1, max=2.0),
     realtime_priority_spec(0, 'loop'),
 )
 

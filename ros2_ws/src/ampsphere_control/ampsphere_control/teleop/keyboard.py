@@ -98,9 +98,12 @@ def help_text(key_map: Mapping[str, KeyBinding] = DEFAULT_KEY_MAP) -> str:
 
 KEYBOARD_PARAMETERS = (
     ParamSpec('key_release_timeout', 0.6, 's',
-              'roll / spin sticks return to centre this long after the last key repeat'),
-    ParamSpec('roll_scale', 0.5, '-', 'initial roll throw of the w / s keys, in (0, 1]'),
-    ParamSpec('spin_scale', 0.5, '-', 'initial spin throw of the a / d keys, in (0, 1]'),
+              'roll / spin sticks return to centre this long after the last key repeat',
+              min=0.05, max=5.0),
+    ParamSpec('roll_scale', 0.5, '-', 'initial roll throw of the w / s keys',
+              min=SCALE_MIN, max=1.0),
+    ParamSpec('spin_scale', 0.5, '-', 'initial spin throw of the a / d keys',
+              min=SCALE_MIN, max=1.0),
 )
 
 

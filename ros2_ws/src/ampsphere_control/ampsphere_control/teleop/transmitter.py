@@ -40,9 +40,12 @@ class RcFrameData:
 
 TRANSMITTER_PARAMETERS = (
     ParamSpec('transmitter_id', DEFAULT_TRANSMITTER_ID, '-',
-              'id sent in every frame (default 0x5A17, the receiver default)'),
-    ParamSpec('frame_rate_hz', DEFAULT_FRAME_RATE_HZ, 'Hz', 'frames per second'),
-    ParamSpec('initial_sequence', 0, '-', 'sequence number of the first frame'),
+              'id sent in every frame (default 0x5A17, the receiver default)',
+              min=0, max=SEQUENCE_MODULUS - 1),
+    ParamSpec('frame_rate_hz', DEFAULT_FRAME_RATE_HZ, 'Hz', 'frames per second',
+              min=5.0, max=500.0),
+    ParamSpec('initial_sequence', 0, '-', 'sequence number of the first frame',
+              min=0, max=SEQUENCE_MODULUS - 1),
 )
 
 
