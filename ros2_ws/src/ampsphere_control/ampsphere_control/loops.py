@@ -28,11 +28,19 @@ measured yaw rate. ``breakaway_offset`` (in the error's direction outside ``brea
 keeps a small error moving against the friction and, switching off inside the band, brakes.
 The PidState ``ff`` carries the hold plus that offset; ``i`` is 0 with the shipped ki = 0 (a
 user's ki integrates only while the robot turns).
+
+Bad input (issue 16). A non-finite measurement (speed, yaw) or pulse in use holds the loop at
+neutral: it releases its override (``OVERRIDE_RELEASE``, the pilot's sticks rule) and resets
+its PID, as if AUTO were off, until a finite one returns; then it engages again bumplessly
+(``LoopOutput.held`` tells the node). A non-finite optional measurement (measured yaw rate,
+rotator rate, supply voltage) counts as not given. Setpoints are clamped where a value is
+meaningful but out of reach: a speed setpoint to +-SPEED_SETPOINT_LIMIT, a yaw rate to
++-YAW_RATE_LIMIT (:func:`clamp_setpoint`); a non-finite setpoint is the node's to refuse.
 """
 
 from dataclasses import dataclass, fields, replace
 import math
-from typing import Mapping, Optional
+from typing import Mapping, Optional, Tuple
 
 from ampsphere_control.angles import wrap_to_pi
 from ampsphere_control.channels import (
@@ -103,6 +111,30 @@ SPIN_LOOP_PARAMETERS = tuple(
         LOOP_PARAMETERS, kp=1.1, ki=0.0, kd=0.5, kff=0.0, i_min=-0.5, i_max=0.5,
         d_filter_tau=0.0, angle_wrap=True, output_sign=-1)) + HEADING_PARAMETERS
 NOMINAL_SUPPLY_VOLTAGE = 24.0  # [V] battery voltage assumed when the loop is given none
+SPEED_SETPOINT_LIMIT = 2.0  # [m/s] |speed setpoint| clamp (full stick: about 0.6 m/s)
+YAW_RATE_LIMIT = 10.0  # [rad/s] |yaw rate setpoint| clamp (6.8 rad/s per unit stick, no friction)
+
+
+def clamp_setpoint(value: float, limit: float) -> Tuple[float, bool]:
+    """Return ``(value clamped to [-limit, limit], whether it was clamped)``; finite input.
+
+    >>> clamp_setpoint(0.3, 2.0), clamp_setpoint(-1e308, 2.0)
+    ((0.3, False), (-2.0, True))
+    """
+    value = require_finite('setpoint', value)
+    clamped = min(limit, max(-limit, value))
+    return clamped, clamped != value
+
+
+def _finite(value) -> bool:
+    try:
+        return math.isfinite(value)
+    except TypeError:
+        return False
+
+
+def _finite_or_none(value) -> Optional[float]:
+    return float(value) if value is not None and _finite(value) else None
 
 
 @dataclass(frozen=True)
@@ -209,6 +241,7 @@ class LoopOutput:
 
     override_us: int  # [us] pulse for the loop's RcOverride channel, or OVERRIDE_RELEASE (0)
     state: PidStateData
+    held: bool = False  # a non-finite measurement or pulse: released, PID reset (bad input)
 
 
 class HeadingSetpoint:
@@ -277,8 +310,18 @@ class _Loop:
     #: True: the error acts through P at once (see Pid.engage ``absorb_error``).
     ERROR_ACTS_AT_ENGAGE = False
 
+    def hold_neutral(self) -> LoopOutput:
+        """Bad input: release the override and reset the PID until good input returns."""
+        if self._engaged or self.pid.active:
+            self.pid.disengage()
+        self._engaged = False
+        return LoopOutput(OVERRIDE_RELEASE, self.pid.state, held=True)
+
     def _run(self, dt, engaged, setpoint, measurement, current_output_us,
              measurement_rate=None, feed_forward=0.0, integrate=True) -> LoopOutput:
+        if engaged and not all(_finite(v) for v in (setpoint, measurement, current_output_us,
+                                                      dt, feed_forward)):
+            return self.hold_neutral()
         if not engaged:
             if self._engaged or self.pid.active:
                 self.pid.disengage()
@@ -317,6 +360,8 @@ class SpeedLoop(_Loop):
         None for 0.
         """
         setpoint = 0.0 if speed_setpoint is None else speed_setpoint
+        if _finite(setpoint):
+            setpoint = clamp_setpoint(setpoint, SPEED_SETPOINT_LIMIT)[0]
         return self._run(dt, engaged, setpoint, speed, current_output_us)
 
 
@@ -341,6 +386,11 @@ class HeadingLoop(_Loop):
         self.setpoint = HeadingSetpoint()
         self.hold = RotatorHold()
 
+    def hold_neutral(self) -> LoopOutput:
+        """Bad input: release, reset PID and rotator hold; the heading setpoint is kept."""
+        self.hold.reset()
+        return super().hold_neutral()
+
     @classmethod
     def from_params(cls, params: Mapping[str, object]) -> 'HeadingLoop':
         """Build from a node's parameter dict (names in SPIN_LOOP_PARAMETERS)."""
@@ -364,9 +414,17 @@ class HeadingLoop(_Loop):
         is cleared. ``measured_yaw_rate`` [rad/s] (state.psi_dot) feeds the derivative term
         (None: the difference of ``yaw``); with it and ``rotator_rate`` [rad/s]
         (state.alpha_r_dot) the rotator hold runs, on ``supply_voltage`` [V]
-        (state.battery_voltage; None: NOMINAL_SUPPLY_VOLTAGE).
+        (state.battery_voltage; None: NOMINAL_SUPPLY_VOLTAGE). A non-finite ``yaw`` or
+        ``current_output_us`` while engaged holds the loop at neutral (the setpoint is kept);
+        a non-finite optional measurement counts as None; ``yaw_rate`` is clamped to
+        +-YAW_RATE_LIMIT (a non-finite one counts as 0).
         """
-        yaw = require_finite('yaw', yaw)
+        if engaged and not (_finite(yaw) and _finite(current_output_us) and _finite(dt)):
+            return self.hold_neutral()
+        measured_yaw_rate = _finite_or_none(measured_yaw_rate)
+        rotator_rate = _finite_or_none(rotator_rate)
+        supply_voltage = _finite_or_none(supply_voltage)
+        yaw_rate = clamp_setpoint(yaw_rate, YAW_RATE_LIMIT)[0] if _finite(yaw_rate) else 0.0
         if not engaged:
             if self._engaged:
                 self.setpoint.clear()

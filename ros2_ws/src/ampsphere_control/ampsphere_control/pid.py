@@ -34,6 +34,10 @@ Per step, with ``e = setpoint - measurement`` (wrapped to [-pi, pi) when ``angle
   anti-windup, e.g. the stick that holds an actuator's present speed.
 * ``dt == 0`` returns the last output and state, ``dt < 0`` or a non-finite input raises
   ValueError.
+* Any finite input gives a finite, bounded output (issue 16): the error and the measurement
+  change are clamped to +-ERROR_LIMIT [unit] and each term to +-TERM_LIMIT [output] before
+  they are summed (far beyond any real error, so real loops never see the clamps), so that
+  1e308 - (-1e308) is no inf, and 0 * inf no NaN.
 """
 
 from dataclasses import dataclass, fields, replace
@@ -46,6 +50,15 @@ from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
 ANTI_WINDUP_STRATEGIES = ('conditional', 'back_calculation')
 GAIN_MAX = 100.0  # [output per unit] upper bound of every gain
+ERROR_LIMIT = 1e12  # [unit] |error| and |measurement change| are clamped to this
+TERM_LIMIT = 1e6  # [output] |p|, |d|, |ff| and an integrator increment are clamped to this
+
+
+def _bounded(value: float, limit: float) -> float:
+    """Clamp ``value`` to [-limit, limit]; NaN (0 * inf somewhere upstream) becomes 0."""
+    if value != value:
+        return 0.0
+    return min(limit, max(-limit, value))
 
 PID_PARAMETERS = (
     # Gains: finite and bounded (the output is a stick in [-1, 1]; 100 per unit of error
@@ -213,8 +226,8 @@ class Pid:
         self.reset()
         self.active = True
         error = self._error(setpoint, measurement)
-        p = c.kp * error
-        ff = c.kff * setpoint + feed_forward
+        p = _bounded(c.kp * error, TERM_LIMIT)
+        ff = _bounded(c.kff * setpoint + feed_forward, TERM_LIMIT)
         if c.ki > 0.0:
             absorbed = p if absorb_error else 0.0
             self._i = min(c.i_max, max(c.i_min, current_output - absorbed - ff))
@@ -252,18 +265,19 @@ class Pid:
             return self._state.output, self._state
         c = self.config
         error = self._error(setpoint, measurement)
-        p = c.kp * error
-        ff = c.kff * setpoint + feed_forward
+        p = _bounded(c.kp * error, TERM_LIMIT)
+        ff = _bounded(c.kff * setpoint + feed_forward, TERM_LIMIT)
 
         if measurement_rate is not None:
-            d_raw = -c.kd * measurement_rate
+            d_raw = -c.kd * _bounded(measurement_rate, ERROR_LIMIT)
         elif self._last_measurement is None:
             d_raw = 0.0
         else:
-            change = measurement - self._last_measurement
+            change = _bounded(measurement - self._last_measurement, ERROR_LIMIT)
             if c.angle_wrap:
                 change = wrap_to_pi(change)
             d_raw = -c.kd * change / dt
+        d_raw = _bounded(d_raw, TERM_LIMIT)
         self._last_measurement = measurement
         if c.d_filter_tau > 0.0:
             self._d += (1.0 - math.exp(-dt / c.d_filter_tau)) * (d_raw - self._d)
@@ -271,7 +285,7 @@ class Pid:
             self._d = d_raw
         d = self._d
 
-        i = self._i + (c.ki * error * dt if integrate else 0.0)
+        i = self._i + (_bounded(c.ki * error * dt, TERM_LIMIT) if integrate else 0.0)
         unclamped = p + i + d + ff
         if c.anti_windup == 'conditional':
             pushing_up = unclamped > c.u_max and c.ki * error > 0.0
@@ -280,7 +294,7 @@ class Pid:
                 i = self._i
         else:
             saturated_output = min(c.u_max, max(c.u_min, unclamped))
-            i += c.kt * (saturated_output - unclamped) * dt
+            i += _bounded(c.kt * (saturated_output - unclamped) * dt, TERM_LIMIT)
         self._i = min(c.i_max, max(c.i_min, i)) if c.ki > 0.0 else 0.0
 
         unclamped = p + self._i + d + ff
@@ -290,5 +304,5 @@ class Pid:
         return output, self._state
 
     def _error(self, setpoint: float, measurement: float) -> float:
-        error = setpoint - measurement
+        error = _bounded(setpoint - measurement, ERROR_LIMIT)
         return wrap_to_pi(error) if self.config.angle_wrap else error

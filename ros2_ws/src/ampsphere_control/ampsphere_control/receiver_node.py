@@ -21,6 +21,7 @@ from ampsphere_control.rc.receiver import (
     Receiver,
     RECEIVER_PARAMETERS,
     ReceiverConfig,
+    StateResult,
 )
 from ampsphere_control.rc.servo import PanServo, SERVO_PARAMETERS, ServoConfig
 from ampsphere_msgs.msg import EscState, RcFrame, RcOverride, ReceiverStatus, RobotState
@@ -67,6 +68,15 @@ NODE_PARAMETERS = (
               'at the cost of ordinary processes getting less CPU); read at start',
               read_only=True),
 )
+# ReceiverStatus fields also published in /diagnostics: the link and every rejection count.
+DIAGNOSTIC_KEYS = (
+    'mode', 'frame_rate_hz', 'frames_accepted', 'frames_rejected', 'distance_to_transmitter',
+    'failsafe_events', 'rejected_foreign_transmitter', 'rejected_pulse_out_of_range',
+    'rejected_stale_sequence', 'rejected_non_finite', 'rejected_malformed',
+    'frames_lost_out_of_range', 'overrides_accepted', 'overrides_ignored_not_auto',
+    'overrides_rejected', 'override_rejected_pulse_out_of_range',
+    'override_rejected_non_finite', 'override_rejected_malformed',
+    'states_rejected_non_finite', 'states_rejected_out_of_range')
 STATE_PERIOD = 0.05  # [s] node time: the robot state (position, battery) is read this often
 ALL_PARAMETERS = RECEIVER_PARAMETERS + ESC_PARAMETERS + SERVO_PARAMETERS + NODE_PARAMETERS
 
@@ -209,13 +219,19 @@ class ReceiverNode(Node):
         if now < self._next_state_read:
             return
         self._next_state_read = now + STATE_PERIOD
-        msg = self._state.take()
-        if msg is None:
+        taken = self._state.take_all()  # each new state counted once (the newest is used)
+        for msg in taken[:-1]:
+            self.receiver.receive_state(msg.x, msg.y, msg.battery_voltage)
+        if not taken:
             return
-        if math.isfinite(msg.x) and math.isfinite(msg.y):
-            self.receiver.update_robot_position(msg.x, msg.y)
-        if math.isfinite(msg.battery_voltage) and msg.battery_voltage >= 0.0:
+        msg = taken[-1]
+        result = self.receiver.receive_state(msg.x, msg.y, msg.battery_voltage)
+        if result is StateResult.ACCEPTED:
             self.supply_voltage = float(msg.battery_voltage)
+        else:
+            self.get_logger().warning(
+                f'RobotState {result.value} (x, y or battery_voltage): ignored',
+                throttle_duration_sec=2.0)
 
     def power_callback(self, request, response):
         self.power_on = bool(request.data)
@@ -300,9 +316,7 @@ class ReceiverNode(Node):
             link.level, link.message = DiagnosticStatus.WARN, 'video link lost (out of range)'
         else:
             link.level, link.message = DiagnosticStatus.OK, 'link ok'
-        link.values = [KeyValue(key=k, value=str(getattr(data, k))) for k in (
-            'mode', 'frame_rate_hz', 'frames_accepted', 'frames_rejected',
-            'distance_to_transmitter', 'failsafe_events')]
+        link.values = [KeyValue(key=k, value=str(getattr(data, k))) for k in DIAGNOSTIC_KEYS]
         arr.status.append(link)
         for name, esc in self.escs.items():
             out = esc.output

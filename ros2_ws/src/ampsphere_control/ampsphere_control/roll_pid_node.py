@@ -5,8 +5,8 @@ forward speed (``state.speed``) -> CH1 override, only while the pilot has AUTO e
 """
 
 from ampsphere_control.channels import CH_ROLL
-from ampsphere_control.loops import ROLL_LOOP_PARAMETERS, SpeedLoop
-from ampsphere_control.ros.pid_node import finite_or_none, PidLoopNode
+from ampsphere_control.loops import ROLL_LOOP_PARAMETERS, SPEED_SETPOINT_LIMIT, SpeedLoop
+from ampsphere_control.ros.pid_node import PidLoopNode
 from ampsphere_ros.clock import run_node
 from ampsphere_ros.qos import COMMAND
 from std_msgs.msg import Float64
@@ -16,6 +16,7 @@ class RollPidNode(PidLoopNode):
     CHANNEL = CH_ROLL
     LOOP_PARAMETERS = ROLL_LOOP_PARAMETERS
     LOOP_CLASS = SpeedLoop
+    STATE_FIELDS = ('speed',)
 
     def __init__(self):
         super().__init__('roll_pid')
@@ -23,11 +24,9 @@ class RollPidNode(PidLoopNode):
         self.create_subscription(Float64, 'setpoint/speed', self.setpoint_callback, COMMAND)
 
     def setpoint_callback(self, msg):
-        value = finite_or_none(msg.data)
-        if value is None:
-            self.get_logger().warning('setpoint/speed NaN or inf ignored', throttle_duration_sec=2)
-            return
-        self.speed_setpoint = value
+        value = self.count_setpoint(msg.data, SPEED_SETPOINT_LIMIT)
+        if value is not None:
+            self.speed_setpoint = value
 
     def on_cmd_vel(self, msg):
         self.speed_setpoint = float(msg.linear.x)

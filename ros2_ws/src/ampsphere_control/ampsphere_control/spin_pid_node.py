@@ -4,8 +4,8 @@ Heading setpoint (``setpoint/heading`` [rad], ENU yaw; or ``cmd_vel`` angular.z 
 which moves the setpoint) against the measured yaw (``state.psi``), angles wrapped -> CH2
 override while AUTO is engaged. With no heading given it holds the heading the robot had when
 AUTO engaged. The loop also reads ``state.psi_dot`` (its derivative term), ``state.alpha_r_dot``
-and ``state.battery_voltage`` (the rotator hold, ampsphere_control.loops); a non-finite one is
-left out (the loop falls back to the yaw difference, no hold, the nominal voltage).
+and ``state.battery_voltage`` (the rotator hold, ampsphere_control.loops); a state with any of
+them non-finite or implausible holds the loop at neutral (ampsphere_control.ros.pid_node).
 """
 
 from ampsphere_control.channels import CH_SPIN
@@ -20,18 +20,16 @@ class SpinPidNode(PidLoopNode):
     CHANNEL = CH_SPIN
     LOOP_PARAMETERS = SPIN_LOOP_PARAMETERS
     LOOP_CLASS = HeadingLoop
+    STATE_FIELDS = ('psi', 'psi_dot', 'alpha_r_dot', 'battery_voltage')
 
     def __init__(self):
         super().__init__('spin_pid')
         self.create_subscription(Float64, 'setpoint/heading', self.setpoint_callback, COMMAND)
 
     def setpoint_callback(self, msg):
-        value = finite_or_none(msg.data)
-        if value is None:
-            self.get_logger().warning('setpoint/heading NaN or inf ignored',
-                                      throttle_duration_sec=2)
-            return
-        self.loop.setpoint.set(value)
+        value = self.count_setpoint(msg.data)  # any finite heading is wrapped to [-pi, pi)
+        if value is not None:
+            self.loop.setpoint.set(value)
 
     def step_loop(self, dt, engaged, now):
         yaw_rate = float(self.cmd_vel.angular.z) if self.fresh_cmd_vel(now) else 0.0

@@ -28,3 +28,15 @@ uint32 failsafe_events            # number of times failsafe was entered
 
 uint16[9] inputs_us               # [us] last accepted pilot pulses, CH1 first
 uint16[9] outputs_us              # [us] what each output drives now (after overrides / failsafe)
+
+# Rejected inputs besides frames, by reason (issue 16), counted since start. Overrides: from the
+# loop nodes or anyone on rc/override; robot states: from anyone on state (the receiver reads
+# x, y and battery_voltage; a rejected state is ignored, the last good one stays in use).
+uint32 overrides_accepted
+uint32 overrides_ignored_not_auto           # valid, but AUTO is not engaged
+uint32 overrides_rejected                   # sum of the override_rejected_* counts below
+uint32 override_rejected_pulse_out_of_range # a pulse outside 800 to 2200 us (not RELEASE / NO_CHANGE)
+uint32 override_rejected_non_finite
+uint32 override_rejected_malformed
+uint32 states_rejected_non_finite           # x, y or battery_voltage NaN or inf
+uint32 states_rejected_out_of_range         # beyond the plausible bounds (docs/inputs.md)

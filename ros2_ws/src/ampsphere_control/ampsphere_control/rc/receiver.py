@@ -69,6 +69,7 @@ from ampsphere_control.defaults import (
     DEFAULT_TRANSMITTER_ID,
     DEFAULT_VIDEO_RANGE,
 )
+from ampsphere_control.input_checks import check_state, NON_FINITE, OUT_OF_RANGE
 from ampsphere_control.rc.calibration import ChannelCalibration
 from ampsphere_control.rc.sequence import sequence_newer
 from ampsphere_ros.paramspec import ParamSpec, resolve_params
@@ -91,6 +92,14 @@ class FrameResult(enum.Enum):
     def rejected(self) -> bool:
         """True for the REJECTED_* reasons (the ones summed in frames_rejected)."""
         return self.name.startswith('REJECTED')
+
+
+class StateResult(enum.Enum):
+    """Outcome of :meth:`Receiver.receive_state` (ampsphere_control.input_checks)."""
+
+    ACCEPTED = 'accepted'
+    REJECTED_NON_FINITE = 'rejected_non_finite'
+    REJECTED_OUT_OF_RANGE = 'rejected_out_of_range'
 
 
 class OverrideResult(enum.Enum):
@@ -127,6 +136,14 @@ class ReceiverStatusData:
     failsafe_events: int
     inputs_us: Tuple[int, ...]  # [us] last accepted pilot pulses (0 before the first frame)
     outputs_us: Tuple[int, ...]  # [us] what each output drives now
+    overrides_accepted: int = 0
+    overrides_ignored_not_auto: int = 0
+    overrides_rejected: int = 0  # sum of the override_rejected_* counts
+    override_rejected_pulse_out_of_range: int = 0
+    override_rejected_non_finite: int = 0
+    override_rejected_malformed: int = 0
+    states_rejected_non_finite: int = 0  # robot states ignored: x, y or battery not finite
+    states_rejected_out_of_range: int = 0  # ... or beyond input_checks.STATE_LIMITS
 
 
 _PULSE = {'min': PULSE_VALID_MIN_US, 'max': PULSE_VALID_MAX_US}  # [us] valid pulse range
@@ -281,6 +298,7 @@ class Receiver:
         self._robot_xy: Optional[Tuple[float, float]] = None
         self.frame_counts = dict.fromkeys(FrameResult, 0)
         self.override_counts = dict.fromkeys(OverrideResult, 0)
+        self.state_counts = dict.fromkeys(StateResult, 0)
         self.failsafe_events = 0
 
     # ---- inputs ---------------------------------------------------------------------------
@@ -290,6 +308,20 @@ class Receiver:
         ReceiverConfig(bound_transmitter_id=transmitter_id)  # validates the id
         self._bound_id = int(transmitter_id)
         self._last_sequence = None
+
+    def receive_state(self, x, y, battery_voltage) -> StateResult:
+        """Check a robot state's position [m] and battery voltage [V]; count the outcome.
+
+        Accepted: the position is taken (range and video checks) and the caller may use the
+        voltage; rejected (non-finite, or beyond input_checks.STATE_LIMITS): nothing changes.
+        """
+        reason = check_state({'x': x, 'y': y, 'battery_voltage': battery_voltage})
+        result = {None: StateResult.ACCEPTED, NON_FINITE: StateResult.REJECTED_NON_FINITE,
+                  OUT_OF_RANGE: StateResult.REJECTED_OUT_OF_RANGE}[reason]
+        self.state_counts[result] += 1
+        if result is StateResult.ACCEPTED:
+            self.update_robot_position(x, y)
+        return result
 
     def update_robot_position(self, x: float, y: float):
         """Set the robot's position [m] in the world frame (range and video checks)."""
@@ -386,7 +418,19 @@ class Receiver:
             inputs_us=self._inputs,
             outputs_us=outputs,
             **counts,
+            **self._input_counts(),
         )
+
+    def _input_counts(self) -> dict:
+        o, st = self.override_counts, self.state_counts
+        rejected = {f'override_{r.value}': o[r] for r in OverrideResult
+                    if r.name.startswith('REJECTED')}
+        return dict(
+            overrides_accepted=o[OverrideResult.ACCEPTED],
+            overrides_ignored_not_auto=o[OverrideResult.IGNORED_NOT_AUTO],
+            overrides_rejected=sum(rejected.values()), **rejected,
+            states_rejected_non_finite=st[StateResult.REJECTED_NON_FINITE],
+            states_rejected_out_of_range=st[StateResult.REJECTED_OUT_OF_RANGE])
 
     # ---- internals ------------------------------------------------------------------------
 
