@@ -1,0 +1,223 @@
+"""Hostile messages against live nodes (issue 16 items 1 and 7).
+
+1. The loops alone (receiver, roll_pid, spin_pid; no dynamics, so that the test is the only
+   source of robot states): in AUTO, a robot state with a NaN speed and psi makes both loops
+   hold neutral (override released, PidState ``held``, counted) and a good state brings them
+   back; hostile setpoints, cmd_vel and overrides are counted; no node dies.
+2. The adversary (ampsphere_bringup.adversary) against ``./ampsphere up``: every attack kind on
+   every subscribed topic for a few seconds; every node lives, the counters rose, every ESC
+   state the receiver published was a valid pulse, and afterwards a pilot's frames drive the
+   ESCs again and stopping them gives a failsafe.
+"""
+
+import math
+import os
+import subprocess
+import threading
+
+from ament_index_python.packages import get_package_prefix
+from ampsphere_bringup.adversary import Adversary
+from ampsphere_msgs.msg import EscState, PidState, RcOverride, RobotState
+from geometry_msgs.msg import Twist
+from graphtools import alive, AMPSPHERE, wait_for
+from helpers.graph_probe import channels, COMMAND_QOS, GraphProbe, RECORD_QOS
+import pytest
+from std_msgs.msg import Float64
+
+pytestmark = pytest.mark.graph
+
+TIMEOUT = 120.0  # [s] wall, per wait: generous, the machine is shared
+RELEASE, NO_CHANGE = 0, 65535
+
+
+def executable(name):
+    return os.path.join(get_package_prefix('ampsphere_control'), 'lib', 'ampsphere_control',
+                        name)
+
+
+class Loops:
+    """Subscriptions of a test to the loops' PidState and rc/override, on the probe's node."""
+
+    def __init__(self, probe):
+        self.pid = {'roll_pid': [], 'spin_pid': []}
+        self.overrides = {'roll_pid': [], 'spin_pid': []}
+        n = probe.node
+        for name, records in self.pid.items():
+            n.create_subscription(PidState, f'{name}/state', records.append, RECORD_QOS)
+        n.create_subscription(RcOverride, 'rc/override', self._override, RECORD_QOS)
+        self.state_pub = n.create_publisher(RobotState, 'state', COMMAND_QOS)
+        self.cmd_vel_pub = n.create_publisher(Twist, 'cmd_vel', COMMAND_QOS)
+        self.state = RobotState(battery_voltage=24.0)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._publish_states, daemon=True)
+        self._thread.start()
+
+    def _override(self, msg):
+        ch = list(msg.channels_us)
+        if ch[0] != NO_CHANGE:
+            self.overrides['roll_pid'].append(ch[0])
+        if ch[1] != NO_CHANGE:
+            self.overrides['spin_pid'].append(ch[1])
+
+    def _publish_states(self):
+        while not self._stop.wait(0.02):
+            self.state_pub.publish(self.state)
+
+    def close(self):
+        self._stop.set()
+        self._thread.join(timeout=5)
+
+
+def test_loops_hold_neutral_on_a_bad_state_and_count_hostile_input(processes):
+    """If the robot state turns NaN in AUTO, both loops release until a good state returns."""
+    ns = '/hostile'
+    with GraphProbe(namespace=ns, sim_time=False, record=('status',)) as probe:
+        nodes = {name: processes.start([executable(name), '--ros-args', '-r', f'__ns:={ns}',
+                                        '-p', 'realtime_priority:=0'],
+                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                 for name in ('receiver', 'roll_pid', 'spin_pid')}
+        loops = Loops(probe)
+        try:
+            wait_for(lambda: probe.subscribers(probe.frame_pub) > 0
+                     and loops.state_pub.get_subscription_count() >= 3
+                     and loops.cmd_vel_pub.get_subscription_count() >= 2
+                     and probe.subscribers(probe.speed_pub) >= 1
+                     and probe.subscribers(probe.heading_pub) >= 1, TIMEOUT,
+                     message='the receiver and both loops subscribed')
+            probe.transmit(channels(mode='manual'))
+            wait_for(lambda: probe.statuses and not probe.statuses[-1].failsafe, TIMEOUT,
+                     message='link up')
+            probe.transmit(channels(mode='auto'))
+            wait_for(lambda: probe.statuses and probe.statuses[-1].auto_engaged, TIMEOUT,
+                     message='AUTO engaged')
+            probe.publish_speed(0.3)
+            wait_for(lambda: all(o and o[-1] not in (RELEASE, NO_CHANGE)
+                                 for o in loops.overrides.values()), TIMEOUT,
+                     message='both loops driving their channel')
+
+            loops.state = RobotState(speed=math.nan, psi=math.nan, battery_voltage=24.0)
+            wait_for(lambda: all(p and p[-1].held for p in loops.pid.values()), TIMEOUT,
+                     message='both loops held (PidState.held)')
+            wait_for(lambda: all(o[-1] == RELEASE for o in loops.overrides.values()), TIMEOUT,
+                     message='both overrides released')
+            held = {name: p[-1] for name, p in loops.pid.items()}
+
+            for value in (math.nan, math.inf, -1e308, 1e308):
+                probe.publish_speed(value)
+                probe.publish_heading(value)
+                twist = Twist()
+                twist.linear.x = twist.angular.z = value
+                loops.cmd_vel_pub.publish(twist)
+            for setpoint_pub in (probe.speed_pub, probe.heading_pub):
+                setpoint_pub.publish(Float64(data=0.0))
+
+            loops.state = RobotState(speed=0.0, psi=0.0, battery_voltage=24.0)
+            wait_for(lambda: all(p[-1].active and not p[-1].held for p in loops.pid.values()),
+                     TIMEOUT, message='both loops engaged again')
+            wait_for(lambda: all(o[-1] not in (RELEASE, NO_CHANGE)
+                                 for o in loops.overrides.values()), TIMEOUT,
+                     message='both loops driving again')
+
+            def counted(p):
+                return (p.setpoints_rejected_non_finite >= 2 and p.cmd_vel_clamped >= 2
+                        and p.cmd_vel_rejected_non_finite >= 2)
+            wait_for(lambda: all(counted(p[-1]) for p in loops.pid.values()), TIMEOUT,
+                     message='the hostile setpoints and cmd_vel counted')
+            final = {name: p[-1] for name, p in loops.pid.items()}
+            assert all(proc.poll() is None and alive(proc.pid) for proc in nodes.values())
+        finally:
+            loops.close()
+    for name in ('roll_pid', 'spin_pid'):
+        assert held[name].states_rejected_non_finite >= 1
+        assert not held[name].active
+        assert final[name].setpoints_rejected_non_finite >= 2  # NaN and inf
+        assert final[name].cmd_vel_rejected_non_finite >= 2
+        assert final[name].cmd_vel_clamped >= 2  # +-1e308
+    assert final['roll_pid'].setpoints_clamped >= 2
+    assert final['spin_pid'].setpoints_clamped == 0  # a heading is wrapped, never clamped
+
+
+class EscRecorder:
+    """Every EscState the receiver published (the adversary publishes on esc/* too)."""
+
+    def __init__(self, probe):
+        self.pulses = []
+        for name in ('roll', 'spin'):
+            probe.node.create_subscription(
+                EscState, f'esc/{name}', lambda m, name=name: self._on(m, name), RECORD_QOS)
+
+    def _on(self, msg, name):
+        # The receiver's frame id, with or without a frame prefix; the adversary's are random.
+        if msg.header.frame_id.split('/')[-1] == f'{name}_esc':
+            self.pulses.append(msg.input_us)
+
+
+def _up(processes):
+    proc = processes.start([AMPSPHERE, 'up'], stdout=subprocess.DEVNULL)
+    lines = []
+    threading.Thread(target=lambda: [lines.append(x) for x in proc.stderr], daemon=True).start()
+    wait_for(lambda: any('[up] graph up:' in x for x in list(lines)) or proc.poll() is not None,
+             TIMEOUT, message='[up] graph up')
+    assert proc.poll() is None, ''.join(lines[-40:])
+    return proc, lines
+
+
+def _pids(lines):
+    pids = {}
+    for line in list(lines):
+        if line.startswith('[up] started '):
+            name, rest = line[len('[up] started '):].split(' (pid ')
+            pids[name] = int(rest.split(')')[0])
+    return pids
+
+
+def test_adversary_against_the_graph_leaves_it_alive_and_safe(processes):
+    """If every topic gets hostile messages for seconds, the nodes live and stay safe."""
+    with GraphProbe(sim_time=False, record=('esc', 'status')) as probe:
+        up, lines = _up(processes)
+        escs = EscRecorder(probe)
+        adversary = Adversary('/ampsphere', seed=7, raw=True)
+        try:
+            wait_for(lambda: len(adversary.targets()) >= 10, TIMEOUT,
+                     message='the graph discovered (10 subscribed topics)')
+            targets = adversary.targets()
+            adversary.attack(targets, rate=20.0, duration=6.0)
+            wait_for(lambda: {'receiver', 'roll_pid', 'spin_pid'} <= set(adversary.counts()),
+                     TIMEOUT, message="the nodes' counters read")
+            report = adversary.report()
+            counts = adversary.counts()
+            sent = dict(adversary.sent)
+        finally:
+            adversary.close()
+        print(report)
+        assert up.poll() is None, ''.join(lines[-40:])
+        pids = _pids(lines)
+        assert set(pids) == {'dynamics', 'receiver', 'roll_pid', 'spin_pid'}
+        assert all(alive(pid) for pid in pids.values()), ''.join(lines[-40:])
+
+        # Afterwards a pilot flies the robot again, and the failsafe still works.
+        attack_end = len(escs.pulses)
+        probe.transmit(channels(roll=1.0))
+        wait_for(lambda: probe.escs['roll'] and probe.escs['roll'][-1].duty > 0.5, TIMEOUT,
+                 message='the roll ESC follows the pilot again')
+        last = probe.silence()
+        wait_for(lambda: any(s.failsafe for s in probe.since(probe.statuses, last.t)),
+                 TIMEOUT, message='failsafe after the frames stopped')
+        assert all(alive(pid) for pid in pids.values()), ''.join(lines[-40:])
+    assert {t.rsplit('/', 1)[-1] for t in targets} >= {
+        'frame', 'override', 'state', 'status', 'roll', 'spin', 'pan', 'speed', 'heading',
+        'cmd_vel'}
+    assert len({kind for _, kind in sent}) >= 17
+    assert attack_end > 0 and all(800 <= p <= 2200 for p in escs.pulses), sorted(
+        set(escs.pulses))[:10]
+
+    def rose(source, counter):
+        first, last = counts[source].get(counter, (0, 0))
+        return last > first or (source == 'receiver' and last > 0)
+    for counter in ('frames_rejected', 'rejected_foreign_transmitter', 'overrides_rejected',
+                    'states_rejected_out_of_range'):
+        assert rose('receiver', counter), (counter, report)
+    for loop in ('roll_pid', 'spin_pid'):
+        for counter in ('setpoints_rejected_non_finite', 'cmd_vel_rejected_non_finite',
+                        'cmd_vel_clamped'):
+            assert rose(loop, counter), (loop, counter, report)
