@@ -4,12 +4,23 @@ Before any test runs, this claims a ROS_DOMAIN_ID that no other test run (or dem
 machine holds (ampsphere_bringup.domain: an flock per domain id, held for the whole session)
 and forces ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, so that parallel runs never see each other
 and no DDS traffic leaves loopback. Every process a test spawns inherits this environment.
+
+Hypothesis profiles (the property tests, marker ``fuzz``): ``ci``, the default, runs few
+examples so that ``make test`` stays short; ``bench`` (``--hypothesis-profile=bench``, what
+``make bench`` runs) many. Neither keeps an example database (nothing written to the tree).
 """
 
 import os
 import tempfile
 
 from ampsphere_bringup.domain import claim_domain_id
+from hypothesis import HealthCheck, settings
+
+settings.register_profile('ci', max_examples=30, deadline=None, database=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile('bench', max_examples=3000, deadline=None, database=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile('ci')  # --hypothesis-profile (hypothesis' pytest plugin) overrides it
 
 _claimed = []
 

@@ -32,6 +32,7 @@ def graph_bag(tmp_path_factory):
 
 
 @pytest.mark.graph
+@pytest.mark.timeout(900)  # the fixture: up, a mission, a bag (<= 480 s)
 def test_graph_bag_decodes_with_rosbags(graph_bag):
     """If the graph run is recorded, then rosbags decodes every message; counts match."""
     meta = yaml.safe_load((graph_bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
@@ -50,6 +51,7 @@ def test_graph_bag_decodes_with_rosbags(graph_bag):
 
 
 @pytest.mark.graph
+@pytest.mark.timeout(900)  # the fixture: up, a mission, a bag (<= 480 s)
 def test_info_export_analyze_on_the_graph_bag(graph_bag, tmp_path):
     info = run_cli('bag', 'info', str(graph_bag))
     assert info.returncode == 0, info.stderr

@@ -161,15 +161,19 @@ def test_demo_rejects_an_unknown_experiment():
 # ---- the real demo ------------------------------------------------------------------------------
 
 
+DEMO_TIMEOUT = 1800  # [s] the whole demo runs in the fixture (its own bound: 1500 s)
+
+
 @pytest.fixture(scope='module')
 def demo(tmp_path_factory):
     out = tmp_path_factory.mktemp('demo')
-    result = run_cli('demo', '--skip-bench', '--out', str(out), timeout=1500)
+    result = run_cli('demo', '--skip-bench', '--out', str(out), timeout=DEMO_TIMEOUT - 300)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     return out, result.stdout
 
 
 @pytest.mark.graph
+@pytest.mark.timeout(DEMO_TIMEOUT)
 def test_demo_shows_progress_and_writes_the_report_with_every_experiment(demo):
     out, stdout = demo
     steps = re.findall(r'^\[(\d+)/(\d+)\] ', stdout, flags=re.M)
@@ -184,6 +188,7 @@ def test_demo_shows_progress_and_writes_the_report_with_every_experiment(demo):
 
 
 @pytest.mark.graph
+@pytest.mark.timeout(DEMO_TIMEOUT)
 def test_report_numbers_meet_their_tolerances(demo):
     out, _ = demo
     data = json.loads((out / 'report.json').read_text())
@@ -212,6 +217,7 @@ def _stamp(msg):
 
 
 @pytest.mark.graph
+@pytest.mark.timeout(DEMO_TIMEOUT)
 def test_report_numbers_agree_with_the_bags_read_independently(demo):
     """Recompute a few headline numbers from the bags with rosbags instead of our reader."""
     out, _ = demo

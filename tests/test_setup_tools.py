@@ -48,6 +48,7 @@ def test_the_venv_has_no_unfixed_export_files():
     assert fix_wheel_cmake.main(['--prefix', sys.prefix, '--check']) == 0
 
 
+@pytest.mark.timeout(900)  # a build after a change (600 s bound)
 def test_second_build_is_a_no_op():
     """If nothing changed since the last build, then the workspace build does nothing."""
     proc = subprocess.run([str(ROOT / 'tools' / 'build_ws.sh')], cwd=ROOT, capture_output=True,

@@ -53,9 +53,15 @@ class Graph:
     nodes: List[NodeSpec]
 
 
+def _printable(text):
+    """``text`` for a one-line error: as is if printable, else its repr (newlines escaped)."""
+    text = str(text)
+    return text if text.isprintable() else repr(text)
+
+
 def check_namespace(ns, where):
     if not isinstance(ns, str) or not ns.startswith('/') or not _NS_RE.match(ns):
-        raise GraphError(f"{where}: namespace '{ns}' is not an absolute ROS namespace "
+        raise GraphError(f"{where}: namespace '{_printable(ns)}' is not an absolute ROS namespace "
                          "like /ampsphere")
     return ns.rstrip('/') or '/'
 
@@ -65,11 +71,12 @@ def _param_value(name, value, where):
         return value
     if isinstance(value, float):
         if not math.isfinite(value):
-            raise GraphError(f'{where}: parameter {name} is not finite ({value})')
+            raise GraphError(f'{where}: parameter {_printable(name)} is not finite ({value})')
         return value
     if isinstance(value, list) and all(isinstance(v, type(value[0])) for v in value) and value:
         return value
-    raise GraphError(f'{where}: parameter {name} has an unsupported value {value!r}')
+    raise GraphError(f'{where}: parameter {_printable(name)} has an unsupported value '
+                     f'{value!r}')
 
 
 def parse_graph(data, source='graph'):
@@ -78,22 +85,24 @@ def parse_graph(data, source='graph'):
         raise GraphError(f'{source}: expected a mapping with namespace and nodes')
     unknown = set(data) - {'namespace', 'nodes'}
     if unknown:
-        raise GraphError(f'{source}: unknown key(s) {", ".join(sorted(unknown))}')
+        raise GraphError(f'{source}: unknown key(s) '
+                         f'{", ".join(sorted(_printable(k) for k in unknown))}')
     namespace = check_namespace(data.get('namespace', '/ampsphere'), source)
     nodes_data = data.get('nodes')
     if not isinstance(nodes_data, dict) or not nodes_data:
         raise GraphError(f'{source}: nodes must be a non-empty mapping of node name to node')
     nodes = []
     for name, spec in nodes_data.items():
-        where = f'{source}: node {name}'
+        where = f'{source}: node {_printable(name)}'
         if not isinstance(name, str) or not _NAME_RE.match(name):
-            raise GraphError(f"{source}: '{name}' is not a valid node name")
+            raise GraphError(f"{source}: '{_printable(name)}' is not a valid node name")
         if not isinstance(spec, dict):
             raise GraphError(f'{where}: expected a mapping')
         bad = set(spec) - {'package', 'executable', 'command', 'parameters', 'overrides',
                            'enabled'}
         if bad:
-            raise GraphError(f'{where}: unknown key(s) {", ".join(sorted(bad))}')
+            raise GraphError(f'{where}: unknown key(s) '
+                             f'{", ".join(sorted(_printable(k) for k in bad))}')
         has_pkg = 'package' in spec or 'executable' in spec
         if has_pkg == ('command' in spec):
             raise GraphError(f'{where}: give either package + executable, or command')
@@ -127,6 +136,9 @@ def load_graph(path):
         raise GraphError(f'cannot read graph file {path}: {exc.strerror}')
     except yaml.YAMLError as exc:
         raise GraphError(f'graph file {path} is not valid YAML: {str(exc).splitlines()[0]}')
+    except UnicodeDecodeError as exc:
+        raise GraphError(f'graph file {path} is not UTF-8 text ({exc.reason} at byte '
+                         f'{exc.start})') from None
     return parse_graph(data, source=str(path))
 
 
@@ -137,12 +149,13 @@ def parse_set(items):
         key, sep, raw = item.partition('=')
         node, dot, param = key.partition('.')
         if not sep or not dot or not node or not param:
-            raise GraphError(f'--set {item}: expected NODE.PARAM=VALUE')
+            raise GraphError(f'--set {_printable(item)}: expected NODE.PARAM=VALUE')
         try:
             value = yaml.safe_load(raw) if raw else ''
         except yaml.YAMLError:
             value = raw
-        result.setdefault(node, {})[param] = _param_value(param, value, f'--set {item}')
+        result.setdefault(node, {})[param] = _param_value(param, value,
+                                                          f'--set {_printable(item)}')
     return result
 
 

@@ -115,6 +115,11 @@ class Mission:
                 data = yaml.safe_load(stream)
         except yaml.YAMLError as error:
             raise MissionError(f'{source}: not valid YAML: {error}') from error
+        except UnicodeDecodeError as error:
+            raise MissionError(f'{source}: not UTF-8 text ({error.reason} at byte '
+                               f'{error.start})') from None
+        except OSError as error:
+            raise MissionError(f'{source}: cannot read: {error.strerror}') from None
         return cls.from_dict(data, source=source)
 
     @classmethod
