@@ -42,6 +42,8 @@ lint: setup
 
 bench: setup
 	@$(IN_ENV) ./ampsphere bench
+	@# the property-based tests (marker fuzz) at length: hypothesis profile 'bench'
+	@$(IN_ENV) python3 -m pytest -q -m fuzz --hypothesis-profile=bench -o timeout=1800
 
 # Re-resolve the pins after editing requirements.txt (on a machine with the registries).
 constraints:
