@@ -13,6 +13,8 @@
   <exec_depend>ampsphere_sim</exec_depend>
   <exec_depend>ampsphere_control</exec_depend>
   <exec_depend>ampsphere_bag</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rosidl_parser</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -138,8 +138,10 @@ def validate_pid_update(config: PidConfig, changes: Mapping[str, object]) -> Tup
 
     >>> validate_pid_update(PidConfig(), {'kp': 2.0})
     (True, '')
+    >>> validate_pid_update(PidConfig(), {'u_min': 0.5, 'u_max': 0.2})
+    (False, 'u_min (0.5) must not exceed u_max (0.2)')
     >>> validate_pid_update(PidConfig(), {'u_min': 2.0})
-    (False, 'u_min (2.0) must not exceed u_max (1.0)')
+    (False, 'pid: parameter u_min = 2 output is out of range (valid: -1 to 1 output)')
     """
     try:
         config.updated(changes)
