@@ -3,7 +3,8 @@ RF receiver core: binding, frame validation, failsafe, mode switch, overrides an
 
 The node feeds it with :meth:`Receiver.receive_frame` (each ``RcFrame``),
 :meth:`Receiver.receive_override` (each ``RcOverride``) and
-:meth:`Receiver.update_robot_position` (from the robot state), and publishes
+:meth:`Receiver.receive_state` (the robot state's position and battery voltage: a non-finite
+or implausible one is ignored and counted, ampsphere_control.input_checks), and publishes
 :meth:`Receiver.status` (``ReceiverStatus``) on a timer. Time is always passed in as ``now``
 [s] (the node's clock, simulated time included) and must not go backwards.
 
@@ -39,7 +40,9 @@ Mode switch (CH5, raw pulse): below ``mode_manual_below_us`` MANUAL, above
 Outputs: pilot channels pass through their calibration (``1500 + 500 * normalised``). In AUTO,
 CH1 and CH2 take the autopilot's override while it is fresh (received less than
 ``override_timeout`` ago, per channel; NO_CHANGE does not refresh). Overrides received while
-AUTO is not engaged are ignored, and leaving AUTO clears them.
+AUTO is not engaged are ignored, and leaving AUTO clears them. Every override is counted by
+outcome in the status (accepted, ignored outside AUTO, rejected by reason), as are rejected
+robot states.
 """
 
 from collections import deque
