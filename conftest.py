@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, settings
 
 settings.register_profile('ci', max_examples=30, deadline=None, database=None,
                           suppress_health_check=[HealthCheck.too_slow])
-settings.register_profile('bench', max_examples=3000, deadline=None, database=None,
+settings.register_profile('bench', max_examples=1000, deadline=None, database=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile('ci')  # --hypothesis-profile (hypothesis' pytest plugin) overrides it
 

@@ -216,7 +216,8 @@ def test_mutated_shipped_missions_raise_only_mission_error(index, path, value):
         return
     for t in (0.0, mission.end_time / 2.0, mission.end_time):
         sample = mission.at(t)
-        assert all(isinstance(v, int) for v in sample.channels.values())
+        assert all(isinstance(v, int) for v in sample.channels_us.values())
+        assert all(math.isfinite(v) for v in sample.setpoints.values())
 
 
 @given(content=st.one_of(st.binary(max_size=300), st.text(max_size=300)))

@@ -167,7 +167,10 @@ class _Parser:
         self.source = source
 
     def fail(self, where: str, message: str):
-        raise MissionError(f'{self.source}: {where}: {message}')
+        text = f'{self.source}: {where}: {message}'
+        # One line whatever the file's keys hold: control characters escaped.
+        text = ''.join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+        raise MissionError(text)
 
     def number(self, where: str, value) -> float:
         if not is_real(value):
