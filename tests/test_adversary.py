@@ -14,6 +14,7 @@ import math
 import os
 import subprocess
 import threading
+import time
 
 from ament_index_python.packages import get_package_prefix
 from ampsphere_bringup.adversary import Adversary
@@ -141,7 +142,7 @@ class EscRecorder:
     """Every EscState the receiver published (the adversary publishes on esc/* too)."""
 
     def __init__(self, probe):
-        self.pulses = []
+        self.pulses, self.duties = [], []  # input_us of both ESCs; duty of the roll ESC
         for name in ('roll', 'spin'):
             probe.node.create_subscription(
                 EscState, f'esc/{name}', lambda m, name=name: self._on(m, name), RECORD_QOS)
@@ -150,6 +151,8 @@ class EscRecorder:
         # The receiver's frame id, with or without a frame prefix; the adversary's are random.
         if msg.header.frame_id.split('/')[-1] == f'{name}_esc':
             self.pulses.append(msg.input_us)
+            if name == 'roll':
+                self.duties.append(msg.duty)
 
 
 def _up(processes):
@@ -195,10 +198,18 @@ def test_adversary_against_the_graph_leaves_it_alive_and_safe(processes):
         assert set(pids) == {'dynamics', 'receiver', 'roll_pid', 'spin_pid'}
         assert all(alive(pid) for pid in pids.values()), ''.join(lines[-40:])
 
-        # Afterwards a pilot flies the robot again, and the failsafe still works.
+        # Afterwards a pilot flies the robot again, and the failsafe still works. The probe's
+        # records hold the adversary's esc and status messages too (stamps from the future
+        # among them): let the last arrive, then start afresh.
+        time.sleep(2.0)
         attack_end = len(escs.pulses)
+        with probe.lock:
+            probe.statuses.clear()
+            for records in probe.escs.values():
+                records.clear()
+        escs.duties.clear()
         probe.transmit(channels(roll=1.0))
-        wait_for(lambda: probe.escs['roll'] and probe.escs['roll'][-1].duty > 0.5, TIMEOUT,
+        wait_for(lambda: escs.duties and escs.duties[-1] > 0.5, TIMEOUT,
                  message='the roll ESC follows the pilot again')
         last = probe.silence()
         wait_for(lambda: any(s.failsafe for s in probe.since(probe.statuses, last.t)),
