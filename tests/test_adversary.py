@@ -232,3 +232,37 @@ def test_adversary_against_the_graph_leaves_it_alive_and_safe(processes):
         for counter in ('setpoints_rejected_non_finite', 'cmd_vel_rejected_non_finite',
                         'cmd_vel_clamped'):
             assert rose(loop, counter), (loop, counter, report)
+
+
+def test_hostile_clock_leaves_a_fast_graph_alive(processes):
+    """If /clock gets hostile times (negative, far ahead, zero) in fast mode, no node dies.
+
+    A negative second used to kill the receiver and both loops (rclpy's Time.from_msg raises
+    in the /clock callback); now it is refused and counted (``clock_rejected`` in
+    /diagnostics). The graph's own clock goes on afterwards.
+    """
+    proc = processes.start([AMPSPHERE, 'up', '--clock', 'fast'], stdout=subprocess.DEVNULL)
+    lines = []
+    threading.Thread(target=lambda: [lines.append(x) for x in proc.stderr], daemon=True).start()
+    wait_for(lambda: any('[up] graph up:' in x for x in list(lines)) or proc.poll() is not None,
+             TIMEOUT, message='[up] graph up')
+    adversary = Adversary('/ampsphere', seed=3, with_clock=True)
+    try:
+        wait_for(lambda: '/clock' in adversary.targets(['/clock']), TIMEOUT,
+                 message='/clock subscribed')
+        adversary.attack(adversary.targets(['/clock']), rate=20.0, duration=4.0)
+        wait_for(lambda: any(counters.get('clock_rejected', (0, 0))[1] > 0
+                             for source, counters in adversary.counts().items()
+                             if 'receiver' in source), TIMEOUT,
+                 message='the receiver counted rejected /clock messages')
+        counts = adversary.counts()
+    finally:
+        adversary.close()
+    assert proc.poll() is None, ''.join(lines[-40:])
+    pids = _pids(lines)
+    assert set(pids) == {'dynamics', 'receiver', 'roll_pid', 'spin_pid'}
+    assert all(alive(pid) for pid in pids.values()), ''.join(lines[-40:])
+    assert not any('died' in line for line in lines), ''.join(lines[-40:])
+    loops = [c for source, c in counts.items() if source.startswith('diagnostics')
+             and source.endswith('_pid: inputs')]
+    assert len(loops) == 2 and all(c['clock_rejected'][1] > 0 for c in loops), counts

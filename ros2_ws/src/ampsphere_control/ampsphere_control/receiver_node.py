@@ -317,6 +317,7 @@ class ReceiverNode(Node):
         else:
             link.level, link.message = DiagnosticStatus.OK, 'link ok'
         link.values = [KeyValue(key=k, value=str(getattr(data, k))) for k in DIAGNOSTIC_KEYS]
+        link.values.append(KeyValue(key='clock_rejected', value=str(self.clock.rejected)))
         arr.status.append(link)
         for name, esc in self.escs.items():
             out = esc.output

@@ -57,6 +57,18 @@ class _Task:
         self.cancelled = True
 
 
+def clock_msg_ns(msg):
+    """Return a rosgraph_msgs/Clock's time [ns], or None if it is no valid time.
+
+    Valid: sec >= 0 and nanosec < 1e9 (what rclpy's Time accepts, normalised). A time far
+    ahead or behind is valid: a jump, which the nodes treat as one (a reset going back).
+    """
+    sec, nanosec = msg.clock.sec, msg.clock.nanosec
+    if sec < 0 or not 0 <= nanosec < 1_000_000_000:
+        return None
+    return sec * 1_000_000_000 + nanosec
+
+
 class NodeClock:
 
     def __init__(self, node):
@@ -64,6 +76,7 @@ class NodeClock:
         self.sim = bool(node.get_parameter('use_sim_time').value)
         self.latest_ns = None
         self.tasks = []
+        self.rejected = 0  # /clock messages refused: a negative time or nanosec >= 1e9
         if self.sim and not self._chain_to_time_source():
             node.create_subscription(Clock, '/clock', self.clock_callback, CLOCK_QOS)
 
@@ -76,6 +89,11 @@ class NodeClock:
             return False
 
         def on_clock(msg):
+            if clock_msg_ns(msg) is None:
+                # rclpy's Time.from_msg raises on a negative second, in the callback: one
+                # such message from any participant used to kill every sim-time node.
+                self.rejected += 1
+                return
             update_ros_time(msg)
             self.clock_callback(msg)
 
@@ -119,7 +137,11 @@ class NodeClock:
             self.node.destroy_timer(handle)
 
     def clock_callback(self, msg):
-        self.tick(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
+        t = clock_msg_ns(msg)
+        if t is None:
+            self.rejected += 1
+            return
+        self.tick(t)
 
     def tick(self, t):
         """Run the periodic tasks due at simulated time ``t`` [ns]."""

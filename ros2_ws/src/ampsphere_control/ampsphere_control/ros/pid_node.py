@@ -208,6 +208,7 @@ class PidLoopNode(Node):
         status.level = DiagnosticStatus.WARN if bad else DiagnosticStatus.OK
         status.message = f'robot state {self.state_reason}: held neutral' if bad else 'ok'
         status.values = [KeyValue(key='held', value=str(bad))] + [
-            KeyValue(key=k, value=str(v)) for k, v in self.counts.items()]
+            KeyValue(key=k, value=str(v)) for k, v in self.counts.items()] + [
+            KeyValue(key='clock_rejected', value=str(self.clock.rejected))]
         arr.status.append(status)
         self.diag_pub.publish(arr)
