@@ -28,11 +28,19 @@ measured yaw rate. ``breakaway_offset`` (in the error's direction outside ``brea
 keeps a small error moving against the friction and, switching off inside the band, brakes.
 The PidState ``ff`` carries the hold plus that offset; ``i`` is 0 with the shipped ki = 0 (a
 user's ki integrates only while the robot turns).
+
+Bad input (issue 16). A non-finite measurement (speed, yaw) or pulse in use holds the loop at
+neutral: it releases its override (``OVERRIDE_RELEASE``, the pilot's sticks rule) and resets
+its PID, as if AUTO were off, until a finite one returns; then it engages again bumplessly
+(``LoopOutput.held`` tells the node). A non-finite optional measurement (measured yaw rate,
+rotator rate, supply voltage) counts as not given. Setpoints are clamped where a value is
+meaningful but out of reach: a speed setpoint to +-SPEED_SETPOINT_LIMIT, a yaw rate to
++-YAW_RATE_LIMIT (:func:`clamp_setpoint`); a non-finite setpoint is the node's to refuse.
 """
 
 from dataclasses import dataclass, fields, replace
 import math
-from typing import Mapping, Optional
+from typing import Mapping, Optional, Tuple
 
 from ampsphere_control.angles import wrap_to_pi
 from ampsphere_control.channels import (
@@ -47,8 +55,11 @@ from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
 LOOP_PARAMETERS = PID_PARAMETERS + (
     ParamSpec('output_sign', 1, '-',
-              '+1 or -1: sign from the PID output to the stick (pulse = 1500 + 500 * sign * u)'),
-    ParamSpec('rate_hz', 20.0, 'Hz', 'rate at which the node steps the loop'),
+              '+1 or -1: sign from the PID output to the stick (pulse = 1500 + 500 * sign * u); '
+              'the wiring of the loop, read-only (flipped live it would drive the robot away)',
+              min=-1, max=1, read_only=True),
+    ParamSpec('rate_hz', 20.0, 'Hz', 'rate at which the node steps the loop',
+              min=1.0, max=200.0),
 )
 
 
@@ -72,29 +83,58 @@ ROLL_LOOP_PARAMETERS = _with_defaults(
 HEADING_PARAMETERS = (
     ParamSpec('rotator_emf', 0.4, 'V s/rad',
               'spin motor voltage per rad/s of rotator speed (back-EMF at the rotator, '
-              'spin_gear * spin_k_t); 0 disables the rotator hold'),
+              'spin_gear * spin_k_t); 0 disables the rotator hold', min=0.0, max=10.0),
     ParamSpec('rotator_deadband', 0.04, 'stick',
               'spin ESC deadband as a stick (esc deadband_us / 500 us), added to the hold '
-              'stick of a turning rotator'),
+              'stick of a turning rotator', min=0.0, max=0.99),
     ParamSpec('yaw_inertia_ratio', 9.6, '-',
               '(yaw inertia of shell, IDU and rotator) / rotator inertia: momentum-neutral '
-              'rotator speed = alpha_r_dot + ratio * psi_dot'),
+              'rotator speed = alpha_r_dot + ratio * psi_dot', min=1.0, max=1000.0),
     ParamSpec('moving_rate', 0.01, 'rad/s',
               'yaw rate above which the robot counts as turning: the hold follows the '
-              'momentum (and ki integrates); below it the hold is kept and bled'),
+              'momentum (and ki integrates); below it the hold is kept and bled',
+              min=0.0, max=10.0),
     ParamSpec('momentum_bleed', 0.05, 'stick/s',
               'rate at which the hold is bled towards 0 while the robot is not turning '
-              '(dumps rotator momentum below the pivot breakaway on land); 0 disables it'),
+              '(dumps rotator momentum below the pivot breakaway on land); 0 disables it',
+              min=0.0, max=10.0),
     ParamSpec('breakaway_offset', 0.05, 'stick',
               "added in the error's direction while |error| > breakaway_band, so a small "
-              'error still overcomes the pivot friction; 0 disables it'),
+              'error still overcomes the pivot friction; 0 disables it', min=0.0, max=0.99),
     ParamSpec('breakaway_band', 0.0175, 'rad',
-              'heading error within which breakaway_offset is off (its switching off brakes)'),
+              'heading error within which breakaway_offset is off (its switching off brakes)',
+              min=0.0, max=math.pi),
 )
-SPIN_LOOP_PARAMETERS = _with_defaults(
-    LOOP_PARAMETERS, kp=1.1, ki=0.0, kd=0.5, kff=0.0, i_min=-0.5, i_max=0.5,
-    d_filter_tau=0.0, angle_wrap=True, output_sign=-1) + HEADING_PARAMETERS
+SPIN_LOOP_PARAMETERS = tuple(
+    replace(spec, read_only=True) if spec.name == 'angle_wrap' else spec  # a heading wraps
+    for spec in _with_defaults(
+        LOOP_PARAMETERS, kp=1.1, ki=0.0, kd=0.5, kff=0.0, i_min=-0.5, i_max=0.5,
+        d_filter_tau=0.0, angle_wrap=True, output_sign=-1)) + HEADING_PARAMETERS
 NOMINAL_SUPPLY_VOLTAGE = 24.0  # [V] battery voltage assumed when the loop is given none
+SPEED_SETPOINT_LIMIT = 2.0  # [m/s] |speed setpoint| clamp (full stick: about 0.6 m/s)
+YAW_RATE_LIMIT = 10.0  # [rad/s] |yaw rate setpoint| clamp (6.8 rad/s per unit stick, no friction)
+
+
+def clamp_setpoint(value: float, limit: float) -> Tuple[float, bool]:
+    """Return ``(value clamped to [-limit, limit], whether it was clamped)``; finite input.
+
+    >>> clamp_setpoint(0.3, 2.0), clamp_setpoint(-1e308, 2.0)
+    ((0.3, False), (-2.0, True))
+    """
+    value = require_finite('setpoint', value)
+    clamped = min(limit, max(-limit, value))
+    return clamped, clamped != value
+
+
+def _finite(value) -> bool:
+    try:
+        return math.isfinite(value)
+    except TypeError:
+        return False
+
+
+def _finite_or_none(value) -> Optional[float]:
+    return float(value) if value is not None and _finite(value) else None
 
 
 @dataclass(frozen=True)
@@ -201,6 +241,7 @@ class LoopOutput:
 
     override_us: int  # [us] pulse for the loop's RcOverride channel, or OVERRIDE_RELEASE (0)
     state: PidStateData
+    held: bool = False  # a non-finite measurement or pulse: released, PID reset (bad input)
 
 
 class HeadingSetpoint:
@@ -269,8 +310,18 @@ class _Loop:
     #: True: the error acts through P at once (see Pid.engage ``absorb_error``).
     ERROR_ACTS_AT_ENGAGE = False
 
+    def hold_neutral(self) -> LoopOutput:
+        """Bad input: release the override and reset the PID until good input returns."""
+        if self._engaged or self.pid.active:
+            self.pid.disengage()
+        self._engaged = False
+        return LoopOutput(OVERRIDE_RELEASE, self.pid.state, held=True)
+
     def _run(self, dt, engaged, setpoint, measurement, current_output_us,
              measurement_rate=None, feed_forward=0.0, integrate=True) -> LoopOutput:
+        if engaged and not all(_finite(v) for v in (setpoint, measurement, current_output_us,
+                                                      dt, feed_forward)):
+            return self.hold_neutral()
         if not engaged:
             if self._engaged or self.pid.active:
                 self.pid.disengage()
@@ -309,6 +360,8 @@ class SpeedLoop(_Loop):
         None for 0.
         """
         setpoint = 0.0 if speed_setpoint is None else speed_setpoint
+        if _finite(setpoint):
+            setpoint = clamp_setpoint(setpoint, SPEED_SETPOINT_LIMIT)[0]
         return self._run(dt, engaged, setpoint, speed, current_output_us)
 
 
@@ -333,6 +386,11 @@ class HeadingLoop(_Loop):
         self.setpoint = HeadingSetpoint()
         self.hold = RotatorHold()
 
+    def hold_neutral(self) -> LoopOutput:
+        """Bad input: release, reset PID and rotator hold; the heading setpoint is kept."""
+        self.hold.reset()
+        return super().hold_neutral()
+
     @classmethod
     def from_params(cls, params: Mapping[str, object]) -> 'HeadingLoop':
         """Build from a node's parameter dict (names in SPIN_LOOP_PARAMETERS)."""
@@ -356,9 +414,17 @@ class HeadingLoop(_Loop):
         is cleared. ``measured_yaw_rate`` [rad/s] (state.psi_dot) feeds the derivative term
         (None: the difference of ``yaw``); with it and ``rotator_rate`` [rad/s]
         (state.alpha_r_dot) the rotator hold runs, on ``supply_voltage`` [V]
-        (state.battery_voltage; None: NOMINAL_SUPPLY_VOLTAGE).
+        (state.battery_voltage; None: NOMINAL_SUPPLY_VOLTAGE). A non-finite ``yaw`` or
+        ``current_output_us`` while engaged holds the loop at neutral (the setpoint is kept);
+        a non-finite optional measurement counts as None; ``yaw_rate`` is clamped to
+        +-YAW_RATE_LIMIT (a non-finite one counts as 0).
         """
-        yaw = require_finite('yaw', yaw)
+        if engaged and not (_finite(yaw) and _finite(current_output_us) and _finite(dt)):
+            return self.hold_neutral()
+        measured_yaw_rate = _finite_or_none(measured_yaw_rate)
+        rotator_rate = _finite_or_none(rotator_rate)
+        supply_voltage = _finite_or_none(supply_voltage)
+        yaw_rate = clamp_setpoint(yaw_rate, YAW_RATE_LIMIT)[0] if _finite(yaw_rate) else 0.0
         if not engaged:
             if self._engaged:
                 self.setpoint.clear()

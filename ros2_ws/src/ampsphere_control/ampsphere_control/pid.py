@@ -34,6 +34,10 @@ Per step, with ``e = setpoint - measurement`` (wrapped to [-pi, pi) when ``angle
   anti-windup, e.g. the stick that holds an actuator's present speed.
 * ``dt == 0`` returns the last output and state, ``dt < 0`` or a non-finite input raises
   ValueError.
+* Any finite input gives a finite, bounded output (issue 16): the error and the measurement
+  change are clamped to +-ERROR_LIMIT [unit] and each term to +-TERM_LIMIT [output] before
+  they are summed (far beyond any real error, so real loops never see the clamps), so that
+  1e308 - (-1e308) is no inf, and 0 * inf no NaN.
 """
 
 from dataclasses import dataclass, fields, replace
@@ -45,19 +49,36 @@ from ampsphere_control.channels import require_finite
 from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
 ANTI_WINDUP_STRATEGIES = ('conditional', 'back_calculation')
+GAIN_MAX = 100.0  # [output per unit] upper bound of every gain
+ERROR_LIMIT = 1e12  # [unit] |error| and |measurement change| are clamped to this
+TERM_LIMIT = 1e6  # [output] |p|, |d|, |ff| and an integrator increment are clamped to this
+
+
+def _bounded(value: float, limit: float) -> float:
+    """Clamp ``value`` to [-limit, limit]; NaN (0 * inf somewhere upstream) becomes 0."""
+    if value != value:
+        return 0.0
+    return min(limit, max(-limit, value))
 
 PID_PARAMETERS = (
-    ParamSpec('kp', 0.0, 'output/unit', 'proportional gain (output per unit of error)'),
-    ParamSpec('ki', 0.0, 'output/(unit s)', 'integral gain'),
-    ParamSpec('kd', 0.0, 'output s/unit', 'derivative gain, on the measurement'),
-    ParamSpec('kff', 0.0, 'output/unit', 'feed-forward gain: output += kff * setpoint'),
-    ParamSpec('u_min', -1.0, 'output', 'lower output limit'),
-    ParamSpec('u_max', 1.0, 'output', 'upper output limit'),
-    ParamSpec('i_min', -1.0, 'output', 'lower limit of the integral term'),
-    ParamSpec('i_max', 1.0, 'output', 'upper limit of the integral term'),
-    ParamSpec('d_filter_tau', 0.0, 's', 'derivative low-pass time constant; 0 disables it'),
+    # Gains: finite and bounded (the output is a stick in [-1, 1]; 100 per unit of error
+    # saturates it at 1 cm/s or 0.6 deg).
+    ParamSpec('kp', 0.0, 'output/unit', 'proportional gain (output per unit of error)',
+              min=0.0, max=GAIN_MAX),
+    ParamSpec('ki', 0.0, 'output/(unit s)', 'integral gain', min=0.0, max=GAIN_MAX),
+    ParamSpec('kd', 0.0, 'output s/unit', 'derivative gain, on the measurement',
+              min=0.0, max=GAIN_MAX),
+    ParamSpec('kff', 0.0, 'output/unit', 'feed-forward gain: output += kff * setpoint',
+              min=0.0, max=GAIN_MAX),
+    ParamSpec('u_min', -1.0, 'output', 'lower output limit', min=-1.0, max=1.0),
+    ParamSpec('u_max', 1.0, 'output', 'upper output limit', min=-1.0, max=1.0),
+    ParamSpec('i_min', -1.0, 'output', 'lower limit of the integral term', min=-1.0, max=1.0),
+    ParamSpec('i_max', 1.0, 'output', 'upper limit of the integral term', min=-1.0, max=1.0),
+    ParamSpec('d_filter_tau', 0.0, 's', 'derivative low-pass time constant; 0 disables it',
+              min=0.0, max=10.0),
     ParamSpec('anti_windup', 'conditional', '-', "'conditional' or 'back_calculation'"),
-    ParamSpec('kt', 1.0, '1/s', 'back-calculation tracking gain (anti_windup back_calculation)'),
+    ParamSpec('kt', 1.0, '1/s', 'back-calculation tracking gain (anti_windup back_calculation)',
+              min=0.0, max=GAIN_MAX),
     ParamSpec('angle_wrap', False, '-', 'wrap the error to [-pi, pi) (heading loops)'),
 )
 
@@ -117,8 +138,10 @@ def validate_pid_update(config: PidConfig, changes: Mapping[str, object]) -> Tup
 
     >>> validate_pid_update(PidConfig(), {'kp': 2.0})
     (True, '')
+    >>> validate_pid_update(PidConfig(), {'u_min': 0.5, 'u_max': 0.2})
+    (False, 'u_min (0.5) must not exceed u_max (0.2)')
     >>> validate_pid_update(PidConfig(), {'u_min': 2.0})
-    (False, 'u_min (2.0) must not exceed u_max (1.0)')
+    (False, 'pid: parameter u_min = 2 output is out of range (valid: -1 to 1 output)')
     """
     try:
         config.updated(changes)
@@ -205,8 +228,8 @@ class Pid:
         self.reset()
         self.active = True
         error = self._error(setpoint, measurement)
-        p = c.kp * error
-        ff = c.kff * setpoint + feed_forward
+        p = _bounded(c.kp * error, TERM_LIMIT)
+        ff = _bounded(c.kff * setpoint + feed_forward, TERM_LIMIT)
         if c.ki > 0.0:
             absorbed = p if absorb_error else 0.0
             self._i = min(c.i_max, max(c.i_min, current_output - absorbed - ff))
@@ -244,18 +267,19 @@ class Pid:
             return self._state.output, self._state
         c = self.config
         error = self._error(setpoint, measurement)
-        p = c.kp * error
-        ff = c.kff * setpoint + feed_forward
+        p = _bounded(c.kp * error, TERM_LIMIT)
+        ff = _bounded(c.kff * setpoint + feed_forward, TERM_LIMIT)
 
         if measurement_rate is not None:
-            d_raw = -c.kd * measurement_rate
+            d_raw = -c.kd * _bounded(measurement_rate, ERROR_LIMIT)
         elif self._last_measurement is None:
             d_raw = 0.0
         else:
-            change = measurement - self._last_measurement
+            change = _bounded(measurement - self._last_measurement, ERROR_LIMIT)
             if c.angle_wrap:
                 change = wrap_to_pi(change)
             d_raw = -c.kd * change / dt
+        d_raw = _bounded(d_raw, TERM_LIMIT)
         self._last_measurement = measurement
         if c.d_filter_tau > 0.0:
             self._d += (1.0 - math.exp(-dt / c.d_filter_tau)) * (d_raw - self._d)
@@ -263,7 +287,7 @@ class Pid:
             self._d = d_raw
         d = self._d
 
-        i = self._i + (c.ki * error * dt if integrate else 0.0)
+        i = self._i + (_bounded(c.ki * error * dt, TERM_LIMIT) if integrate else 0.0)
         unclamped = p + i + d + ff
         if c.anti_windup == 'conditional':
             pushing_up = unclamped > c.u_max and c.ki * error > 0.0
@@ -272,7 +296,7 @@ class Pid:
                 i = self._i
         else:
             saturated_output = min(c.u_max, max(c.u_min, unclamped))
-            i += c.kt * (saturated_output - unclamped) * dt
+            i += _bounded(c.kt * (saturated_output - unclamped) * dt, TERM_LIMIT)
         self._i = min(c.i_max, max(c.i_min, i)) if c.ki > 0.0 else 0.0
 
         unclamped = p + self._i + d + ff
@@ -282,5 +306,5 @@ class Pid:
         return output, self._state
 
     def _error(self, setpoint: float, measurement: float) -> float:
-        error = setpoint - measurement
+        error = _bounded(setpoint - measurement, ERROR_LIMIT)
         return wrap_to_pi(error) if self.config.angle_wrap else error

@@ -22,6 +22,7 @@ from ampsphere_control.rc.receiver import (
     Receiver,
     RECEIVER_PARAMETERS,
     ReceiverConfig,
+    StateResult,
 )
 from ampsphere_control.rc.servo import PanServo, SERVO_PARAMETERS, ServoConfig
 from ampsphere_msgs.msg import EscState, RcFrame, RcOverride, ReceiverStatus, RobotState
@@ -45,22 +46,38 @@ NODE_PARAMETERS = (
               'rate of the ESC / servo update and EscState, as a receiver puts out a servo '
               'pulse every 20 ms (in real time also on every accepted frame); under '
               'use_sim_time on the ticks at whole multiples of its period, so a lockstep '
-              'simulation steps with exactly the update due (a whole number of ticks)'),
-    ParamSpec('status_rate_hz', 20.0, 'Hz', 'rate of receiver/status'),
-    ParamSpec('diagnostics_rate_hz', 1.0, 'Hz', 'rate of /diagnostics'),
-    ParamSpec('power_on', True, '-', 'initial state of the wireless power switch'),
+              'simulation steps with exactly the update due (a whole number of ticks); at '
+              'least 10 Hz, so the failsafe and an expired override reach the ESCs within '
+              '0.1 s', min=10.0, max=500.0),
+    ParamSpec('status_rate_hz', 20.0, 'Hz', 'rate of receiver/status', min=1.0, max=200.0),
+    ParamSpec('diagnostics_rate_hz', 1.0, 'Hz', 'rate of /diagnostics', min=0.1, max=10.0),
+    ParamSpec('power_on', True, '-',
+              'initial state of the wireless power switch (at run time: the power service)',
+              read_only=True),
     ParamSpec('nominal_supply_voltage', 24.0, 'V',
-              'ESC supply before the first robot state reports the battery voltage'),
+              'ESC supply before the first robot state reports the battery voltage',
+              min=0.0, max=48.0),
     ParamSpec('realtime_priority', 10, '-',
               'SCHED_FIFO priority (1-99), if the system allows it (root or CAP_SYS_NICE; else '
               'normal scheduling, logged), of the whole receiver process in real time, so that '
               'it answers a frame at once on a busy machine, and of its middleware threads '
-              'only under use_sim_time (unless sim_fifo); 0 = normal scheduling; read at start'),
+              'only under use_sim_time (unless sim_fifo); 0 = normal scheduling; read at start',
+              min=0, max=99, read_only=True),
     ParamSpec('sim_fifo', False, '-',
               'under use_sim_time the whole process on SCHED_FIFO realtime_priority too (with '
               "the dynamics node's lockstep_fifo: about 10x real time against 8x on two cores, "
-              'at the cost of ordinary processes getting less CPU); read at start'),
+              'at the cost of ordinary processes getting less CPU); read at start',
+              read_only=True),
 )
+# ReceiverStatus fields also published in /diagnostics: the link and every rejection count.
+DIAGNOSTIC_KEYS = (
+    'mode', 'frame_rate_hz', 'frames_accepted', 'frames_rejected', 'distance_to_transmitter',
+    'failsafe_events', 'rejected_foreign_transmitter', 'rejected_pulse_out_of_range',
+    'rejected_stale_sequence', 'rejected_non_finite', 'rejected_malformed',
+    'frames_lost_out_of_range', 'overrides_accepted', 'overrides_ignored_not_auto',
+    'overrides_rejected', 'override_rejected_pulse_out_of_range',
+    'override_rejected_non_finite', 'override_rejected_malformed',
+    'states_rejected_non_finite', 'states_rejected_out_of_range')
 STATE_PERIOD = 0.05  # [s] node time: the robot state (position, battery) is read this often
 # [s] node time: no robot state for this long and the state is reported stale (the dynamics
 # publishes it at 50-100 Hz; a dead or stalled dynamics node shows here and in /diagnostics)
@@ -68,23 +85,12 @@ STATE_STALE_AFTER = 0.5
 ALL_PARAMETERS = RECEIVER_PARAMETERS + ESC_PARAMETERS + SERVO_PARAMETERS + NODE_PARAMETERS
 
 
-def _validate_node_params(p):
-    for name in ('esc_rate_hz', 'status_rate_hz', 'diagnostics_rate_hz'):
-        if not (math.isfinite(p[name]) and p[name] > 0.0):
-            raise ValueError(f'{name} must be > 0 [Hz], got {p[name]}')
-    if not (math.isfinite(p['nominal_supply_voltage']) and p['nominal_supply_voltage'] >= 0):
-        raise ValueError('nominal_supply_voltage must be >= 0 [V]')
-    if not 0 <= p['realtime_priority'] <= 99:
-        raise ValueError(f"realtime_priority must be 0-99, got {p['realtime_priority']}")
-
-
 class ReceiverNode(Node):
 
     def __init__(self):
         super().__init__('receiver')
         declare_specs(self, ALL_PARAMETERS)
-        p = values(self, ALL_PARAMETERS)
-        _validate_node_params(p)
+        p = values(self, ALL_PARAMETERS)  # each checked against its spec's range
         self.receiver = Receiver.from_params(p)
         esc_config = EscConfig.from_params(p)
         self.escs = {'roll': Esc(esc_config), 'spin': Esc(esc_config)}
@@ -144,7 +150,6 @@ class ReceiverNode(Node):
     # ---- parameters -----------------------------------------------------------------------
 
     def apply_parameters(self, p):
-        _validate_node_params(p)
         config = ReceiverConfig.from_params(p)
         esc_config = EscConfig.from_params(p)
         servo_config = ServoConfig.from_params(p)
@@ -220,18 +225,23 @@ class ReceiverNode(Node):
         if now < self._next_state_read:
             return
         self._next_state_read = now + STATE_PERIOD
-        count = self._state.count
-        msg = self._state.take()
-        if msg is None or self._state.count == count:  # nothing new since the last read
+        taken = self._state.take_all()  # each new state counted once (the newest is used)
+        if not taken:  # nothing new since the last read
             self._check_state_age(now)
             return
         if self._state_stale:
             self.get_logger().info('robot state fresh again')
         self._state_time, self._state_stale = now, False
-        if math.isfinite(msg.x) and math.isfinite(msg.y):
-            self.receiver.update_robot_position(msg.x, msg.y)
-        if math.isfinite(msg.battery_voltage) and msg.battery_voltage >= 0.0:
+        for msg in taken[:-1]:
+            self.receiver.receive_state(msg.x, msg.y, msg.battery_voltage)
+        msg = taken[-1]
+        result = self.receiver.receive_state(msg.x, msg.y, msg.battery_voltage)
+        if result is StateResult.ACCEPTED:
             self.supply_voltage = float(msg.battery_voltage)
+        else:
+            self.get_logger().warning(
+                f'RobotState {result.value} (x, y or battery_voltage): ignored',
+                throttle_duration_sec=2.0)
 
     def _check_state_age(self, now):
         """Report once when the robot state has stopped arriving (a dead dynamics node)."""
@@ -341,9 +351,8 @@ class ReceiverNode(Node):
             link.level, link.message = DiagnosticStatus.WARN, 'video link lost (out of range)'
         else:
             link.level, link.message = DiagnosticStatus.OK, 'link ok'
-        link.values = [KeyValue(key=k, value=str(getattr(data, k))) for k in (
-            'mode', 'frame_rate_hz', 'frames_accepted', 'frames_rejected',
-            'distance_to_transmitter', 'failsafe_events')]
+        link.values = [KeyValue(key=k, value=str(getattr(data, k))) for k in DIAGNOSTIC_KEYS]
+        link.values.append(KeyValue(key='clock_rejected', value=str(self.clock.rejected)))
         arr.status.append(link)
         for name, esc in self.escs.items():
             out = esc.output

@@ -3,7 +3,8 @@ RF receiver core: binding, frame validation, failsafe, mode switch, overrides an
 
 The node feeds it with :meth:`Receiver.receive_frame` (each ``RcFrame``),
 :meth:`Receiver.receive_override` (each ``RcOverride``) and
-:meth:`Receiver.update_robot_position` (from the robot state), and publishes
+:meth:`Receiver.receive_state` (the robot state's position and battery voltage: a non-finite
+or implausible one is ignored and counted, ampsphere_control.input_checks), and publishes
 :meth:`Receiver.status` (``ReceiverStatus``) on a timer. Time is always passed in as ``now``
 [s] (the node's clock, simulated time included) and must not go backwards.
 
@@ -39,7 +40,9 @@ Mode switch (CH5, raw pulse): below ``mode_manual_below_us`` MANUAL, above
 Outputs: pilot channels pass through their calibration (``1500 + 500 * normalised``). In AUTO,
 CH1 and CH2 take the autopilot's override while it is fresh (received less than
 ``override_timeout`` ago, per channel; NO_CHANGE does not refresh). Overrides received while
-AUTO is not engaged are ignored, and leaving AUTO clears them.
+AUTO is not engaged are ignored, and leaving AUTO clears them. Every override is counted by
+outcome in the status (accepted, ignored outside AUTO, rejected by reason), as are rejected
+robot states.
 """
 
 from collections import deque
@@ -69,6 +72,7 @@ from ampsphere_control.defaults import (
     DEFAULT_TRANSMITTER_ID,
     DEFAULT_VIDEO_RANGE,
 )
+from ampsphere_control.input_checks import check_state, NON_FINITE, OUT_OF_RANGE
 from ampsphere_control.rc.calibration import ChannelCalibration
 from ampsphere_control.rc.sequence import sequence_newer
 from ampsphere_ros.paramspec import ParamSpec, resolve_params
@@ -91,6 +95,14 @@ class FrameResult(enum.Enum):
     def rejected(self) -> bool:
         """True for the REJECTED_* reasons (the ones summed in frames_rejected)."""
         return self.name.startswith('REJECTED')
+
+
+class StateResult(enum.Enum):
+    """Outcome of :meth:`Receiver.receive_state` (ampsphere_control.input_checks)."""
+
+    ACCEPTED = 'accepted'
+    REJECTED_NON_FINITE = 'rejected_non_finite'
+    REJECTED_OUT_OF_RANGE = 'rejected_out_of_range'
 
 
 class OverrideResult(enum.Enum):
@@ -127,37 +139,64 @@ class ReceiverStatusData:
     failsafe_events: int
     inputs_us: Tuple[int, ...]  # [us] last accepted pilot pulses (0 before the first frame)
     outputs_us: Tuple[int, ...]  # [us] what each output drives now
+    overrides_accepted: int = 0
+    overrides_ignored_not_auto: int = 0
+    overrides_rejected: int = 0  # sum of the override_rejected_* counts
+    override_rejected_pulse_out_of_range: int = 0
+    override_rejected_non_finite: int = 0
+    override_rejected_malformed: int = 0
+    states_rejected_non_finite: int = 0  # robot states ignored: x, y or battery not finite
+    states_rejected_out_of_range: int = 0  # ... or beyond input_checks.STATE_LIMITS
+
+
+_PULSE = {'min': PULSE_VALID_MIN_US, 'max': PULSE_VALID_MAX_US}  # [us] valid pulse range
 
 
 def _channel_parameters(n: int, failsafe_us: int) -> tuple:
     rc = f'rc{n}'
     return (
-        ParamSpec(f'{rc}_min', 1000, 'us', f'CH{n} RC{n}_MIN: pulse at full negative stick'),
-        ParamSpec(f'{rc}_trim', 1500, 'us', f'CH{n} RC{n}_TRIM: pulse at stick centre'),
-        ParamSpec(f'{rc}_max', 2000, 'us', f'CH{n} RC{n}_MAX: pulse at full positive stick'),
+        ParamSpec(f'{rc}_min', 1000, 'us', f'CH{n} RC{n}_MIN: pulse at full negative stick',
+                  **_PULSE),
+        ParamSpec(f'{rc}_trim', 1500, 'us', f'CH{n} RC{n}_TRIM: pulse at stick centre',
+                  **_PULSE),
+        ParamSpec(f'{rc}_max', 2000, 'us', f'CH{n} RC{n}_MAX: pulse at full positive stick',
+                  **_PULSE),
         ParamSpec(f'{rc}_reversed', False, '-', f'CH{n} RC{n}_REVERSED: flip the direction'),
-        ParamSpec(f'{rc}_dz', 0, 'us', f'CH{n} RC{n}_DZ: dead zone half-width around trim'),
+        ParamSpec(f'{rc}_dz', 0, 'us', f'CH{n} RC{n}_DZ: dead zone half-width around trim',
+                  min=0, max=500),
         ParamSpec(f'{rc}_failsafe_us', failsafe_us, 'us',
-                  f'CH{n} output in failsafe; 0 holds the last output'),
+                  f'CH{n} output in failsafe; 0 holds the last output (else '
+                  f'{PULSE_VALID_MIN_US} to {PULSE_VALID_MAX_US} us)',
+                  min=0, max=PULSE_VALID_MAX_US),
     )
 
 
+# Safety timeouts can be neither disabled nor stretched: a failsafe or an override that lasts
+# for ever is no failsafe (issue 16: failsafe_timeout = 1e9 through the parameter service).
+SAFETY_TIMEOUT_RANGE = {'min': 0.1, 'max': 2.0}  # [s]
 RECEIVER_PARAMETERS = (
     ParamSpec('bound_transmitter_id', DEFAULT_TRANSMITTER_ID, '-',
-              'the only transmitter id whose frames count (default 0x5A17)'),
+              'the only transmitter id whose frames count (default 0x5A17)',
+              min=0, max=SEQUENCE_MODULUS - 1),
     ParamSpec('failsafe_timeout', DEFAULT_FAILSAFE_TIMEOUT, 's',
-              'no accepted frame for this long enters failsafe (RC_FS_TIMEOUT)'),
+              'no accepted frame for this long enters failsafe (RC_FS_TIMEOUT)',
+              **SAFETY_TIMEOUT_RANGE),
     ParamSpec('override_timeout', DEFAULT_OVERRIDE_TIMEOUT, 's',
-              'an override counts while younger than this (RC_OVERRIDE_TIME)'),
+              'an override counts while younger than this (RC_OVERRIDE_TIME)',
+              **SAFETY_TIMEOUT_RANGE),
     ParamSpec('control_range', DEFAULT_CONTROL_RANGE, 'm',
-              'frames are lost beyond this distance from the transmitter'),
+              'frames are lost beyond this distance from the transmitter', min=1.0, max=1e5),
     ParamSpec('video_range', DEFAULT_VIDEO_RANGE, 'm',
-              'camera video link is lost beyond this distance from the transmitter'),
-    ParamSpec('transmitter_x', 0.0, 'm', 'transmitter position, east (world frame)'),
-    ParamSpec('transmitter_y', 0.0, 'm', 'transmitter position, north (world frame)'),
-    ParamSpec('mode_manual_below_us', 1300, 'us', 'CH5 below this selects MANUAL'),
-    ParamSpec('mode_auto_above_us', 1700, 'us', 'CH5 above this selects AUTO'),
-    ParamSpec('frame_rate_window', 1.0, 's', 'averaging window of frame_rate_hz'),
+              'camera video link is lost beyond this distance from the transmitter',
+              min=1.0, max=1e5),
+    ParamSpec('transmitter_x', 0.0, 'm', 'transmitter position, east (world frame)',
+              min=-1e6, max=1e6),
+    ParamSpec('transmitter_y', 0.0, 'm', 'transmitter position, north (world frame)',
+              min=-1e6, max=1e6),
+    ParamSpec('mode_manual_below_us', 1300, 'us', 'CH5 below this selects MANUAL', **_PULSE),
+    ParamSpec('mode_auto_above_us', 1700, 'us', 'CH5 above this selects AUTO', **_PULSE),
+    ParamSpec('frame_rate_window', 1.0, 's', 'averaging window of frame_rate_hz',
+              min=0.1, max=10.0),
     ParamSpec('resync_sequence_after_failsafe', True, '-',
               'after a failsafe accept any sequence (transmitter restarted its counter)'),
 ) + sum((_channel_parameters(n, PULSE_NEUTRAL_US if n in (1, 2) else FAILSAFE_HOLD)
@@ -262,6 +301,7 @@ class Receiver:
         self._robot_xy: Optional[Tuple[float, float]] = None
         self.frame_counts = dict.fromkeys(FrameResult, 0)
         self.override_counts = dict.fromkeys(OverrideResult, 0)
+        self.state_counts = dict.fromkeys(StateResult, 0)
         self.failsafe_events = 0
 
     # ---- inputs ---------------------------------------------------------------------------
@@ -271,6 +311,20 @@ class Receiver:
         ReceiverConfig(bound_transmitter_id=transmitter_id)  # validates the id
         self._bound_id = int(transmitter_id)
         self._last_sequence = None
+
+    def receive_state(self, x, y, battery_voltage) -> StateResult:
+        """Check a robot state's position [m] and battery voltage [V]; count the outcome.
+
+        Accepted: the position is taken (range and video checks) and the caller may use the
+        voltage; rejected (non-finite, or beyond input_checks.STATE_LIMITS): nothing changes.
+        """
+        reason = check_state({'x': x, 'y': y, 'battery_voltage': battery_voltage})
+        result = {None: StateResult.ACCEPTED, NON_FINITE: StateResult.REJECTED_NON_FINITE,
+                  OUT_OF_RANGE: StateResult.REJECTED_OUT_OF_RANGE}[reason]
+        self.state_counts[result] += 1
+        if result is StateResult.ACCEPTED:
+            self.update_robot_position(x, y)
+        return result
 
     def update_robot_position(self, x: float, y: float):
         """Set the robot's position [m] in the world frame (range and video checks)."""
@@ -367,7 +421,19 @@ class Receiver:
             inputs_us=self._inputs,
             outputs_us=outputs,
             **counts,
+            **self._input_counts(),
         )
+
+    def _input_counts(self) -> dict:
+        o, st = self.override_counts, self.state_counts
+        rejected = {f'override_{r.value}': o[r] for r in OverrideResult
+                    if r.name.startswith('REJECTED')}
+        return dict(
+            overrides_accepted=o[OverrideResult.ACCEPTED],
+            overrides_ignored_not_auto=o[OverrideResult.IGNORED_NOT_AUTO],
+            overrides_rejected=sum(rejected.values()), **rejected,
+            states_rejected_non_finite=st[StateResult.REJECTED_NON_FINITE],
+            states_rejected_out_of_range=st[StateResult.REJECTED_OUT_OF_RANGE])
 
     # ---- internals ------------------------------------------------------------------------
 

@@ -119,6 +119,11 @@ class Mission:
                 data = yaml.safe_load(stream)
         except yaml.YAMLError as error:
             raise MissionError(f'{source}: not valid YAML: {error}') from error
+        except UnicodeDecodeError as error:
+            raise MissionError(f'{source}: not UTF-8 text ({error.reason} at byte '
+                               f'{error.start})') from None
+        except OSError as error:
+            raise MissionError(f'{source}: cannot read: {error.strerror}') from None
         return cls.from_dict(data, source=source)
 
     @classmethod
@@ -166,7 +171,10 @@ class _Parser:
         self.source = source
 
     def fail(self, where: str, message: str):
-        raise MissionError(f'{self.source}: {where}: {message}')
+        text = f'{self.source}: {where}: {message}'
+        # One line whatever the file's keys hold: control characters escaped.
+        text = ''.join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+        raise MissionError(text)
 
     def number(self, where: str, value) -> float:
         if not is_real(value):
