@@ -195,7 +195,7 @@ def test_adversary_against_the_graph_leaves_it_alive_and_safe(processes):
         print(report)
         assert up.poll() is None, ''.join(lines[-40:])
         pids = _pids(lines)
-        assert set(pids) == {'dynamics', 'receiver', 'roll_pid', 'spin_pid'}
+        assert set(pids) == {'dynamics', 'receiver', 'roll_pid', 'spin_pid', 'camera'}
         assert all(alive(pid) for pid in pids.values()), ''.join(lines[-40:])
 
         # Afterwards a pilot flies the robot again, and the failsafe still works. The probe's
@@ -260,7 +260,7 @@ def test_hostile_clock_leaves_a_fast_graph_alive(processes):
         adversary.close()
     assert proc.poll() is None, ''.join(lines[-40:])
     pids = _pids(lines)
-    assert set(pids) == {'dynamics', 'receiver', 'roll_pid', 'spin_pid'}
+    assert set(pids) == {'dynamics', 'receiver', 'roll_pid', 'spin_pid', 'camera'}
     assert all(alive(pid) for pid in pids.values()), ''.join(lines[-40:])
     assert not any('died' in line for line in lines), ''.join(lines[-40:])
     loops = [c for source, c in counts.items() if source.startswith('diagnostics')

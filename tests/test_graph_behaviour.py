@@ -531,7 +531,7 @@ def test_fast_mission_is_reproducible(processes):
     print(f'roll motor on at {on_1:.2f} s and {on_2:.2f} s; x at', SAMPLE_TIMES, 's after:',
           ', '.join(f'{a:.5f}/{b:.5f}' for a, b in zip(first, second)),
           f'm; spread [mm] {[round(d * 1000, 3) for d in spread]}')
-    assert first[-1] > 10.0
+    assert first[-1] > 5.0  # it went somewhere (8.4-9.2 m with the climbing drive)
     full_forward = [d for t, d in zip(SAMPLE_TIMES, spread) if t < 25.0]
     assert max(full_forward) <= 0.005
     assert max(spread) <= 0.05

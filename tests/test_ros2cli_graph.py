@@ -60,7 +60,7 @@ def cli(*args, timeout=120, **kw):
 
 def test_topic_list_shows_every_readme_topic_with_its_type(graph):
     expected = readme_topics()
-    assert len(expected) == 17  # the table less /clock (fast mode only)
+    assert len(expected) == 21  # the table less /clock (fast mode only)
     proc = cli('topic', 'list', '-t', *SPIN)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
@@ -170,7 +170,7 @@ def test_param_get_set_describe_refuse_and_round_trip(graph, tmp_path):
     refused = cli('param', 'set', f'{NS}/roll_pid', 'kp', '-5.0', *timeout)
     assert refused.returncode == 1
     assert refused.stderr.strip().splitlines()[-1] == \
-        'Set parameter failed: kp must be >= 0, got -5.0'
+        'Set parameter failed: Parameter kp out of range Min: 0.0, Max: 100.0, value: -5.0'
     listing = cli('param', 'list', f'{NS}/roll_pid', *SPIN).stdout.splitlines()
     assert '  kp' in listing and all(line.startswith('  ') for line in listing)
     dump_file = tmp_path / 'roll_pid.yaml'

@@ -105,6 +105,7 @@ def test_tf_tree_matches_state_and_static_frames_reach_a_late_subscriber(process
     assert len(fins) == 16 and all(parents[f] == PREFIX + 'shell' for f in fins)
     assert parents[PREFIX + 'camera_mount'] == PREFIX + 'base_link'
     assert parents[PREFIX + 'camera'] == PREFIX + 'base_link'
+    assert parents[PREFIX + 'camera_optical'] == PREFIX + 'camera'  # the images' frame
     worst = 0.0
     moved = False
     for stamp in common:

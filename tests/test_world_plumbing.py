@@ -74,8 +74,16 @@ def test_launch_file_passes_the_world(launch_module, tmp_path, monkeypatch):  # 
     nodes = _launch(launch_module, world='mine.yaml')
     dynamics = next(n for n in nodes if n.kwargs['name'] == 'dynamics').kwargs['parameters'][-1]
     assert dynamics['world'] == os.path.join(str(tmp_path), 'mine.yaml')
-    others = [n.kwargs['parameters'][-1] for n in nodes if n.kwargs['name'] != 'dynamics']
-    assert all('world' not in extra for extra in others)
+    # The camera and the view draw the same world as the dynamics (as `ampsphere up` does);
+    # the receiver and the loops do not take it.
+    for node in nodes:
+        extra = node.kwargs['parameters'][-1]
+        if node.kwargs['name'] in ('camera', 'view'):
+            assert extra['world'] == dynamics['world']
+            assert extra['frame_prefix'] == dynamics['frame_prefix'] == 'ampsphere'
+        elif node.kwargs['name'] != 'dynamics':
+            assert 'world' not in extra
+    assert any(n.kwargs['name'] == 'camera' for n in nodes)
 
 
 def test_launch_file_refuses_a_bad_world(launch_module, tmp_path):  # noqa: F811

@@ -227,7 +227,8 @@ def plan_graph(args):
                              f'{", ".join(custom)}')
         host = [(HOST_NAME, [sys.executable, '-m', 'ampsphere_bringup.host',
                              json.dumps(hosted)])] + own
-        if any(spec.respawn for spec in graph.nodes if spec.enabled):
+        if any(spec.respawn for spec in graph.nodes
+               if spec.enabled and spec.name not in OWN_PROCESS):  # a hosted node respawns
             args.respawn = list(getattr(args, 'respawn', None) or []) + [HOST_NAME]
         return host, respawn_plan(args, graph, [name for name, _ in host])
     return commands, respawn_plan(args, graph, [name for name, _ in commands])

@@ -26,6 +26,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 DYNAMICS = 'dynamics'
+WORLD_READERS = ('camera', 'view')  # they draw the dynamics' world, as `ampsphere up` does
 
 
 def _nodes(context):
@@ -64,8 +65,9 @@ def _nodes(context):
         if fast:
             extra['use_sim_time'] = spec.name != DYNAMICS
         if spec.name == DYNAMICS:
-            extra.update(clock_mode=arg['clock'], speed=float(arg['speed'] or 0.0),
-                         frame_prefix=prefix)
+            extra.update(clock_mode=arg['clock'], speed=float(arg['speed'] or 0.0))
+        if spec.name == DYNAMICS or spec.name in WORLD_READERS:
+            extra['frame_prefix'] = prefix
             if arg['medium']:
                 extra['medium'] = arg['medium']
             if world is not None:

@@ -4,9 +4,10 @@
 direction, y along the main axis, z up at rest). Its orientation is the model's
 R_D = R_z(psi) R_x(phi) R_y(theta) (docs/model.md, section 1); the shell turns about the
 main axis (y) by alpha_s, the rotator about z_D by alpha_r, centred l_OA below the main axis;
-the camera pans about z on its mount. Fixed frames: ``camera_mount`` on base_link and one
-``fin_N`` per fin on the shell (origin at the middle of the fin's base, z radially out, x
-along the meridian, y = z cross x: the fin's normal).
+the camera pans about z on its mount. Fixed frames: ``camera_mount`` on base_link,
+``camera_optical`` on the camera (the images' frame) and one ``fin_N`` per fin on the shell
+(origin at the middle of the fin's base, z radially out, x along the meridian, y = z cross x:
+the fin's normal).
 
 Quaternions are (x, y, z, w).
 """
@@ -14,6 +15,8 @@ Quaternions are (x, y, z, w).
 import math
 
 CAMERA_MOUNT = (0.10, 0.0, 0.0)  # [m] in base_link: the paper gives no position; our choice
+# camera (x forward, y left, z up) -> camera_optical (z forward, x right, y down), REP-103
+OPTICAL_QUAT = (-0.5, 0.5, -0.5, 0.5)
 
 
 def axis_quaternion(axis, angle):
@@ -133,11 +136,13 @@ def moving_frames(v, l_oa):
 def static_frames(params):
     """Return [(parent, child, translation, quaternion)] of the fixed frames.
 
-    ``base_link`` -> ``camera_mount``; ``shell`` -> ``fin_N`` for each fin (the model's own
-    fin geometry, :func:`ampsphere_sim.model.fins.build_strips`).
+    ``base_link`` -> ``camera_mount``; ``camera`` -> ``camera_optical`` (the frame of the
+    camera's images); ``shell`` -> ``fin_N`` for each fin (the model's own fin geometry,
+    :func:`ampsphere_sim.model.fins.build_strips`).
     """
     from ampsphere_sim.model.fins import build_strips
-    frames = [('base_link', 'camera_mount', CAMERA_MOUNT, (0.0, 0.0, 0.0, 1.0))]
+    frames = [('base_link', 'camera_mount', CAMERA_MOUNT, (0.0, 0.0, 0.0, 1.0)),
+              ('camera', 'camera_optical', (0.0, 0.0, 0.0), OPTICAL_QUAT)]
     strips = build_strips(params)
     seen = set()
     for k, fin in enumerate(strips.fin_index.tolist()):

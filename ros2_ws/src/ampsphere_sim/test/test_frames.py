@@ -76,3 +76,8 @@ def test_fin_frames_sit_on_the_shell_facing_out():
     polar = [math.acos(abs(base[1]) / params.radius) for _, _, base, _ in fins]
     assert polar == pytest.approx([params.fin_polar_angle] * 16)
     assert ('base_link', 'camera_mount') == fixed[0][:2]
+    # The images' frame (camera_node stamps camera_optical): z along the line of sight (x of
+    # camera), x to the right (-y), y down (-z).
+    (parent, child, t, q), = [f for f in fixed if f[1] == 'camera_optical']
+    assert (parent, t) == ('camera', (0.0, 0.0, 0.0))
+    assert np.allclose(_q_matrix(q), [[0, 0, 1], [-1, 0, 0], [0, -1, 0]], atol=1e-12)

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from .camera import CameraModel, Renderer
-from .kinematics import camera_pose, rotation_zyx
+from .kinematics import camera_pose, idu_rotation
 from .scene import fin_triangles
 
 TRACK_FIELDS = ('x', 'y', 'z', 'phi', 'theta', 'psi', 'alpha_s', 'alpha_r', 'camera_pan',
@@ -46,7 +46,7 @@ def scene_png(track, index, params, world):
     s = _state(track, index)
     offset = world.height_offset(params, medium_name(s['medium']))
     c = np.array([s['x'], s['y'], s['z'] + offset])
-    r_idu = rotation_zyx(s['psi'], s['theta'], s['phi'])
+    r_idu = idu_rotation(s)
     r_shell = r_idu @ _rot_y(s['alpha_s'])
     fig = Figure(figsize=(10.0, 4.6))
     for k, half in enumerate((0.45, None)):

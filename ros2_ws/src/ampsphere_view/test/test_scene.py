@@ -2,9 +2,10 @@
 
 import math
 
+from ampsphere_sim.frames import idu_quaternion
 from ampsphere_sim.model.layout import derive
 from ampsphere_sim.model.params import default_params
-from ampsphere_view.kinematics import camera_pose, frame_transforms, quaternion_zyx
+from ampsphere_view.kinematics import camera_pose, frame_transforms
 from ampsphere_view.scene import fin_triangles, SceneBuilder
 from ampsphere_view.worldview import load_scene_world
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
@@ -27,10 +28,19 @@ def decoded(msg):
     return cls.FromString(msg.encode())
 
 
-def test_quaternion_is_the_zyx_euler_rotation():
-    q = quaternion_zyx(0.7, -0.4, 0.2)
-    ref = Rotation.from_euler('ZYX', [0.7, -0.4, 0.2]).as_quat()
+def test_base_link_is_the_models_idu_rotation_as_on_tf():
+    """If the view's base_link differed from the model's (and /tf's), then this fails.
+
+    The model's R_z(psi) R_x(phi) R_y(theta) is what the dynamics node puts on /tf and odom;
+    another convention would give Foxglove two poses of the robot.
+    """
+    state = {'x': 1.0, 'y': 2.0, 'z': 0.2, 'psi': 0.7, 'phi': -0.4, 'theta': 0.2,
+             'alpha_s': 0.0, 'alpha_r': 0.0}
+    (_, child, t, q), *_ = frame_transforms(state, 0.08)
+    ref = Rotation.from_euler('ZXY', [0.7, -0.4, 0.2]).as_quat()  # intrinsic z, then x, then y
+    assert child == 'base_link' and t == (1.0, 2.0, 0.2)
     assert abs(abs(np.dot(q, ref)) - 1.0) < 1e-12
+    assert np.allclose(q, idu_quaternion(0.7, -0.4, 0.2))
 
 
 def test_fins_sit_where_the_model_puts_its_fin_strips():

@@ -36,7 +36,7 @@ class Inputs:
         self.esc_history = {'roll': deque(maxlen=8), 'spin': deque(maxlen=8)}
         self.input_counts = InputCounts()
         # [V] no ESC puts out more than a full battery
-        self.esc_v_max = float(getattr(self.params, 'battery_v_full', 30.0))
+        self.esc_v_max = float(self.params.battery_v_full)
         esc_qos = LOCKSTEP_INPUT_QOS if lockstep_qos else INPUT_QOS
         self.create_subscription(EscState, 'esc/roll', lambda m: self.esc_callback('roll', m),
                                  esc_qos)
