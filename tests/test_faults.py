@@ -231,7 +231,8 @@ def test_receiver_killed_motor_voltage_zero_then_esc_rearms_through_neutral(run)
 def test_pid_killed_its_override_expires_and_the_sticks_rule(run, name, channel):
     if not run.in_auto():
         run.restart_transmitter()
-    assert run.in_auto()
+    wait_for(run.in_auto, TIMEOUT, interval=0.1,
+             message='AUTO engaged with both loops overriding before the kill')
     pid, t_kill = run.kill(name)
     mine = [t for t, m in list(run.rec['override']) if m.channels_us[channel] != NO_CHANGE
             and t <= t_kill + 0.2]

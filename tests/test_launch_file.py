@@ -86,7 +86,7 @@ def test_launch_file_fast_mode_namespace_and_medium(launch_module):
     for node in nodes:
         extra = node.kwargs['parameters'][-1]
         assert node.kwargs['namespace'] == '/robot2'
-        assert extra['use_sim_time'] is (node.kwargs['name'] != 'dynamics')
+        assert extra['use_sim_time'] is (node.kwargs['name'] not in ('dynamics', 'camera'))
     dynamics = next(n for n in nodes if n.kwargs['name'] == 'dynamics').kwargs['parameters'][-1]
     assert dynamics == dict(dynamics, clock_mode='fast', speed=10.0, medium='land',
                             frame_prefix='robot2')

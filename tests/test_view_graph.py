@@ -120,7 +120,9 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
                 return s is not None and math.hypot(s.x, s.y) > 0.5
 
             wait_for(moved, RUN_TIMEOUT, interval=0.2, message='the robot driven by the Twist')
-            assert probe.latest(probe.states).speed > 0.1
+            # Forward (the Twist asked +0.3 m/s): with the stiff climbing drive the speed itself
+            # rocks around the setpoint on land, so the distance is the robust sign.
+            assert probe.latest(probe.states).x > 0.5
 
             _, tf1 = client.wait_message(
                 TF, lambda m: np.linalg.norm(shell_centre(m)[:2] - start[:2]) > 0.5)

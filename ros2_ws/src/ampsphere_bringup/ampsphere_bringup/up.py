@@ -199,7 +199,9 @@ def plan_graph(args):
         if spec.name == VIEW_NODE and port is not None:
             extra['port'] = port
         if args.clock == 'fast':
-            extra['use_sim_time'] = spec.name != DYNAMICS_NODE
+            # The camera renders on its own steady timer and stamps with the state's time: on
+            # sim time rclpy's /clock subscription would only expose it to hostile clocks.
+            extra['use_sim_time'] = spec.name not in (DYNAMICS_NODE, CAMERA_NODE)
         if spec.name == DYNAMICS_NODE:
             extra['clock_mode'] = args.clock
             extra['speed'] = float(args.speed)

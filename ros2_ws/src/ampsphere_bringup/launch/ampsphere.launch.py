@@ -63,7 +63,7 @@ def _nodes(context):
                          else os.path.join(get_package_share_directory(package), relative))
         extra = dict(spec.overrides)
         if fast:
-            extra['use_sim_time'] = spec.name != DYNAMICS
+            extra['use_sim_time'] = spec.name not in (DYNAMICS, 'camera')  # as `ampsphere up`
         if spec.name == DYNAMICS:
             extra.update(clock_mode=arg['clock'], speed=float(arg['speed'] or 0.0))
         if spec.name == DYNAMICS or spec.name in WORLD_READERS:

@@ -26,10 +26,11 @@ from ampsphere_ros.paramspec import ParamSpec
 
 DISPLAY_PARAMETERS = (
     ParamSpec('display_rate_hz', 4.0, 'Hz',
-              "keyboard mode: redraws per second of the pilot's status area on a terminal, "
-              'in [0, 30] (0: no status area)'),
+              "keyboard mode: redraws per second of the pilot's status area on a terminal "
+              '(0: no status area)', min=0.0, max=30.0),
     ParamSpec('display_plain_period', 2.0, 's',
-              'keyboard mode, output not a terminal: one plain status line this often, > 0'),
+              'keyboard mode, output not a terminal: one plain status line this often',
+              min=0.1, max=3600.0),
 )
 STALE_AFTER = 1.0  # [s] telemetry older than this is shown as lost
 STICKS = ((CH_ROLL, 'CH1 roll'), (CH_SPIN, 'CH2 spin'), (CH_PAN, 'CH3 pan'))
