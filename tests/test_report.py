@@ -197,7 +197,7 @@ def test_demo_shows_progress_and_writes_the_report_with_every_experiment(demo):
         assert re.search(rf'<h2 id="[^"]+">{re.escape(label)}: ', page), label
     # View (the 3D snapshot and camera frame, issue 12) sits under "Beyond the paper".
     beyond = page[page.index('<h2 id="beyond">'):]
-    assert re.search(r'<h3 id="[^"]+">View: ', beyond)
+    assert re.search(r'<h3 id="view">The view: ', beyond)
     assert len(re.findall(r'src="data:image/png;base64,', page)) >= len(LABELS) + 2
     assert not re.search(r'(src|href)="(https?:)?//', page)
     for run in unique_runs():
