@@ -10,6 +10,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ampsphere_msgs</exec_depend>
   <exec_depend>ampsphere_ros</exec_depend>
+  <exec_depend>ampsphere_control</exec_depend>
   <exec_depend>simulation_interfaces</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
