@@ -120,6 +120,10 @@ class AmpsphereEnv(gym.Env):
 
     # ---- Gymnasium API --------------------------------------------------------------------
 
+    def observe(self) -> np.ndarray:
+        """Return the observation of the present state (after ``set_targets``, say)."""
+        return self._observe()
+
     @property
     def sticks(self) -> tuple:
         """(roll, spin) the transmitter sends now."""
