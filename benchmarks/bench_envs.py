@@ -54,25 +54,26 @@ def _model(sim_time=30.0):
     sim = Simulator(default_params(), medium='water', max_step=1e-3)
     sim.set_roll_voltage(12.0)
     sim.step(1e-3)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     sim.step(sim_time)
     bulk = sim_time / (time.perf_counter() - start)
+    bulk_cpu = sim_time / max(time.process_time() - cpu, 1e-9)
     start = time.perf_counter()
     for _ in range(int(round(sim_time / 0.02))):
         sim.step(0.02)
     chunked = sim_time / (time.perf_counter() - start)
-    return bulk, chunked
+    return bulk, chunked, bulk_cpu
 
 
 def main() -> None:
     """Measure and print the figures as JSON."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else 2
     n = max(2, min(cores, 4))
-    bulk, chunked = _model()
+    bulk, chunked, bulk_cpu = _model()
     single, single_cpu = _single()
     sync = _vector('sync', n)
     asynchronous = _vector('async', n)
-    bulk_after, _ = _model()  # the baseline again: the load may have changed meanwhile
+    bulk_after, _, _ = _model()  # the baseline again: the load may have changed meanwhile
     baseline = 0.5 * (bulk + bulk_after)
 
     def fig(value, unit, target):
@@ -96,6 +97,8 @@ def main() -> None:
                                   'mean of before and after)'),
         'env_model_chunked_rtf': fig(chunked, 'x',
                                      'baseline (the model in 20 ms calls, no electronics)'),
+        'env_cpu_rtf': fig(single_cpu * PERIOD, 'x', 'report (CPU time, one env)'),
+        'env_model_bulk_cpu_rtf': fig(bulk_cpu, 'x', 'baseline (the model alone, CPU time)'),
         'env_share_of_model_speed': fig(single * PERIOD / baseline, '-',
                                         'report (env RTF / model bulk RTF)'),
     }))
