@@ -73,7 +73,11 @@ def observe(task, msg, sticks, speed_target=0.0, heading_target=0.0, waterline=N
 
 
 class GymPilot:
-    """The transmitter and the policy on one node; ``step()`` is called at 70 Hz."""
+    """The transmitter and the policy on one node.
+
+    ``policy_step()`` runs every ``--period`` (the env's control period), ``step()`` at the
+    transmitter's 70 Hz: it sends the frame with the sticks the policy set last.
+    """
 
     def __init__(self, node, clock, args, policy, goal):
         self.node, self.clock, self.args, self.policy, self.goal = node, clock, args, policy, goal
@@ -84,7 +88,7 @@ class GymPilot:
         self.status = LatestMessage(node, ReceiverStatus, f'{ns}/receiver/status', LATEST)
         self.msg = RcFrame()
         self.msg.header.frame_id = 'transmitter'
-        self.phase, self.t_phase, self.next_policy = 'link', None, -math.inf
+        self.phase, self.t_phase = 'link', None
         self.wall_start = time.monotonic()
         self.last, self.steps, self.bad_states, self.done = None, 0, 0, False
 
@@ -93,11 +97,13 @@ class GymPilot:
         return observe(self.policy.task, msg, sticks, self.args.speed, self.args.heading,
                        self.goal)
 
-    def fly(self, now):
-        msg = self.state.take()
-        if msg is None or now < self.next_policy - 1e-9:
+    def policy_step(self):
+        """Every ``--period`` of node time (its own periodic task): the policy's sticks."""
+        if self.phase != 'fly':
             return
-        self.next_policy = now + self.args.period
+        msg = self.state.take()
+        if msg is None:
+            return
         try:
             obs = self.observe(msg)
         except ValueError:
@@ -118,13 +124,9 @@ class GymPilot:
                 self.phase, self.t_phase = 'arm', now
         elif self.phase == 'arm' and now - self.t_phase >= self.args.arm:
             self.phase, self.t_phase = 'fly', now
-            self.next_policy = now
-        elif self.phase == 'fly':
-            if now - self.t_phase >= self.args.duration - 1e-9:
-                self.tx.neutral()
-                self.phase, self.t_phase = 'tail', now
-            else:
-                self.fly(now)
+        elif self.phase == 'fly' and now - self.t_phase >= self.args.duration - 1e-9:
+            self.tx.neutral()
+            self.phase, self.t_phase = 'tail', now
         elif self.phase == 'tail' and now - self.t_phase >= 0.5:
             self.done = True
         self.msg.header.stamp = self.clock.stamp()
@@ -183,6 +185,7 @@ def main(argv=None):
             node.set_parameters([Parameter('use_sim_time', value=True)])
         clock = NodeClock(node)
         pilot = GymPilot(node, clock, args, policy, goal)
+        clock.create_periodic(args.period, pilot.policy_step)  # first: a tick's frame has it
         clock.create_periodic(pilot.tx.period, pilot.step)
         while rclpy.ok() and not pilot.done:
             rclpy.spin_once(node, timeout_sec=0.1)

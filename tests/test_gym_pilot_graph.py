@@ -14,13 +14,17 @@ POLICY = ROOT / 'examples' / 'policies' / 'tracking.json'
 
 
 def _env_run():
-    """Run the env with the same policy, targets and start (at rest at the origin, east)."""
+    """Run the env with the same policy, targets and start (at rest at the origin, east).
+
+    Return the info of the state the last of the 200 actions was computed on (the state the
+    pilot reports last), i.e. after 199 steps.
+    """
     policy = LinearPolicy.load(POLICY)
     env = TrackingEnv(randomise=False, segment_time=1e3, episode_time=DURATION)
     env.reset(seed=0)
     env.set_targets(SPEED, HEADING)
     obs, info = env.observe(), {}
-    for _ in range(int(round(DURATION / env.control_period))):
+    for _ in range(int(round(DURATION / env.control_period)) - 1):
         obs, _, _, _, info = env.step(policy(obs))
     return info
 
@@ -34,8 +38,9 @@ def test_the_env_policy_flies_the_graph_as_it_flew_the_env(processes, tmp_path):
     ``./ampsphere up --clock fast`` and ``examples/gym_pilot.py`` with the shipped tracking
     policy, 0.2 m/s and 1 rad for 20 s from rest: the node flies every 0.1 s step, reaches the
     targets as in the env (heading within 5 deg, speed within 0.03 m/s), and ends where the
-    env's run ends (heading within 3 deg, speed within 0.02 m/s, position within 0.3 m: the
-    graph adds its middleware delays of a tick or two to the same electronics).
+    env's run ends (heading within 1.5 deg, speed within 0.01 m/s, position within 0.15 m of
+    the about 4 m travelled: the graph adds its middleware delays of a tick or two to the same
+    electronics; measured here: under 0.01 deg, 0.0001 m/s, 0.02 m).
     """
     log = open(tmp_path / 'up.log', 'w')
     try:
@@ -56,6 +61,6 @@ def test_the_env_policy_flies_the_graph_as_it_flew_the_env(processes, tmp_path):
     assert abs(math.degrees(wrap_to_pi(HEADING - graph['psi']))) < 5.0
     assert abs(SPEED - graph['speed']) < 0.03
     env = _env_run()
-    assert abs(math.degrees(wrap_to_pi(env['psi'] - graph['psi']))) < 3.0
-    assert abs(env['speed'] - graph['speed']) < 0.02
-    assert math.hypot(env['x'] - graph['x'], env['y'] - graph['y']) < 0.3
+    assert abs(math.degrees(wrap_to_pi(env['psi'] - graph['psi']))) < 1.5
+    assert abs(env['speed'] - graph['speed']) < 0.01
+    assert math.hypot(env['x'] - graph['x'], env['y'] - graph['y']) < 0.15
