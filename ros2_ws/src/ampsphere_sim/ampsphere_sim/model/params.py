@@ -157,6 +157,35 @@ def parameter_doc(name: str) -> str:
     return '[%s] %s' % (f.metadata['unit'], f.metadata['doc'])
 
 
+def parameter_range(name: str) -> tuple:
+    """Return ``(low, high)`` of a numeric parameter's valid range, as ``_validate`` checks.
+
+    A bound is ``(value, closed)``: ``(0.0, False)`` means > 0, ``(0.0, True)`` >= 0; an
+    unbounded side is ``(-inf, True)`` / ``(inf, True)``. Cross-checks between parameters
+    (l_oa < radius, battery_v_empty < battery_v_full, total mass) are not ranges and are
+    left to ``ModelParams`` itself. String and integer parameters raise ParameterError.
+
+    >>> parameter_range('c_traction'), parameter_range('roll_eff')
+    (((0.0, True), (inf, True)), ((0.0, False), (1.0, True)))
+    """
+    if name not in _FIELDS:
+        raise ParameterError('unknown parameter %r' % name)
+    if name in _STR_FIELDS or name in _INT_FIELDS:
+        raise ParameterError('%s: not a real-valued parameter' % name)
+    low, high = (-math.inf, True), (math.inf, True)
+    if name in _POSITIVE:
+        low = (0.0, False)
+    elif name in _NON_NEGATIVE:
+        low = (0.0, True)
+    if name in ('roll_eff', 'spin_eff'):
+        low, high = (0.0, False), (1.0, True)
+    elif name == 'fin_polar_angle':
+        low, high = (0.0, False), (math.pi / 2, False)
+    elif name == 'battery_v_empty':
+        low = (0.0, False)
+    return low, high
+
+
 def _coerce(name: str, value: Any) -> Any:
     """Parse one value (YAML or command-line text) into the field's type."""
     if name not in _FIELDS:
