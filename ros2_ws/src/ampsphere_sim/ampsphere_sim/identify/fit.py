@@ -159,7 +159,7 @@ def _flags(unknowns, values, stderr, corr, jac, active) -> list:
     dead = [i for i, v in enumerate(norms) if v <= 1e-12 * max(top, 1e-300)]
     for i in dead:
         warnings.append('%s: not determined: the runs do not depend on it (zero sensitivity); '
-                        'its value is the start value' % unknowns[i])
+                        'its value %.6g is not informed by the data' % (unknowns[i], values[i]))
     live = [i for i in range(len(unknowns)) if i not in dead]
     if live:
         scaled = jac[:, live] / norms[live]
