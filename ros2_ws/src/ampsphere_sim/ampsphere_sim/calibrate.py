@@ -18,14 +18,23 @@ shipped defaults hold ``c_d_scale`` at the hull's value (docs/model.md, Section 
 """
 
 import argparse
+import json
 import logging
 import math
 import os
 from pathlib import Path
 import sys
 import time
+from typing import Callable, Sequence
 
-from ampsphere_sim.model.params import DEFAULTS_PATH, dump_params, ModelParams, parse_assignment
+from ampsphere_sim.calibrate_checks import leave_one_out, multistart, uncertainty
+from ampsphere_sim.model.params import (
+    default_params,
+    DEFAULTS_PATH,
+    dump_params,
+    ModelParams,
+    parse_assignment,
+)
 from ampsphere_sim.model.simulator import Simulator
 import numpy as np
 from scipy.optimize import least_squares
@@ -117,6 +126,21 @@ def residuals(m: dict) -> np.ndarray:
     ])
 
 
+def objective(base: ModelParams, names: Sequence[str]) -> Callable:
+    """Return ``fun(x) -> residuals`` of the coefficients ``names`` on top of ``base`` (cached)."""
+    cache = {}
+
+    def fun(x):
+        key = tuple(np.round(np.asarray(x, dtype=float), 12))
+        if key not in cache:
+            p = base.with_overrides(dict(zip(names, np.asarray(x, dtype=float).tolist())))
+            cache[key] = residuals(measure(p))
+            LOG.info('x = %s  cost = %.5g', np.array2string(np.asarray(x), precision=5),
+                     0.5 * float(cache[key] @ cache[key]))
+        return cache[key]
+    return fun
+
+
 def calibrate(base: ModelParams, max_nfev: int = 60, hold: dict | None = None) -> tuple:
     """Run the fit from START; return (params, measured figures, objective, result).
 
@@ -130,17 +154,7 @@ def calibrate(base: ModelParams, max_nfev: int = 60, hold: dict | None = None) -
     base = base.with_overrides(hold)
     free = [k for k, name in enumerate(FITTED) if name not in hold]
     names = [FITTED[k] for k in free]
-    cache = {}
-
-    def fun(x):
-        key = tuple(np.round(x, 12))
-        if key not in cache:
-            p = base.with_overrides(dict(zip(names, x)))
-            cache[key] = residuals(measure(p))
-            LOG.info('x = %s  cost = %.5g', np.array2string(np.asarray(x), precision=5),
-                     0.5 * float(cache[key] @ cache[key]))
-        return cache[key]
-
+    fun = objective(base, names)
     pick = np.array(free, dtype=int)
     res = least_squares(fun, np.array(START)[pick],
                         bounds=(np.array(LOWER)[pick], np.array(UPPER)[pick]), x_scale='jac',
@@ -149,6 +163,57 @@ def calibrate(base: ModelParams, max_nfev: int = 60, hold: dict | None = None) -
     m = measure(fitted)
     r = residuals(m)
     return fitted, m, 0.5 * float(r @ r), res
+
+
+def checks(fitted: ModelParams, hold: dict, loo: bool, starts: int, max_nfev: int) -> dict:
+    """Uncertainty of all four coefficients at ``fitted``; leave-one-out and multistart.
+
+    The Jacobian spans all of FITTED (a held coefficient too: how well the targets would
+    determine it); leave-one-out and the starts refit the free ones (calibrate_checks.py).
+    """
+    x = np.array([getattr(fitted, n) for n in FITTED])
+    out = {'coefficients': dict(zip(FITTED, x.tolist())), 'held': sorted(hold)}
+    unc = uncertainty(objective(fitted, FITTED), x, FITTED, LOWER, UPPER)
+    out['uncertainty'] = {'stderr': unc['stderr'], 'dof': unc['dof'], 's2': unc['s2'],
+                          'correlation': [[None if not math.isfinite(v) else float(v)
+                                           for v in row] for row in unc['correlation']],
+                          'warnings': unc['warnings']}
+    free = [k for k, n in enumerate(FITTED) if n not in hold]
+    names = [FITTED[k] for k in free]
+    lower, upper = np.array(LOWER)[free], np.array(UPPER)[free]
+    fun = objective(fitted, names)
+    if loo:
+        out['leave_one_out'] = leave_one_out(fun, x[free], lower, upper, list(TARGETS),
+                                             max_nfev)
+    if starts:
+        out['multistart'] = multistart(fun, lower, upper, starts, 0, max_nfev)
+    out['free'] = names
+    return out
+
+
+def _print_checks(out: dict) -> None:
+    unc = out['uncertainty']
+    print('standard errors (Jacobian at the fit, %d residual dof):' % unc['dof'])
+    for k, name in enumerate(FITTED):
+        err = unc['stderr'][name]
+        row = ' '.join('%+.2f' % v if v is not None else '  nan'
+                       for v in unc['correlation'][k])
+        print('  %-12s = %.6g +- %.3g%s   corr: %s'
+              % (name, out['coefficients'][name], err,
+                 '  (held)' if name in out['held'] else '', row))
+    for w in unc['warnings']:
+        print('  warning: %s' % w)
+    if 'leave_one_out' in out:
+        print('leave one target out (weighted residual: fitted with it / predicted without it):')
+        for row in out['leave_one_out']:
+            print('  %-15s %+8.3f  %+8.3f   refit %s'
+                  % (row['target'], row['fitted_residual'], row['predicted_residual'],
+                     ', '.join('%.4g' % v for v in row['x'])))
+    if 'multistart' in out:
+        print('refits from %d starts (cost, coefficients %s):'
+              % (len(out['multistart']), ', '.join(out['free'])))
+        for row in out['multistart']:
+            print('  %.5g  %s' % (row['cost'], ', '.join('%.4g' % v for v in row['x'])))
 
 
 def default_targets():
@@ -177,7 +242,20 @@ def main(argv=None, prog: str = 'ampsphere calibrate') -> int:
                         help='maximum objective evaluations (default 60)')
     parser.add_argument('--hold', action='append', default=[], metavar='NAME=VALUE',
                         help='keep a fitted coefficient at VALUE, out of the fit (repeatable)')
+    parser.add_argument('--uncertainty', action='store_true',
+                        help='standard errors and correlations of the four coefficients '
+                             '(Jacobian at the fit; 5 more evaluations)')
+    parser.add_argument('--loo', action='store_true',
+                        help='leave each target out: refit without it, predict it')
+    parser.add_argument('--starts', type=int, default=0, metavar='N',
+                        help='refit from N seeded starts in the bounds (default 0)')
+    parser.add_argument('--no-fit', action='store_true',
+                        help='take the shipped defaults (with --hold) as the fit: checks only')
+    parser.add_argument('--json', metavar='FILE',
+                        help='write the fit and its checks as JSON')
     args = parser.parse_args(argv)
+    if args.starts < 0:
+        parser.error('--starts: must be >= 0, got %d' % args.starts)
     logging.basicConfig(level=logging.INFO, format='%(message)s', stream=sys.stderr)
     try:
         hold = dict(parse_assignment(text) for text in args.hold)
@@ -186,7 +264,12 @@ def main(argv=None, prog: str = 'ampsphere calibrate') -> int:
         parser.error(str(exc))
     start = time.perf_counter()
     try:
-        fitted, m, cost, res = calibrate(base, max_nfev=args.max_nfev, hold=hold)
+        if args.no_fit:
+            fitted = default_params().with_overrides(hold)
+            m = measure(fitted)
+            cost, res = 0.5 * float(residuals(m) @ residuals(m)), None
+        else:
+            fitted, m, cost, res = calibrate(base, max_nfev=args.max_nfev, hold=hold)
     except ValueError as exc:
         parser.error(str(exc))
     print('fitted parameters:')
@@ -199,8 +282,18 @@ def main(argv=None, prog: str = 'ampsphere calibrate') -> int:
     print('Fig. 12 threshold %.4f m/s: t(16 fins) = %.3f s, t(bare) = %.3f s; '
           't(16 fins, 0.4 m/s) = %.3f s' % (m['threshold'], m['t_fins'], m['t_bare'],
                                             m['t_fins_0.4']))
-    print('evaluations: %d, status: %s, %.1f s' % (res.nfev, res.message,
-                                                   time.perf_counter() - start))
+    if res is not None:
+        print('evaluations: %d, status: %s, %.1f s' % (res.nfev, res.message,
+                                                       time.perf_counter() - start))
+    if args.uncertainty or args.loo or args.starts or args.json:
+        out = checks(fitted, hold, args.loo, args.starts, max(10, args.max_nfev // 2))
+        out['objective'] = cost
+        out['measured'] = {k: (v if not isinstance(v, float) or math.isfinite(v) else None)
+                           for k, v in m.items()}
+        _print_checks(out)
+        if args.json:
+            Path(args.json).write_text(json.dumps(out, indent=2) + '\n', encoding='utf-8')
+            print('wrote %s' % args.json)
     if args.write or args.out:
         held = ''.join(' --hold %s=%r' % (k, v) for k, v in hold.items())
         header = ('Default parameters of the ampsphere model: output of '

@@ -152,7 +152,8 @@ class _Problem:
         return np.concatenate(self.per_run(z))
 
 
-def _flags(unknowns, values, stderr, corr, jac, active) -> list:
+def flag_unknowns(unknowns, values, stderr, corr, jac, active) -> list:
+    """Return the warnings for unknowns the data cannot determine (see the module doc)."""
     warnings = []
     norms = np.linalg.norm(jac, axis=0)
     top = float(norms.max()) if norms.size else 0.0
@@ -190,8 +191,8 @@ def _flags(unknowns, values, stderr, corr, jac, active) -> list:
     return warnings
 
 
-def _covariance(jac, rss, dof, dead):
-    """Return the covariance of z: s^2 (J^T J)^+ with dead columns set to inf."""
+def covariance(jac, rss, dof, dead=()):
+    """Return the covariance of z: s^2 (J^T J)^+, s^2 = rss / dof; dead columns inf."""
     s2 = rss / dof if dof > 0 else math.inf
     cov = s2 * np.linalg.pinv(jac.T @ jac, rcond=1e-12)
     for i in dead:
@@ -229,7 +230,7 @@ def fit(runs: Sequence[Run], base: ModelParams, names: Sequence[str], *,
     jac = np.atleast_2d(res.jac)
     norms = np.linalg.norm(jac, axis=0)
     dead = [i for i, v in enumerate(norms) if v <= 1e-12 * max(float(norms.max()), 1e-300)]
-    cov = _covariance(jac, rss, dof, dead)
+    cov = covariance(jac, rss, dof, dead)
     unit = np.concatenate((scales, np.ones(len(unknowns) - len(names))))
     err = np.sqrt(np.maximum(np.diag(cov), 0.0)) * unit
     with np.errstate(invalid='ignore', divide='ignore'):
@@ -240,7 +241,7 @@ def fit(runs: Sequence[Run], base: ModelParams, names: Sequence[str], *,
     values_map, taus = problem.split(res.x)
     all_values = list(values_map.values()) + (taus if fit_latency else [])
     active = np.asarray(res.active_mask) != 0
-    warnings = _flags(unknowns, all_values, err.tolist(), corr, jac, active)
+    warnings = flag_unknowns(unknowns, all_values, err.tolist(), corr, jac, active)
     if dof <= 0:
         warnings.append('no degrees of freedom left (%d residuals for %d unknowns): standard '
                         'errors are not defined' % (m, len(unknowns) + offsets))
