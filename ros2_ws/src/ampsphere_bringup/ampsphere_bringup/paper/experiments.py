@@ -33,6 +33,12 @@ DRIVE_CAP = ('the drive that climbs 6 deg turns the shell at its land rate in th
              "Table 1's speeds and Fig. 12's times)")
 
 
+# A pass's worth: 'fitted' (ampsphere calibrate fitted the model to it, or it follows from
+# fitted ones), 'configured' (a parameter sets it: ranges, timeouts, battery, PID gains).
+ROLES = {'fitted': 'fitted target', 'configured': 'configured value',
+         'prediction': 'prediction'}
+
+
 @dataclass
 class Check:
     """One number of the report against its reference.
@@ -52,6 +58,11 @@ class Check:
     tolerance: str
     source: str = 'paper'
     deviation: str = ''
+    role: str = 'prediction'
+
+    def __post_init__(self):
+        if self.role not in ROLES:
+            raise ValueError('Check.role: one of %s, got %r' % (tuple(ROLES), self.role))
 
     @property
     def passed(self) -> bool:
@@ -60,7 +71,7 @@ class Check:
     def as_dict(self) -> dict:
         d = {k: getattr(self, k) for k in ('experiment', 'quantity', 'reference', 'value',
                                             'unit', 'lo', 'hi', 'tolerance', 'source',
-                                            'deviation')}
+                                            'deviation', 'role')}
         d['passed'] = self.passed
         return d
 
@@ -188,14 +199,16 @@ def analyse_fig12(runs: Dict[str, Run]) -> Section:
     _axes(ax, 'time since full stick [s]', 'speed [m/s]')
     checks = [
         Check('Fig. 12', 'time to 0.4 m/s, 16 fins', 'about 5 s', fins['time_to_0_4'], 's',
-              3.5, 6.5, '5 s +-30 % (read off a plot)', deviation=DRIVE_CAP),
+              3.5, 6.5, '5 s +-30 % (read off a plot)', deviation=DRIVE_CAP, role='fitted'),
         Check('Fig. 12', 'time to 0.4 m/s, no fins', 'about 12 s', bare['time_to_0_4'], 's',
-              8.4, 15.6, '12 s +-30 % (read off a plot)', deviation=DRIVE_CAP),
+              8.4, 15.6, '12 s +-30 % (read off a plot)', deviation=DRIVE_CAP,
+              role='fitted'),
         Check('Fig. 12', 'the fins reach 0.4 m/s first (no fins minus fins)', 'yes (7 s)',
               bare['time_to_0_4'] - fins['time_to_0_4'], 's', 1e-3, INF, '> 0',
-              deviation=DRIVE_CAP),
+              deviation=DRIVE_CAP, role='fitted'),
         Check('Fig. 12', 'steady speed, fins / no fins', 'only slightly higher',
-              fins['steady_speed'] / bare['steady_speed'], '-', 1.0, 1.15, '1 .. 1.15'),
+              fins['steady_speed'] / bare['steady_speed'], '-', 1.0, 1.15, '1 .. 1.15',
+              role='fitted'),
     ]
     metrics = {'time_to_0_4_fins_s': fins['time_to_0_4'],
                'time_to_0_4_no_fins_s': bare['time_to_0_4'],
@@ -464,19 +477,21 @@ def analyse_table1(runs: Dict[str, Run]) -> Section:
     range_png = _png(fig)
     checks = [
         Check('Table 1', 'top speed on ground', '0.6 m/s', land['steady_speed'], 'm/s',
-              0.54, 0.66, '+-10 %'),
+              0.54, 0.66, '+-10 %', role='fitted'),
         Check('Table 1', 'top speed on water (16 fins)', '0.4 m/s', water['steady_speed'],
-              'm/s', 0.36, 0.44, '+-10 %', deviation=DRIVE_CAP),
+              'm/s', 0.36, 0.44, '+-10 %', deviation=DRIVE_CAP, role='fitted'),
         Check('Table 1', 'water / ground speed', 'about 70 %',
               water['steady_speed'] / land['steady_speed'], '-', 0.6, 0.8, '0.6 .. 0.8',
-              deviation=DRIVE_CAP),
+              deviation=DRIVE_CAP, role='fitted'),
         Check('Table 1', 'endurance on a full battery (model, 70 % duty on water)', 'about 1 h',
-              endurance_min, 'min', 45.0, 75.0, '60 min +-25 %'),
-        Check('Table 1', 'camera video lost at', '60 m', d_video, 'm', 59.5, 60.5, '+-0.5 m'),
+              endurance_min, 'min', 45.0, 75.0, '60 min +-25 %', role='configured'),
+        Check('Table 1', 'camera video lost at', '60 m', d_video, 'm', 59.5, 60.5, '+-0.5 m',
+              role='configured'),
         Check('Table 1', 'control lost (frames dropped) at', '500 m', d_lost, 'm',
-              499.5, 500.5, '+-0.5 m'),
+              499.5, 500.5, '+-0.5 m', role='configured'),
         Check('Table 1', 'failsafe after control loss', 'the robot stops',
-              _since(t_lost, t_fs), 's', 0.0, 1.1, 'within failsafe_timeout 1 s + 0.1 s'),
+              _since(t_lost, t_fs), 's', 0.0, 1.1, 'within failsafe_timeout 1 s + 0.1 s',
+              role='configured'),
         Check('Table 1', 'speed in the last second after the failsafe', 'the robot stops',
               final_speed, 'm/s', 0.0, 0.01, '< 0.01 m/s'),
     ]
@@ -547,13 +562,16 @@ def analyse_pid(runs: Dict[str, Run]) -> Section:
     _axes(ax, 'time since step [s]', 'heading (ENU yaw) [deg]')
     checks = [
         Check('PID', 'speed step 0 -> 0.3 m/s on water: settling time (+-0.03 m/s)',
-              '<= 15 s', settle, 's', 0.0, 15.0, '<= 15 s', source='issue target'),
+              '<= 15 s', settle, 's', 0.0, 15.0, '<= 15 s', source='issue target',
+              role='configured'),
         Check('PID', 'speed step: overshoot', '<= 20 %', overshoot, '%', 0.0, 20.0, '<= 20 %',
-              source='issue target'),
+              source='issue target', role='configured'),
         Check('PID', '90 deg heading step on land: error 8..10 s after the step',
-              '<= 5 deg', final_err, 'deg', 0.0, 5.0, '<= 5 deg', source='issue target'),
+              '<= 5 deg', final_err, 'deg', 0.0, 5.0, '<= 5 deg', source='issue target',
+              role='configured'),
         Check('PID', '90 deg heading step: settling time (+-5 deg)', 'settles', heading_settle,
-              's', 0.0, 8.0, '<= 8 s (within the hold)', source='issue target'),
+              's', 0.0, 8.0, '<= 8 s (within the hold)', source='issue target',
+              role='configured'),
     ]
     metrics = {'speed_settle_s': settle, 'speed_overshoot_percent': overshoot,
                'heading_final_error_deg': final_err, 'heading_settle_s': heading_settle}

@@ -12,7 +12,7 @@ import math
 import re
 from typing import Iterable, List, Mapping, Optional, Sequence
 
-from .experiments import Check, Section
+from .experiments import Check, ROLES, Section
 
 # The benchmark figures the report shows first, in this order (others follow).
 BENCH_HEADLINE = ('model_rtf', 'model_rtf_beach', 'model_rtf_waves', 'model_rtf_reference',
@@ -88,7 +88,7 @@ def _verdict(passed: Optional[bool]) -> str:
 
 def checks_table(checks: Iterable[Check], with_experiment: bool = True) -> str:
     head = (('experiment',) if with_experiment else ()) + (
-        'quantity', 'paper / reference', 'simulated', 'tolerance', 'verdict')
+        'quantity', 'paper / reference', 'simulated', 'tolerance', 'verdict', 'kind')
     rows = ['<table><tr>' + ''.join(f'<th>{h}</th>' for h in head) + '</tr>']
     for c in checks:
         unit = '' if c.unit in ('-', '', 'bool') else f' {c.unit}'
@@ -101,10 +101,24 @@ def checks_table(checks: Iterable[Check], with_experiment: bool = True) -> str:
         cells = ([f'<td>{_e(c.experiment)}</td>'] if with_experiment else []) + [
             f'<td>{_e(c.quantity)}</td>', f'<td>{reference}</td>',
             f'<td class="num">{_e(shown)}{_e(unit)}</td>',
-            f'<td>{_e(c.tolerance)}</td>', f'<td>{verdict}</td>']
+            f'<td>{_e(c.tolerance)}</td>', f'<td>{verdict}</td>',
+            f'<td class="role-{_e(c.role)}">{_e(ROLES[c.role])}</td>']
         rows.append('<tr>' + ''.join(cells) + '</tr>')
     rows.append('</table>')
     return '\n'.join(rows)
+
+
+def role_summary(checks: Sequence[Check]) -> str:
+    """Say which passes are earned: passes by kind (fitted target, configured, prediction)."""
+    counts = {role: [0, 0] for role in ROLES}
+    for c in checks:
+        counts[c.role][0] += bool(c.passed)
+        counts[c.role][1] += 1
+    parts = ['%d of %d %ss' % (p, n, ROLES[role]) for role, (p, n) in counts.items() if n]
+    return ('Passes by kind: ' + ', '.join(parts) + '. A fitted target passes because '
+            '<code>ampsphere calibrate</code> fitted the model to it, a configured value '
+            'because a parameter sets it; only a prediction is evidence of the model '
+            '(docs/identification.md).')
 
 
 def bench_table(bench: Optional[Mapping[str, Mapping]]) -> str:
@@ -172,6 +186,7 @@ def render(sections: Sequence[Section], *, bench: Optional[Mapping] = None,
     parts.append(f'<p>{passed} of {len(checks)} checks pass'
                  + (f'; {deviations} of the failures are known deviations of the model, '
                     'explained in docs/model.md' if deviations else '') + '.</p>')
+    parts.append('<p class="note">' + role_summary(checks) + '</p>')
     if failed:
         parts.append('<p class="fail">Experiments that could not run: '
                      + '; '.join(f'{_e(label)} ({_e(reason)})' for label, reason in failed)
