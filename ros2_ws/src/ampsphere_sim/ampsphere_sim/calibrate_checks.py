@@ -50,7 +50,8 @@ def uncertainty(fun: Callable, x, names: Sequence[str], lower, upper,
     err = np.sqrt(np.maximum(np.diag(cov), 0.0))
     with np.errstate(invalid='ignore', divide='ignore'):
         corr = cov / np.outer(err, err)
-    active = [x[i] <= lower[i] or x[i] >= upper[i] for i in range(n)]
+    margin = 1e-9 * np.where(np.isfinite(upper - lower), upper - lower, 1.0)
+    active = [x[i] <= lower[i] + margin[i] or x[i] >= upper[i] - margin[i] for i in range(n)]
     warnings = flag_unknowns(list(names), list(np.asarray(x, dtype=float)), err.tolist(), corr,
                              jac, active)
     if dof <= 0:

@@ -43,6 +43,12 @@ def test_a_coefficient_nothing_depends_on_is_flagged():
     assert any(w.startswith('unused: not determined') for w in out['warnings'])
 
 
+def test_a_coefficient_on_its_bound_is_flagged():
+    """If a coefficient stopped by its bound got a confident error, then this fails."""
+    out = uncertainty(fun, [X_HAT[0], 1.0 - 1e-16], ['a', 'b'], LOWER, [10.0, 1.0])
+    assert any(w.startswith('b: ended on a bound') for w in out['warnings'])
+
+
 def test_leave_one_out_predicts_each_row_from_the_others():
     """If the left-out fit still saw its target, then its prediction equals the fit's."""
     rows = leave_one_out(fun, X_HAT, LOWER, UPPER, [f't{k}' for k in range(5)])
