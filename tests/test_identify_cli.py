@@ -201,3 +201,39 @@ def test_simulate_bag_refuses_torque_inputs(tmp_path, capsys):
                            str(tmp_path / 'b'))
     assert code == 2 and 'torque inputs have no ESC to record' in stderr
     assert not (tmp_path / 'b').exists()
+
+
+def test_rc_frames_drive_the_replay_through_the_receiver_and_esc_cores(tmp_path):
+    """If rc/frame inputs skipped the ESC's deadband, slew or the receiver's failsafe, fail.
+
+    Frames at 70 Hz: CH1 at 1900 us (stick 0.8) from 0.5 s to 2.0 s, then none at all:
+    the duty ramps at 1 / slew_time = 2 per s to (1900 - 1520) / (2000 - 1520), holds, and
+    drops to 0 when the receiver fails safe 1 s after the last frame.
+    """
+    from ampsphere_bringup.ident_io import run_from_bag
+    bag = tmp_path / 'rc'
+    t0 = 10**9
+    with BagWriter(str(bag)) as writer:
+        writer.add_topic('/ampsphere/state', 'ampsphere_msgs/msg/RobotState')
+        writer.add_topic('/ampsphere/rc/frame', 'ampsphere_msgs/msg/RcFrame')
+        for k in range(0, 401):  # state at 100 Hz for 4 s, at rest on land
+            t = t0 + k * 10**7
+            writer.write_object('/ampsphere/state', {
+                'header': {'stamp': {'sec': t // 10**9, 'nanosec': t % 10**9}}, 'medium': 0}, t)
+        for k in range(0, 141):  # 2 s of frames
+            t = t0 + int(k * 1e9 / 70)
+            stick = 1900 if t - t0 >= 5 * 10**8 else 1500
+            writer.write_object('/ampsphere/rc/frame', {
+                'header': {'stamp': {'sec': t // 10**9, 'nanosec': t % 10**9}},
+                'transmitter_id': 0x5A17, 'sequence': k + 1,
+                'channels_us': [stick, 1500, 1500, 1500, 1000, 1500, 1500, 1500, 1500]}, t)
+    run = run_from_bag(str(bag))
+    assert run.roll.kind == 'duty' and run.spin.kind == 'duty'
+    full = (1900 - 1520) / (2000 - 1520)
+    duty = run.roll.tick_means(np.array([0.4, 0.6, 1.5, 2.5, 3.5]), 0.01)
+    assert duty[0] == 0.0
+    assert 0.0 < duty[1] < 0.3  # ramping: about 2 / s x 0.1 s
+    assert duty[2] == pytest.approx(full, abs=1e-9)
+    assert duty[3] == pytest.approx(full, abs=1e-9)  # frames stopped at 2.0 s: still held
+    assert duty[4] == 0.0  # failsafe after 1 s without frames
+    assert np.all(run.spin.u == 0.0)

@@ -48,11 +48,15 @@ def stick_to_duty(signal, supply: float = 25.2):
     return held(times, np.array(duties), 'duty')
 
 
-def _esc_signals_from_frames(frames, t0: float):
-    """Feed (time, id, sequence, channels) through the receiver and ESC cores; duty signals."""
+def _esc_signals_from_frames(frames, t0: float, t_end: float):
+    """Feed (time, id, sequence, channels) through the receiver and ESC cores; duty signals.
+
+    The ESCs are stepped every 20 ms from the first frame to ``t_end`` [s, bag time] (the
+    last motion sample), so that the receiver's failsafe after the last frame is replayed.
+    """
     receiver, escs = Receiver(), {'roll': Esc(EscConfig()), 'spin': Esc(EscConfig())}
     receiver.bind(frames[0][1])
-    times = np.arange(frames[0][0], frames[-1][0] + ESC_PERIOD, ESC_PERIOD)
+    times = np.arange(frames[0][0], max(frames[-1][0], t_end) + ESC_PERIOD, ESC_PERIOD)
     out = {'roll': [], 'spin': []}
     k = 0
     for now in times:
@@ -103,7 +107,7 @@ def run_from_bag(path: str, namespace: str = '/ampsphere', world=None) -> Run:
         if rows.shape[0] < 3:
             raise InputError('%s: need at least 3 motion samples, got %d' % (path, rows.shape[0]))
         t0 = float(rows[0, 0])
-        signals = _inputs_from_bag(reader, path, namespace, t0)
+        signals = _inputs_from_bag(reader, path, namespace, t0, float(rows[-1, 0]))
     except BagError as exc:
         raise InputError('%s: %s' % (path, exc)) from None
     keep = np.concatenate(([True], np.diff(rows[:, 0]) > 0.0))
@@ -125,7 +129,7 @@ def run_from_bag(path: str, namespace: str = '/ampsphere', world=None) -> Run:
                signals['spin'], initial, offset=True, source=path)
 
 
-def _inputs_from_bag(reader, path, namespace, t0):
+def _inputs_from_bag(reader, path, namespace, t0, t_end):
     esc = {m: _topic(reader, namespace, 'esc/' + m) for m in ('roll', 'spin')}
     if any(esc.values()):
         out = {}
@@ -146,7 +150,7 @@ def _inputs_from_bag(reader, path, namespace, t0):
                          % (path, namespace, namespace, namespace))
     frames = sorted((_stamp(msg, m.log_time_ns), int(msg.transmitter_id), int(msg.sequence),
                      [int(c) for c in msg.channels_us]) for m, msg in reader.decoded([frame]))
-    return _esc_signals_from_frames(frames, t0)
+    return _esc_signals_from_frames(frames, t0, t_end)
 
 
 def run_from_csv(path: str, profile_path: str, world) -> Run:
