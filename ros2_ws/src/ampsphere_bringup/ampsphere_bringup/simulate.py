@@ -115,6 +115,9 @@ def main(argv=None, prog: str = 'ampsphere simulate') -> int:
     except headless.UsageError as exc:
         sys.stderr.write('%s: error: %s\n' % (prog, exc))
         return 2
+    if not args.bag and (args.noise or args.seed or args.namespace != 'ampsphere'):
+        sys.stderr.write('%s: error: --noise, --seed and --namespace need --bag\n' % prog)
+        return 2
     if not (args.bag or args.inputs) or args.list_params:
         return headless.main(argv, prog)
     try:
