@@ -64,7 +64,9 @@ def build_parser(prog: str) -> argparse.ArgumentParser:
                    help='upper bound of the fitted input latency per run [s]; 0: no latency '
                         '(default 0.5)')
     p.add_argument('--max-nfev', type=int, default=100, metavar='N',
-                   help='most model replays per unknown-set of the optimiser (default 100)')
+                   help='most residual evaluations of the optimiser, each a replay of every '
+                        'run (its finite-difference Jacobians, n + 1 replays, not counted; '
+                        'default 100)')
     p.add_argument('--max-step', type=float, default=1e-3, metavar='S',
                    help='largest RK4 step of the replay [s] (default 0.001)')
     p.add_argument('--no-plots', action='store_true', help='skip the PNG plots')
