@@ -22,6 +22,8 @@ SUBCOMMANDS = {
                're-render out/report.html from the bags in out/bags and out/bench.json'),
     'simulate': ('ampsphere_sim.headless', 'main',
                  'run the physics model without ROS and write a CSV'),
+    'sweep': ('ampsphere_bringup.sweep', 'main',
+              'run the model over a grid or samples of its parameters (local cores or Dask)'),
     'calibrate': ('ampsphere_sim.calibrate', 'main',
                   'fit the empirical model coefficients to the paper (scipy.optimize)'),
     'up': ('ampsphere_bringup.up', 'main', 'start the node graph (one process per node)'),

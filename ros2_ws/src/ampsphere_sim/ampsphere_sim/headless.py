@@ -51,6 +51,18 @@ def build_parser(prog: str) -> argparse.ArgumentParser:
     """Return the argument parser of the headless command."""
     p = _Parser(prog=prog, description='Run the robot model without ROS and write a CSV.',
                 epilog='Parameter names for --set: see --list-params.')
+    add_input_arguments(p)
+    p.add_argument('--out', metavar='FILE', help='CSV output file (default: stdout)')
+    p.add_argument('--list-params', action='store_true',
+                   help='print the parameter names, units and values, then exit')
+    return p
+
+
+def add_input_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the run's inputs (world, fins, motor inputs, timing, parameters) to ``p``.
+
+    ``ampsphere sweep`` takes the same inputs (docs/sweeps.md).
+    """
     where = p.add_mutually_exclusive_group()
     where.add_argument('--medium', choices=('water', 'land'), default=None,
                        help='short for --world calm_water (water) or flat_land (land); '
@@ -85,10 +97,6 @@ def build_parser(prog: str) -> argparse.ArgumentParser:
                         'top of the shipped defaults')
     p.add_argument('--paper-friction', action='store_true',
                    help="use the paper's constant frictional resistance R_f = 0.04 N")
-    p.add_argument('--out', metavar='FILE', help='CSV output file (default: stdout)')
-    p.add_argument('--list-params', action='store_true',
-                   help='print the parameter names, units and values, then exit')
-    return p
 
 
 def _params(args):
@@ -114,20 +122,24 @@ def _fmt(value):
     return '%.10g' % value
 
 
-def run(args, stream, world=None) -> None:
-    """Simulate the parsed arguments and write CSV rows to ``stream``.
-
-    ``world``: the loaded ``--world`` (loaded here from ``args.world`` when not given).
-    """
+def check_timing(args) -> None:
+    """Raise UsageError for a negative duration or a non-positive rate or step."""
     if args.duration < 0.0:
         raise UsageError('--duration: must be >= 0 s, got %g' % args.duration)
     if args.rate <= 0.0:
         raise UsageError('--rate: must be > 0 Hz, got %g' % args.rate)
     if args.max_step <= 0.0:
         raise UsageError('--max-step: must be > 0 s, got %g' % args.max_step)
+
+
+def params_from_args(args, overrides=None):
+    """Return the model parameters the arguments give, then ``overrides`` on top."""
     params = _params(args)
-    if world is None and args.world is not None:
-        world = load_world(args.world)
+    return params.with_overrides(overrides) if overrides else params
+
+
+def build_simulator(args, params, world=None):
+    """Return ``(simulator, where)`` of the arguments' world and constant inputs."""
     if world is not None:
         sim = Simulator(params, world=world, max_step=args.max_step)
         where = f'world {world.name}'
@@ -143,15 +155,34 @@ def run(args, stream, world=None) -> None:
         sim.set_spin_voltage(args.spin_voltage)
     else:
         sim.set_spin_torque(args.spin_torque or 0.0)
-    LOG.info('simulating %.3g s in %s with %d fins', args.duration, where, params.n_fins)
-    stream.write(','.join(OUTPUT_COLUMNS) + '\n')
-    n = int(math.floor(args.duration * args.rate + 1e-9))
+    return sim, where
+
+
+def samples(sim, duration: float, rate: float):
+    """Yield the output rows (dicts keyed by OUTPUT_COLUMNS) at t = k / rate up to duration."""
+    n = int(math.floor(duration * rate + 1e-9))
     out = sim.output()
     for k in range(n + 1):
         if k:
-            out = sim.step(k / args.rate - sim.t)
-        v = out.values
+            out = sim.step(k / rate - sim.t)
+        yield out.values
+
+
+def run(args, stream, world=None) -> None:
+    """Simulate the parsed arguments and write CSV rows to ``stream``.
+
+    ``world``: the loaded ``--world`` (loaded here from ``args.world`` when not given).
+    """
+    check_timing(args)
+    params = _params(args)
+    if world is None and args.world is not None:
+        world = load_world(args.world)
+    sim, where = build_simulator(args, params, world)
+    LOG.info('simulating %.3g s in %s with %d fins', args.duration, where, params.n_fins)
+    stream.write(','.join(OUTPUT_COLUMNS) + '\n')
+    for v in samples(sim, args.duration, args.rate):
         stream.write(','.join(_fmt(v[c]) for c in OUTPUT_COLUMNS) + '\n')
+    out = sim.output()
     bal = sim.energy_balance()
     LOG.info('done: x = %.4f m, speed = %.4f m/s, energy residual %.3g J',
              out['x'], out['speed'], bal['residual'])
