@@ -90,19 +90,14 @@ def connect(address: str):
 
 
 def _dask(task, configs, client, progress):
-    from distributed import as_completed
-
     client.register_plugin(_warm_plugin())
     client.run(warm)
     futures = client.map(task, configs, pure=False)
-    index = {f.key: k for k, f in enumerate(futures)}
-    rows: List[Optional[Dict]] = [None] * len(configs)
-    done = 0
-    for future in as_completed(futures):
-        rows[index[future.key]] = future.result()
-        done += 1
+    rows = []
+    for future in futures:  # in order: progress counts the rows collected so far
+        rows.append(future.result())
         if progress:
-            progress(done, len(configs))
+            progress(len(rows), len(configs))
     return rows
 
 
