@@ -49,7 +49,7 @@ class Progress:
 
 
 def _select(labels):
-    from .paper.view import ALL_EXPERIMENTS as EXPERIMENTS  # beyond's, and the View
+    from .paper.sweeps import ALL_EXPERIMENTS as EXPERIMENTS  # beyond's, View, the sweeps
     if not labels:
         return list(EXPERIMENTS)
     wanted = [w.strip().lower() for w in labels.split(',') if w.strip()]
@@ -66,6 +66,8 @@ def _describe(run):
     if isinstance(run, GraphRun):
         extra = f', {" ".join(run.sets)}' if run.sets else ''
         return f'graph on {run.medium}, mission {run.mission}{extra}'
+    if hasattr(run, 'execute'):
+        return f'sweep of the headless model ({run.kind}) on every local core'
     where = run.world if isinstance(run.world, str) else getattr(run.world, 'name', None)
     return f'headless model in {where or run.medium}'
 
@@ -96,6 +98,8 @@ def run_experiments(experiments, root, out, progress, log):
         try:
             if isinstance(run, GraphRun):
                 run_mission(cli, run, bag, log)
+            elif hasattr(run, 'execute'):  # a sweep (paper/sweeps.py): its table, no bag
+                run.execute(str(bag))
             else:
                 run_to_bag(run, str(bag))
         except (GraphRunError, OSError, ValueError) as exc:
@@ -156,7 +160,8 @@ def _common_args(parser):
     parser.add_argument('--out', default=None, help='output folder (default: out)')
     parser.add_argument('--only', default='', metavar='LABELS',
                         help='comma-separated experiments to run, e.g. "Fig. 12,PID" '
-                             "(default: all: the paper's six, then Beach, Slope, Undulation)")
+                             "(default: all: the paper's six, then Beach, Slope, Undulation, "
+                             'View, Uncertainty, Deviation map)')
 
 
 def _parse(parser, argv):

@@ -203,3 +203,36 @@ def test_scenario_checks_timing():
     """If the duration is negative, then the scenario refuses it like simulate does."""
     with pytest.raises(headless.UsageError, match='--duration'):
         tasks.Scenario.from_args(argparse.Namespace(**{**vars(_args()), 'duration': -1.0}))
+
+
+def test_covariance_of_a_linear_residual():
+    """If the residuals are linear, r = A x - b, then cov = s^2 (A^T A)^-1 exactly."""
+    from ampsphere_sim.sweep import paper
+    rng = np.random.default_rng(5)
+    a = rng.normal(size=(5, 3))
+    b = rng.normal(size=5)
+    x0 = np.array([0.3, -0.2, 0.1])
+    steps = np.array([1e-3, 2e-3, 5e-4])
+    rows = [{'r': a @ x0 - b}] + [{'r': a @ (x0 + h * np.eye(3)[j]) - b}
+                                  for j, h in enumerate(steps)]
+    cov = paper.parameter_covariance(rows, steps)
+    r0 = a @ x0 - b
+    expected = float(r0 @ r0) / 2.0 * np.linalg.inv(a.T @ a)
+    assert np.allclose(cov['jacobian'], a, atol=1e-9)
+    assert np.allclose(cov['cov'], expected, rtol=1e-6)
+    assert cov['rank'] == 3
+
+
+def test_monte_carlo_draws_seeded_and_bounded():
+    """If the spread is wide, then draws stay inside the calibration's bounds, seeded."""
+    from ampsphere_sim import calibrate
+    from ampsphere_sim.sweep import paper
+    base = ModelParams()
+    cov = np.diag([1e-4, 1.0, 1e-2])
+    a = paper.monte_carlo_configs(base, cov, 200, seed=1)
+    assert a == paper.monte_carlo_configs(base, cov, 200, seed=1)
+    for name in paper.COVARIED:
+        k = calibrate.FITTED.index(name)
+        values = [c[name] for c in a]
+        assert min(values) >= calibrate.LOWER[k] and max(values) <= calibrate.UPPER[k]
+    assert len({c['c_traction'] for c in a}) > 2

@@ -97,12 +97,14 @@ class HeadlineTask:
 class ResidualTask:
     """Callable: configuration -> the calibration's weighted residuals (``residuals``)."""
 
+    durations: Tuple[float, float, float] = DURATIONS
     base: ModelParams = None
 
     def __call__(self, config: Dict) -> Dict:
         """Return ``{'r': residual vector}`` of the configuration."""
         base = self.base if self.base is not None else default_params()
-        return {'r': calibrate.residuals(calibrate.measure(base.with_overrides(config)))}
+        m = calibrate.measure(base.with_overrides(config), self.durations)
+        return {'r': calibrate.residuals(m)}
 
 
 def jacobian_configs(base: ModelParams, names: Sequence[str] = COVARIED,
