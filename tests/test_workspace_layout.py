@@ -30,7 +30,8 @@ ROSDEP_KEYS = {
 # Libraries with no rosdep key: a package.xml cannot name them (rosdep would fail on an unknown
 # key), so they must be pinned in requirements.txt, which the README tells apt users to install.
 PIP_ONLY = {'fluids': 'fluids', 'numba': 'numba', 'mcap': 'mcap',
-            'mcap_ros2': 'mcap-ros2-support', 'rosbags': 'rosbags', 'foxglove': 'foxglove-sdk'}
+            'mcap_ros2': 'mcap-ros2-support', 'rosbags': 'rosbags', 'foxglove': 'foxglove-sdk',
+            'distributed': 'distributed', 'pyarrow': 'pyarrow'}
 
 
 def _package_xml(pkg):
