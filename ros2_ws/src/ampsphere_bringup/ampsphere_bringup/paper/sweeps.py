@@ -83,7 +83,7 @@ class SweepRun:
         rows = engine.run(task, configs, self.workers)
         cols = names + list(paper.HEADLINE) + ['holds_' + k for k in paper.HEADLINE] \
             + ['holds_all']
-        table.write([{**r, 'error': ''} for r in rows], cols + ['error'], out / TABLE)
+        table.write(rows, cols + ['error'], out / TABLE)
         (out / META).write_text(json.dumps(meta, indent=2) + '\n')
         return {'rows': len(rows)}
 

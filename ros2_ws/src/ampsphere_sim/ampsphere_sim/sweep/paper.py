@@ -67,7 +67,19 @@ class HeadlineTask:
     def __call__(self, config: Dict) -> Dict:
         """Run the experiments of one configuration; return the row."""
         base = self.base if self.base is not None else default_params()
-        p = base.with_overrides(config)
+        row = dict(config)
+        try:
+            row.update(self._figures(base.with_overrides(config)))
+            row['error'] = ''
+        except FloatingPointError as exc:  # a diverged run: no figure, no check holds
+            row.update(dict.fromkeys(HEADLINE, math.nan))
+            row['error'] = str(exc)
+        for key in HEADLINE:
+            row['holds_' + key] = holds(key, row[key])
+        row['holds_all'] = all(row['holds_' + k] for k in HEADLINE)
+        return row
+
+    def _figures(self, p: ModelParams) -> Dict[str, float]:
         land = calibrate.full_throttle(p, 'land', self.durations[0])
         fins = calibrate.full_throttle(p, 'water', self.durations[1])
         bare = calibrate.full_throttle(p.with_overrides({'n_fins': 0}), 'water',
@@ -75,16 +87,11 @@ class HeadlineTask:
         v_land = calibrate.final_speed(land['t'], land['speed'])
         v_fins = calibrate.final_speed(fins['t'], fins['speed'])
         v_bare = calibrate.final_speed(bare['t'], bare['speed'])
-        row = dict(config)
-        row.update(v_land=v_land, v_water_fins=v_fins, water_over_ground=v_fins / v_land,
-                   t_fins_0_4=calibrate.crossing_time(fins['t'], fins['speed'], 0.4),
-                   t_bare_0_4=calibrate.crossing_time(bare['t'], bare['speed'], 0.4),
-                   fins_over_bare=v_fins / v_bare,
-                   fig8a_ratio=self._fig8(p, 0.8) / self._fig8(p, 1.0))
-        for key in HEADLINE:
-            row['holds_' + key] = holds(key, row[key])
-        row['holds_all'] = all(row['holds_' + k] for k in HEADLINE)
-        return row
+        return {'v_land': v_land, 'v_water_fins': v_fins, 'water_over_ground': v_fins / v_land,
+                't_fins_0_4': calibrate.crossing_time(fins['t'], fins['speed'], 0.4),
+                't_bare_0_4': calibrate.crossing_time(bare['t'], bare['speed'], 0.4),
+                'fins_over_bare': v_fins / v_bare,
+                'fig8a_ratio': self._fig8(p, 0.8) / self._fig8(p, 1.0)}
 
     def _fig8(self, p: ModelParams, scale: float) -> float:
         r = simulate(p.with_overrides({'m_r': scale * p.m_r}), medium='water',
