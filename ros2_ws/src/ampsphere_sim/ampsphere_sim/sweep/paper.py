@@ -41,7 +41,7 @@ DURATIONS = (15.0, 25.0, 40.0)  # [s] land, water with fins, bare (as calibrate.
 FIG8_S = 20.0                    # [s] Fig. 8a run; steady speed over its last 5 s
 TAU_L = 0.4                      # [N m] Fig. 8's rolling torque
 COVARIED = ('roll_k_t', 'c_traction', 'fin_height')  # fitted (c_d_scale is held)
-DEVIATION_GRID = {'c_d_scale': (0.2, 0.5, 0.8, 1.1),
+DEVIATION_GRID = {'c_d_scale': (0.2, 0.6, 1.1),
                   'c_traction': (0.0, 0.25, 0.5),
                   'fin_height': (0.03, 0.06, 0.09)}
 
