@@ -136,7 +136,9 @@ def analyse_uncertainty(runs: Dict[str, Run]) -> Section:
                     f'{_fmt(nominal[key])})')
         known = '' if paper.holds(key, nominal[key]) else \
             'the nominal model misses it too (docs/model.md, Section 8)'
-        checks.append(Check('Uncertainty', quantity, ref, s['mean'], unit, lo, hi,
+        # The mean of the finite draws, or 'never' when most draws never get there.
+        value = s['mean'] if s['finite'] >= 0.5 * s['n'] else math.inf
+        checks.append(Check('Uncertainty', quantity, ref, value, unit, lo, hi,
                             "the report's tolerance", deviation=known))
         spreads.update({f'{key}_mean': s['mean'], f'{key}_std': s['std'],
                         f'{key}_p5': s['p5'], f'{key}_p95': s['p95']})
