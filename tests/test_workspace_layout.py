@@ -31,7 +31,8 @@ ROSDEP_KEYS = {
 # key), so they must be pinned in requirements.txt, which the README tells apt users to install.
 PIP_ONLY = {'fluids': 'fluids', 'numba': 'numba', 'mcap': 'mcap',
             'mcap_ros2': 'mcap-ros2-support', 'rosbags': 'rosbags', 'foxglove': 'foxglove-sdk',
-            'gymnasium': 'gymnasium'}
+            'gymnasium': 'gymnasium',
+            'distributed': 'distributed', 'pyarrow': 'pyarrow'}
 
 
 def _package_xml(pkg):
