@@ -248,3 +248,45 @@ def test_respawn_bad_options_are_one_line_errors(tmp_path):
         assert proc.returncode == 2, (args, proc.stderr)
         assert proc.stderr.strip().count('\n') == 0 and 'Traceback' not in proc.stderr
         assert 'respawn' in proc.stderr
+
+
+def _planned(*argv):
+    from ampsphere_bringup.up import build_parser, plan
+    return [name for name, _ in plan(build_parser('up').parse_args(list(argv)))]
+
+
+def test_only_and_without_start_part_of_the_graph():
+    """If up --only / --without names nodes, then exactly that part of the graph is planned.
+
+    The part of the graph one host runs (docs/deployment.md): the options keep their meaning
+    beside --one-process, --clock fast (the receiver on sim time) and --view.
+    """
+    full = _planned()
+    assert full == ['dynamics', 'receiver', 'roll_pid', 'spin_pid', 'camera']
+    assert _planned('--only', 'receiver,dynamics') == ['dynamics', 'receiver']
+    assert _planned('--without', 'camera,roll_pid') == ['dynamics', 'receiver', 'spin_pid']
+    assert _planned('--only', 'view') == ['view']  # asked for by name: started though disabled
+    assert _planned('--without', 'spin_pid', '--no-camera', '--view') == [
+        'dynamics', 'receiver', 'roll_pid', 'view']
+    from ampsphere_bringup.up import build_parser, plan
+    hosted = plan(build_parser('up').parse_args(
+        ['--only', 'receiver,camera', '--one-process', '--clock', 'fast']))
+    assert [name for name, _ in hosted] == ['graph', 'camera']
+    nodes = json.loads(hosted[0][1][-1])
+    assert [n[0] for n in nodes] == ['receiver'] and 'use_sim_time:=true' in nodes[0][3]
+
+
+def test_only_and_without_bad_names_are_one_line_errors():
+    """If --only / --without name no node, or leave none, then one line (exit 2), no traceback."""
+    for args, text in ((['--only', 'dynamics,nosuch'], 'unknown node(s): nosuch'),
+                       (['--without', 'nosuch'], 'unknown node(s): nosuch'),
+                       (['--only', ','], 'at least one node name'),
+                       (['--without', 'dynamics,receiver,roll_pid,spin_pid,camera'],
+                        'no node left'),
+                       (['--only', 'dynamics', '--port', '0'], '--port needs --view'),
+                       (['--only', 'dynamics', '--without', 'camera'], 'not allowed with')):
+        proc = run_cli('up', '--dry-run', *args)
+        assert proc.returncode == 2, (args, proc.stderr)
+        assert text in proc.stderr, (args, proc.stderr)
+        assert proc.stderr.strip().count('\n') == 0 or 'usage:' in proc.stderr, proc.stderr
+        assert 'Traceback' not in proc.stderr

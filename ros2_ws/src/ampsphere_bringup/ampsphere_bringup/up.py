@@ -104,6 +104,12 @@ def build_parser(prog):
                              'printed)')
     parser.add_argument('--no-camera', action='store_true',
                         help='without the onboard camera node (it renders the world, JPEG)')
+    part = parser.add_mutually_exclusive_group()
+    part.add_argument('--only', default=None, metavar='NODE[,NODE...]',
+                      help='start only these nodes of the graph (e.g. dynamics,receiver: the '
+                           'part of the graph on this host; docs/deployment.md)')
+    part.add_argument('--without', default=None, metavar='NODE[,NODE...]',
+                      help='start the graph without these nodes (e.g. camera,roll_pid)')
     parser.add_argument('--exit-on-death', action='store_true',
                         help='stop the whole graph when a node that does not respawn dies')
     parser.add_argument('--respawn', action='append', default=[], metavar='NODE',
@@ -136,6 +142,42 @@ def respawn_plan(args, graph, names):
     return out
 
 
+def _node_list(text, option, names):
+    """Return the node names of ``--only`` / ``--without`` TEXT, each checked against ``names``."""
+    wanted = [item.strip() for item in text.split(',') if item.strip()]
+    if not wanted:
+        raise GraphError(f'{option} needs at least one node name (nodes: {", ".join(names)})')
+    unknown = [name for name in wanted if name not in names]
+    if unknown:
+        raise GraphError(f'{option} names unknown node(s): {", ".join(unknown)} '
+                         f'(nodes: {", ".join(names)})')
+    return set(wanted)
+
+
+def select_nodes(args, graph):
+    """Apply ``--view``, ``--no-camera``, ``--only`` and ``--without`` to the nodes' ``enabled``.
+
+    ``--only`` starts exactly the nodes it names (a node the graph file disables included: that
+    is asking for it); ``--without`` starts the enabled nodes minus those it names. Raises
+    ``GraphError`` if a name is not a node of the graph or nothing would start.
+    """
+    names = [spec.name for spec in graph.nodes]
+    only, without = getattr(args, 'only', None), getattr(args, 'without', None)
+    chosen = _node_list(only, '--only', names) if only is not None else None
+    dropped = _node_list(without, '--without', names) if without is not None else set()
+    for spec in graph.nodes:
+        if spec.name == VIEW_NODE and getattr(args, 'view', False):
+            spec.enabled = True
+        if spec.name == CAMERA_NODE and getattr(args, 'no_camera', False):
+            spec.enabled = False
+        if chosen is not None:
+            spec.enabled = spec.name in chosen
+        if spec.name in dropped:
+            spec.enabled = False
+    if not any(spec.enabled for spec in graph.nodes):
+        raise GraphError('no node left to start (nodes: ' + ', '.join(names) + ')')
+
+
 def plan(args):
     """Return [(name, argv)] for the enabled nodes, given the parsed options.
 
@@ -157,10 +199,7 @@ def plan_graph(args):
     frame_prefix = args.frame_prefix
     if frame_prefix is None:
         frame_prefix = namespace.strip('/').replace('/', '_')
-    view = getattr(args, 'view', False)
     port = getattr(args, 'port', None)
-    if port is not None and not view:
-        raise GraphError('--port needs --view')
     if port is not None and not 0 <= port <= 65535:
         raise GraphError(f'--port must lie in 0-65535, got {port}')
     sets = parse_set(args.set)
@@ -176,13 +215,12 @@ def plan_graph(args):
     unknown = set(sets) - {n.name for n in graph.nodes}
     if unknown:
         raise GraphError(f'--set names unknown node(s): {", ".join(sorted(unknown))}')
+    select_nodes(args, graph)
+    if port is not None and not any(s.enabled for s in graph.nodes if s.name == VIEW_NODE):
+        raise GraphError('--port needs --view')
     commands, hosted = [], []
     own = []
     for spec in graph.nodes:
-        if spec.name == VIEW_NODE and view:
-            spec.enabled = True
-        if spec.name == CAMERA_NODE and getattr(args, 'no_camera', False):
-            spec.enabled = False
         if not spec.enabled:
             continue
         extra = {}
