@@ -67,10 +67,16 @@ def test_spawned_process_keeps_the_test_runs_domain_id():
 def test_explicit_user_override_of_discovery_range_is_honoured():
     """If a user explicitly sets a discovery range, then the environment does not overwrite it.
 
-    Only the variable is checked; no node is started with it.
+    Nor the other variables of a deployment over several hosts (docs/deployment.md): static
+    peers, the Fast DDS transports and profile file. Only the variables are checked here; the
+    namespace test (tests/test_hosts_netns.py) starts nodes with them.
     """
-    env = _env_of_child({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'})
-    assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SUBNET'
+    deployment = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET', 'ROS_DOMAIN_ID': '42',
+                  'ROS_STATIC_PEERS': '192.0.2.7;robot.local',
+                  'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4',
+                  'FASTRTPS_DEFAULT_PROFILES_FILE': '/etc/ampsphere/fastdds.xml'}
+    env = _env_of_child(deployment)
+    assert {name: env.get(name) for name in deployment} == deployment
 
 
 def test_test_session_claimed_a_private_domain():
