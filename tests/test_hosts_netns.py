@@ -1,0 +1,244 @@
+"""The graph spread over three hosts: Linux network namespaces on a private link-local subnet.
+
+What docs/deployment.md tells a user to do on real machines, done on three network namespaces
+of this test's own (``amp<pid>sim``, ``amp<pid>pilot``, ``amp<pid>rec``), joined by veth pairs
+to a bridge in the first, on 169.254.N.0/24:
+
+- ``sim``: ``ampsphere up --only dynamics,receiver`` (the robot: physics and the receiver),
+- ``pilot``: ``ampsphere teleop --mission water_straight`` (the pilot's transmitter),
+- ``rec``: ``ampsphere bag record -a`` (the recorder) and a watcher node (what it prints crossed
+  the link as the recorder's messages did),
+
+with ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` on sim and pilot, ``LOCALHOST`` plus
+``ROS_STATIC_PEERS`` (the two others' addresses) on rec, Fast DDS restricted to UDPv4 on both
+ends of the link that is cut (the shipped profile ``config/fastdds_udpv4.xml`` on sim,
+``FASTDDS_BUILTIN_TRANSPORTS=UDPv4`` on pilot; checked: none of their processes maps a
+shared-memory segment, which all namespaces could reach through the one ``/dev/shm``), on the
+test's own ROS_DOMAIN_ID. Checks: the pilot flies the robot, the bag holds
+every topic of the three hosts, taking the pilot's link down puts the receiver in failsafe
+within 1.1 s (from the cut to the receiver's own stamps of its first failsafe outputs, read
+from the bag), and bringing it up gives the pilot the robot back. All the while a packet
+capture on the host's own interfaces must see nothing of the lab's subnet or the domain's DDS
+ports. The namespaces, veths and processes are removed even when the test fails.
+"""
+
+import json
+import os
+import signal
+import sys
+import threading
+import time
+
+from ampsphere_bag.reader import BagReader
+from graphtools import descendants, Processes, ROOT, wait_for
+from helpers.netns import dds_ports, host_addresses, HostWatch, Lab, netns_unavailable
+import pytest
+import yaml
+
+pytestmark = [pytest.mark.graph, pytest.mark.timeout(240)]
+
+WATCH = str(ROOT / 'tests' / 'helpers' / 'link_watch.py')
+PROFILE = str(ROOT / 'ros2_ws' / 'src' / 'ampsphere_bringup' / 'config' / 'fastdds_udpv4.xml')
+CLI = [sys.executable, '-m', 'ampsphere_bringup.cli']
+NS = '/ampsphere'
+CUT_BOUND = 1.1  # [s] the issue's bound: from the cut to the receiver's failsafe
+FAULT_FAILSAFE = 2  # ampsphere_msgs/EscState
+STARTUP = 150.0  # [s] wall, generous: the machine is shared
+MOVING = 0.1  # [s] m/s: the robot is flying (the mission's full roll: about 0.3 m/s on water)
+# What the three hosts publish (README's topic table: dynamics, receiver and teleop rows).
+TOPICS = {f'{NS}/{name}' for name in (
+    'rc/frame', 'receiver/status', 'esc/roll', 'esc/spin', 'camera/pan', 'state', 'odom',
+    'imu', 'joint_states', 'battery')} | {'/diagnostics', '/tf', '/tf_static'}
+
+
+def receiver_failsafe_timeout():
+    path = ROOT / 'ros2_ws' / 'src' / 'ampsphere_control' / 'config' / 'receiver.yaml'
+    return yaml.safe_load(path.read_text())['/**']['ros__parameters']['failsafe_timeout']
+
+
+class Lines:
+    """The stdout (JSON lines) and stderr of a process, drained by threads."""
+
+    def __init__(self, proc):
+        self.proc, self.out, self.err = proc, [], []
+        for stream, sink in ((proc.stdout, self.out), (proc.stderr, self.err)):
+            threading.Thread(target=self._drain, args=(stream, sink), daemon=True).start()
+
+    @staticmethod
+    def _drain(stream, sink):
+        for line in stream:
+            sink.append(line)
+
+    def records(self, topic):
+        out = []
+        for line in list(self.out):
+            if line.startswith('{'):
+                item = json.loads(line)
+                if item['topic'] == topic:
+                    out.append(item)
+        return out
+
+    def tail(self):
+        return ''.join(list(self.err)[-30:])
+
+
+@pytest.fixture
+def lab():
+    reason = netns_unavailable()
+    if reason:
+        pytest.skip(reason)
+    net = Lab(['sim', 'pilot', 'rec'])
+    procs = Processes()
+    try:
+        net.create()
+        yield net, procs
+    finally:
+        procs.reap()  # every process group first: a namespace goes once its processes are gone
+        errors = net.destroy()
+        assert not errors, errors
+        assert not net.leftovers(), net.leftovers()
+
+
+def lab_env(net, role):
+    """Return the environment of the processes in the namespace of ``role``.
+
+    As docs/deployment.md says, with the test's domain id: discovery both ways the guide gives
+    -- SUBNET (multicast) for the robot and the pilot, LOCALHOST plus ROS_STATIC_PEERS (unicast
+    to the two others' addresses, no multicast) for the recorder -- and on the two ends of the
+    cut link UDPv4 only, both ways too: the shipped Fast DDS profile for the robot, the Fast DDS
+    variable for the pilot. (With LOCALHOST, rmw_fastrtps sets the transports itself.)
+    """
+    env = {'ROS_DOMAIN_ID': os.environ['ROS_DOMAIN_ID']}
+    if role == 'rec':
+        env.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+                   ROS_STATIC_PEERS=';'.join(net.address[r] for r in ('sim', 'pilot')))
+    elif role == 'sim':
+        env.update(ROS_AUTOMATIC_DISCOVERY_RANGE='SUBNET', FASTRTPS_DEFAULT_PROFILES_FILE=PROFILE)
+    else:
+        env.update(ROS_AUTOMATIC_DISCOVERY_RANGE='SUBNET', FASTDDS_BUILTIN_TRANSPORTS='UDPv4')
+    return env
+
+
+def shared_memory_segments(pid):
+    """Fast DDS shared-memory segments (``/dev/shm/fastrtps_*``) that process ``pid`` maps."""
+    try:
+        with open(f'/proc/{pid}/maps') as maps:
+            return {line.split()[-1] for line in maps if '/dev/shm/fastrtps_' in line}
+    except OSError:
+        return set()
+
+
+def start(net, procs, role, argv):
+    return Lines(procs.start(net.command(role, argv), env=lab_env(net, role)))
+
+
+def first_failsafe(bag, t_cut):
+    """Return the stamps of the first ESC state and status in failsafe after ``t_cut`` [s].
+
+    And the status period [s] (median). Checks on the way that, once the link was up, no status
+    before the cut reported failsafe.
+    """
+    esc, status, stamps, linked = None, None, [], False
+    with BagReader(str(bag)) as reader:
+        for msg, value in reader.decoded([f'{NS}/esc/roll', f'{NS}/receiver/status']):
+            t = value.header.stamp.sec + 1e-9 * value.header.stamp.nanosec
+            if msg.topic.endswith('status'):
+                stamps.append(t)
+                if t < t_cut:  # in failsafe from power-up until the pilot's first frame
+                    linked = linked or value.link_ok
+                    assert not (linked and value.failsafe), \
+                        f'failsafe with the link up, {t - t_cut:.3f} s before the cut'
+                elif value.failsafe and status is None:
+                    status = t
+            elif t >= t_cut and value.fault == FAULT_FAILSAFE and esc is None:
+                esc = t
+    periods = sorted(b - a for a, b in zip(stamps, stamps[1:]))
+    return esc, status, periods[len(periods) // 2]
+
+
+def test_graph_over_three_namespaces(lab, tmp_path):
+    """If sim, pilot and recorder run on three hosts, then the pilot flies and a cut is safe.
+
+    The cut puts the receiver in failsafe within the bound, the restored link gives the pilot
+    the robot back, the bag holds every topic, and nothing is sent on the host's interfaces.
+    """
+    net, procs = lab
+    bag = tmp_path / 'bag'
+    addresses = host_addresses()
+    with HostWatch(net.subnet, dds_ports(int(os.environ['ROS_DOMAIN_ID']))) as watch:
+        watch.send_marker()
+        sim = start(net, procs, 'sim', [*CLI, 'up', '--only', 'dynamics,receiver',
+                                        '--medium', 'water'])
+        wait_for(lambda: any('[up] graph up: 2 nodes' in x for x in sim.err)
+                 or sim.proc.poll() is not None, STARTUP, message='the graph up in sim')
+        assert sim.proc.poll() is None, sim.tail()
+        watcher = start(net, procs, 'rec', [sys.executable, WATCH, '--namespace', NS])
+        recorder = start(net, procs, 'rec', [*CLI, 'bag', 'record', '-a', '-o', str(bag)])
+        wait_for(lambda: watcher.records('state'), STARTUP,
+                 message='the robot state across the link in rec')
+        pilot = start(net, procs, 'pilot', [*CLI, 'teleop', '--mission', 'water_straight',
+                                            '--clock', 'realtime'])
+        wait_for(lambda: any(s['speed'] > MOVING for s in watcher.records('state'))
+                 or pilot.proc.poll() is not None, STARTUP,
+                 message=f'the robot faster than {MOVING} m/s')
+        assert pilot.proc.poll() is None, pilot.tail()
+        seen = watcher.records('graph')[-1]['topics']
+        # UDPv4 only on both ends of the link: no node there maps a shared-memory segment.
+        ends = {'sim': descendants(sim.proc.pid), 'pilot': [pilot.proc.pid]}
+        assert len(ends['sim']) >= 2, ends
+        shm = {role: set().union(*(shared_memory_segments(p) for p in pids))
+               for role, pids in ends.items()}
+        recorder_shm = shared_memory_segments(recorder.proc.pid)
+        t_cut = time.time()  # before the cut: the measured latency can only be longer
+        net.cut('pilot')
+        wait_for(lambda: any(e['t'] >= t_cut and e['fault'] == FAULT_FAILSAFE
+                             for e in watcher.records('esc')), 30.0,
+                 message='the receiver in failsafe after the cut')
+        wait_for(lambda: any(s['t'] >= t_cut and s['failsafe']
+                             for s in watcher.records('status')), 30.0,
+                 message='receiver/status in failsafe after the cut')
+        assert sim.proc.poll() is None and pilot.proc.poll() is None, sim.tail() + pilot.tail()
+        t_up = time.time()
+        net.restore('pilot')
+        wait_for(lambda: any(s['t'] >= t_up and s['link_ok'] and not s['failsafe']
+                             for s in watcher.records('status')), 60.0,
+                 message="the receiver's link back after the pilot's link came up")
+        recorder.proc.send_signal(signal.SIGINT)
+        recorder.proc.wait(timeout=60)
+        assert recorder.proc.returncode == 0, recorder.tail()
+        states = watcher.records('state')
+    print(f'shared-memory segments mapped: {shm}; by the recorder (LOCALHOST) '
+          f'{len(recorder_shm)}')
+    assert shm == {'sim': set(), 'pilot': set()}
+    # -- the pilot flew the robot: forward (+x, the start yaw is 0) from rest.
+    assert states[0]['speed'] < MOVING / 2, states[0]
+    moved = max(s['x'] for s in states) - states[0]['x']
+    print(f'robot: {moved:.3f} m forward, top speed {max(s["speed"] for s in states):.3f} m/s')
+    assert moved > 0.05
+    # -- the bag holds every topic of the three hosts, each with messages.
+    with BagReader(str(bag)) as reader:
+        counts = {name: info.message_count for name, info in reader.topics.items()}
+    print('bag:', ', '.join(f'{k} {v}' for k, v in sorted(counts.items())))
+    assert TOPICS <= set(seen), sorted(TOPICS - set(seen))
+    missing = sorted(t for t in TOPICS if not counts.get(t))
+    assert not missing, f'topics missing from the bag: {missing}'
+    # Every other topic the graph offers is in the bag too (recorded; some carry nothing
+    # unless used: cmd_vel, setpoints, /parameter_events), but the hidden ones (_action/...)
+    # that record -a leaves out, as ros2 bag does.
+    hidden = {t for t in seen if any(part.startswith('_') for part in t.split('/'))}
+    assert set(seen) - hidden <= set(counts), sorted(set(seen) - hidden - set(counts))
+    # -- the cut: failsafe within the bound, measured on the receiver's stamps.
+    timeout = receiver_failsafe_timeout()
+    esc, status, period = first_failsafe(bag, t_cut)
+    assert esc is not None and status is not None, 'no failsafe in the bag'
+    print(f'cut -> failsafe: ESC outputs {esc - t_cut:.3f} s, receiver/status '
+          f'{status - t_cut:.3f} s (status every {period:.3f} s; failsafe_timeout {timeout} s)')
+    # The last frame came before the cut: the failsafe cannot come sooner than the timeout
+    # minus a frame period (70 Hz) after it.
+    assert timeout - 1.0 / 70 - 0.005 <= esc - t_cut <= CUT_BOUND
+    assert status - t_cut <= CUT_BOUND + period
+    # -- nothing left the namespaces.
+    assert watch.marker_seen, 'the capture did not see its own marker on lo: it does not work'
+    print(f'host interfaces: {watch.frames} frames seen, tx_packets delta {watch.tx_delta()}')
+    assert not watch.attributable, watch.attributable[:10]
+    assert host_addresses() == addresses
