@@ -22,9 +22,12 @@ capture on the host's own interfaces must see nothing of the lab's subnet or the
 ports. The namespaces, veths and processes are removed even when the test fails.
 """
 
+import ipaddress
 import json
 import os
 import signal
+import socket
+import struct
 import sys
 import threading
 import time
@@ -35,8 +38,6 @@ from helpers.netns import dds_ports, host_addresses, HostWatch, Lab, netns_unava
 import pytest
 import yaml
 
-pytestmark = [pytest.mark.graph, pytest.mark.timeout(240)]
-
 WATCH = str(ROOT / 'tests' / 'helpers' / 'link_watch.py')
 PROFILE = str(ROOT / 'ros2_ws' / 'src' / 'ampsphere_bringup' / 'config' / 'fastdds_udpv4.xml')
 CLI = [sys.executable, '-m', 'ampsphere_bringup.cli']
@@ -44,7 +45,7 @@ NS = '/ampsphere'
 CUT_BOUND = 1.1  # [s] the issue's bound: from the cut to the receiver's failsafe
 FAULT_FAILSAFE = 2  # ampsphere_msgs/EscState
 STARTUP = 150.0  # [s] wall, generous: the machine is shared
-MOVING = 0.1  # [s] m/s: the robot is flying (the mission's full roll: about 0.3 m/s on water)
+MOVING = 0.1  # [m/s]: the robot is flying (the mission's full roll: about 0.3 m/s on water)
 # What the three hosts publish (README's topic table: dynamics, receiver and teleop rows).
 TOPICS = {f'{NS}/{name}' for name in (
     'rc/frame', 'receiver/status', 'esc/roll', 'esc/spin', 'camera/pan', 'state', 'odom',
@@ -156,6 +157,8 @@ def first_failsafe(bag, t_cut):
     return esc, status, periods[len(periods) // 2]
 
 
+@pytest.mark.graph
+@pytest.mark.timeout(240)
 def test_graph_over_three_namespaces(lab, tmp_path):
     """If sim, pilot and recorder run on three hosts, then the pilot flies and a cut is safe.
 
@@ -203,6 +206,10 @@ def test_graph_over_three_namespaces(lab, tmp_path):
         wait_for(lambda: any(s['t'] >= t_up and s['link_ok'] and not s['failsafe']
                              for s in watcher.records('status')), 60.0,
                  message="the receiver's link back after the pilot's link came up")
+        # ... and the pilot's stick (the mission's full forward) drives the roll ESC again.
+        wait_for(lambda: any(e['t'] >= t_up and e['fault'] != FAULT_FAILSAFE and e['duty'] > 0.5
+                             for e in watcher.records('esc')), 60.0,
+                 message='the roll ESC forward again after the link came back')
         recorder.proc.send_signal(signal.SIGINT)
         recorder.proc.wait(timeout=60)
         assert recorder.proc.returncode == 0, recorder.tail()
@@ -242,3 +249,34 @@ def test_graph_over_three_namespaces(lab, tmp_path):
     print(f'host interfaces: {watch.frames} frames seen, tx_packets delta {watch.tx_delta()}')
     assert not watch.attributable, watch.attributable[:10]
     assert host_addresses() == addresses
+
+
+def _udp_frame(src, dst, sport, dport):
+    ip = bytes([0x45, 0, 0, 28, 0, 0, 0, 0, 64, 17, 0, 0]) + socket.inet_aton(src) \
+        + socket.inet_aton(dst)
+    return b'\x00' * 12 + b'\x08\x00' + ip + struct.pack('!HHHH', sport, dport, 8, 0)
+
+
+def test_host_watch_tells_the_labs_frames_from_others():
+    """If a frame is of the lab's subnet, RTPS multicast or the domain's ports, it is counted.
+
+    Pure: the classifier of the capture on synthetic frames, and the skip reason without root.
+    """
+    subnet = ipaddress.IPv4Network('169.254.7.0/24')
+    ports = dds_ports(3)  # 8150 + ...
+    assert {8150, 8151, 8160, 8161, 8398, 8399} <= ports and not {8149, 8152, 8400} & ports
+    watch = HostWatch.__new__(HostWatch)  # no socket: only the classifier
+    watch.subnet, watch.ports, watch.frames, watch.attributable = subnet, ports, {}, []
+    watch.marker, watch.marker_seen = b'marker', False
+    for frame in (_udp_frame('169.254.7.2', '169.254.7.1', 40000, 9),
+                  _udp_frame('10.0.0.2', '239.255.0.1', 40000, 9),
+                  _udp_frame('10.0.0.2', '10.0.0.3', 40000, 8161)):
+        watch._classify('eth0', frame)
+    watch._classify('eth0', _udp_frame('10.0.0.2', '10.0.0.3', 40000, 53))
+    watch._classify('lo', b'..marker..')
+    assert len(watch.attributable) == 3 and watch.frames == {'eth0': 4} and watch.marker_seen
+
+
+def test_netns_skip_reason_without_root(monkeypatch):
+    monkeypatch.setattr(os, 'geteuid', lambda: 1000)
+    assert netns_unavailable().startswith('needs root')

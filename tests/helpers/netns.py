@@ -52,7 +52,7 @@ def dds_ports(domain_id):
     7400 + 250 d + 10 + 2 p (discovery) and + 11 + 2 p (user), p in 0-119 (Fast DDS' limit).
     """
     base = 7400 + 250 * domain_id
-    return set(range(base, base + 2)) | set(range(base + 10, base + 12 + 2 * 119 + 1))
+    return set(range(base, base + 2)) | set(range(base + 10, base + 12 + 2 * 119))
 
 
 def _ip(*args):
