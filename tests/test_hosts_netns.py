@@ -5,7 +5,7 @@ of this test's own (``amp<pid>sim``, ``amp<pid>pilot``, ``amp<pid>rec``), joined
 to a bridge in the first, on 169.254.N.0/24:
 
 - ``sim``: ``ampsphere up --only dynamics,receiver`` (the robot: physics and the receiver),
-- ``pilot``: ``ampsphere teleop --mission water_straight`` (the pilot's transmitter),
+- ``pilot``: ``ampsphere teleop --mission FILE`` (the pilot's transmitter: full forward),
 - ``rec``: ``ampsphere bag record -a`` (the recorder) and a watcher node (what it prints crossed
   the link as the recorder's messages did),
 
@@ -28,6 +28,7 @@ import os
 import signal
 import socket
 import struct
+import subprocess
 import sys
 import threading
 import time
@@ -46,6 +47,16 @@ CUT_BOUND = 1.1  # [s] the issue's bound: from the cut to the receiver's failsaf
 FAULT_FAILSAFE = 2  # ampsphere_msgs/EscState
 STARTUP = 150.0  # [s] wall, generous: the machine is shared
 MOVING = 0.1  # [m/s]: the robot is flying (the mission's full roll: about 0.3 m/s on water)
+MISSION = '''name: forward
+description: Full forward on water until the namespace test stops the transmitter.
+steps:
+  - at: 0.0
+    sticks: {roll: 0.0, spin: 0.0, pan: 0.0, mode: manual}
+  - at: 1.0
+    sticks: {roll: 1.0}
+  - at: 600.0
+    end: true
+'''
 # What the three hosts publish (README's topic table: dynamics, receiver and teleop rows).
 TOPICS = {f'{NS}/{name}' for name in (
     'rc/frame', 'receiver/status', 'esc/roll', 'esc/spin', 'camera/pan', 'state', 'odom',
@@ -158,7 +169,7 @@ def first_failsafe(bag, t_cut):
 
 
 @pytest.mark.graph
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(300)
 def test_graph_over_three_namespaces(lab, tmp_path):
     """If sim, pilot and recorder run on three hosts, then the pilot flies and a cut is safe.
 
@@ -179,12 +190,18 @@ def test_graph_over_three_namespaces(lab, tmp_path):
         recorder = start(net, procs, 'rec', [*CLI, 'bag', 'record', '-a', '-o', str(bag)])
         wait_for(lambda: watcher.records('state'), STARTUP,
                  message='the robot state across the link in rec')
-        pilot = start(net, procs, 'pilot', [*CLI, 'teleop', '--mission', 'water_straight',
+        mission = tmp_path / 'forward.yaml'  # full forward until the test ends, however slow
+        mission.write_text(MISSION)
+        pilot = start(net, procs, 'pilot', [*CLI, 'teleop', '--mission', str(mission),
                                             '--clock', 'realtime'])
         wait_for(lambda: any(s['speed'] > MOVING for s in watcher.records('state'))
                  or pilot.proc.poll() is not None, STARTUP,
                  message=f'the robot faster than {MOVING} m/s')
         assert pilot.proc.poll() is None, pilot.tail()
+        # The recorder subscribes to a topic once it has discovered it: before the cut, every
+        # topic of the three hosts must be in its bag (rc/frame, the pilot's, comes last).
+        wait_for(lambda: TOPICS <= set(watcher.records('graph')[-1]['recorded']), STARTUP,
+                 message='the recorder subscribed to every topic')
         seen = watcher.records('graph')[-1]['topics']
         # UDPv4 only on both ends of the link: no node there maps a shared-memory segment.
         ends = {'sim': descendants(sim.proc.pid), 'pilot': [pilot.proc.pid]}
@@ -211,7 +228,10 @@ def test_graph_over_three_namespaces(lab, tmp_path):
                              for e in watcher.records('esc')), 60.0,
                  message='the roll ESC forward again after the link came back')
         recorder.proc.send_signal(signal.SIGINT)
-        recorder.proc.wait(timeout=60)
+        try:
+            recorder.proc.wait(timeout=STARTUP)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f'the recorder still runs {STARTUP:g} s after SIGINT: {recorder.tail()}')
         assert recorder.proc.returncode == 0, recorder.tail()
         states = watcher.records('state')
     print(f'shared-memory segments mapped: {shm}; by the recorder (LOCALHOST) '

@@ -2,8 +2,9 @@
 
 Subscribes (best effort, so it matches any publisher) to ``state``, ``receiver/status`` and
 ``esc/roll`` under ``--namespace`` and prints, per message, the header stamp [s] and the fields
-the namespace test checks; every 2 s it also prints the graph's topic names. It runs where the
-recorder runs, so that what it prints crossed the same link.
+the namespace test checks; every second it also prints the graph's topic names (those with a
+publisher) and which of them the recorder has subscribed to. It runs where the recorder runs,
+so that what it prints crossed the same link.
 """
 
 import argparse
@@ -26,6 +27,8 @@ def emit(**fields):
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument('--namespace', default='/ampsphere')
+    parser.add_argument('--recorder', default='ampsphere_recorder',
+                        help='node name of the recorder whose subscriptions are reported')
     args = parser.parse_args()
     rclpy.init()
     node = rclpy.create_node('link_watch', namespace=args.namespace)
@@ -46,11 +49,14 @@ def main():
     try:
         while rclpy.ok():
             rclpy.spin_once(node, timeout_sec=0.1)
-            if time.monotonic() - last_list > 2.0:
+            if time.monotonic() - last_list > 1.0:
                 last_list = time.monotonic()
                 topics = sorted(name for name, _ in node.get_topic_names_and_types()
                                 if node.count_publishers(name) > 0)
-                emit(topic='graph', topics=topics)
+                recorded = [name for name in topics
+                            if any(info.node_name == args.recorder
+                                   for info in node.get_subscriptions_info_by_topic(name))]
+                emit(topic='graph', topics=topics, recorded=recorded)
     except KeyboardInterrupt:
         pass
     finally:
