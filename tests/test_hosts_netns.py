@@ -16,8 +16,8 @@ ends of the link that is cut (the shipped profile ``config/fastdds_udpv4.xml`` o
 shared-memory segment, which all namespaces could reach through the one ``/dev/shm``), on the
 test's own ROS_DOMAIN_ID. Checks: the pilot flies the robot, the bag holds
 every topic of the three hosts, taking the pilot's link down puts the receiver in failsafe
-within 1.1 s (from the cut to the receiver's own stamps of its first failsafe outputs, read
-from the bag), and bringing it up gives the pilot the robot back. All the while a packet
+within 1.1 s (from the cut to the receiver's own stamps of its first failsafe outputs, as
+received in rec), and bringing it up gives the pilot the robot back. All the while a packet
 capture on the host's own interfaces must see nothing of the lab's subnet or the domain's DDS
 ports. The namespaces, veths and processes are removed even when the test fails.
 """
@@ -47,7 +47,7 @@ CUT_BOUND = 1.1  # [s] the issue's bound: from the cut to the receiver's failsaf
 FAULT_FAILSAFE = 2  # ampsphere_msgs/EscState
 STARTUP = 150.0  # [s] wall, generous: the machine is shared
 MOVING = 0.1  # [m/s]: the robot is flying (the mission's full roll: about 0.3 m/s on water)
-MISSION = '''name: forward
+MISSION = """name: forward
 description: Full forward on water until the namespace test stops the transmitter.
 steps:
   - at: 0.0
@@ -56,7 +56,7 @@ steps:
     sticks: {roll: 1.0}
   - at: 600.0
     end: true
-'''
+"""
 # What the three hosts publish (README's topic table: dynamics, receiver and teleop rows).
 TOPICS = {f'{NS}/{name}' for name in (
     'rc/frame', 'receiver/status', 'esc/roll', 'esc/spin', 'camera/pan', 'state', 'odom',
@@ -144,28 +144,119 @@ def start(net, procs, role, argv):
     return Lines(procs.start(net.command(role, argv), env=lab_env(net, role)))
 
 
-def first_failsafe(bag, t_cut):
-    """Return the stamps of the first ESC state and status in failsafe after ``t_cut`` [s].
+def first_failsafe(watcher, t_cut):
+    """Return the stamps [s] of the first ESC state and status in failsafe after ``t_cut``.
 
-    And the status period [s] (median). Checks on the way that, once the link was up, no status
-    before the cut reported failsafe.
+    And the status period [s] (median). The receiver's own stamps, as the watcher received
+    them beside the recorder. (Not read back from the bag: on a loaded machine a recorder
+    stopped by SIGINT loses what it has received but not yet written, seconds of it.) Checks on
+    the way that, once the link was up, no status before the cut reported failsafe.
     """
-    esc, status, stamps, linked = None, None, [], False
-    with BagReader(str(bag)) as reader:
-        for msg, value in reader.decoded([f'{NS}/esc/roll', f'{NS}/receiver/status']):
-            t = value.header.stamp.sec + 1e-9 * value.header.stamp.nanosec
-            if msg.topic.endswith('status'):
-                stamps.append(t)
-                if t < t_cut:  # in failsafe from power-up until the pilot's first frame
-                    linked = linked or value.link_ok
-                    assert not (linked and value.failsafe), \
-                        f'failsafe with the link up, {t - t_cut:.3f} s before the cut'
-                elif value.failsafe and status is None:
-                    status = t
-            elif t >= t_cut and value.fault == FAULT_FAILSAFE and esc is None:
-                esc = t
-    periods = sorted(b - a for a, b in zip(stamps, stamps[1:]))
+    statuses = watcher.records('status')
+    linked = False
+    for s in statuses:
+        if s['t'] < t_cut:  # in failsafe from power-up until the pilot's first frame
+            linked = linked or s['link_ok']
+            assert not (linked and s['failsafe']), \
+                f"failsafe with the link up, {s['t'] - t_cut:.3f} s before the cut"
+    status = next((s['t'] for s in statuses if s['t'] >= t_cut and s['failsafe']), None)
+    esc = next((e['t'] for e in watcher.records('esc')
+                if e['t'] >= t_cut and e['fault'] == FAULT_FAILSAFE), None)
+    periods = sorted(b['t'] - a['t'] for a, b in zip(statuses, statuses[1:]))
     return esc, status, periods[len(periods) // 2]
+
+
+def fly(net, procs, tmp_path, bag):
+    """Start the three hosts; return once the robot flies and the recorder has every topic.
+
+    Returns the processes (``Lines``) by role: sim, watcher, recorder, pilot.
+    """
+    sim = start(net, procs, 'sim', [*CLI, 'up', '--only', 'dynamics,receiver',
+                                    '--medium', 'water'])
+    wait_for(lambda: any('[up] graph up: 2 nodes' in x for x in sim.err)
+             or sim.proc.poll() is not None, STARTUP, message='the graph up in sim')
+    assert sim.proc.poll() is None, sim.tail()
+    watcher = start(net, procs, 'rec', [sys.executable, WATCH, '--namespace', NS])
+    recorder = start(net, procs, 'rec', [*CLI, 'bag', 'record', '-a', '-o', str(bag)])
+    wait_for(lambda: watcher.records('state'), STARTUP,
+             message='the robot state across the link in rec')
+    mission = tmp_path / 'forward.yaml'  # full forward until the test ends, however slow
+    mission.write_text(MISSION)
+    pilot = start(net, procs, 'pilot', [*CLI, 'teleop', '--mission', str(mission),
+                                        '--clock', 'realtime'])
+    wait_for(lambda: any(s['speed'] > MOVING for s in watcher.records('state'))
+             or pilot.proc.poll() is not None, STARTUP,
+             message=f'the robot faster than {MOVING} m/s')
+    assert pilot.proc.poll() is None, pilot.tail()
+    # The recorder subscribes to a topic once it has discovered it: before the cut, every
+    # topic of the three hosts must be in its bag (rc/frame, the pilot's, comes last).
+    missing = []
+
+    def recording_all():
+        graph = watcher.records('graph')[-1]
+        missing[:] = [sorted(TOPICS - set(graph['recorded'])),
+                      sorted(TOPICS - set(graph['topics']))]
+        return not missing[0]
+
+    try:
+        wait_for(recording_all, STARTUP, message='the recorder subscribed to every topic')
+    except pytest.fail.Exception:
+        pytest.fail(f'the recorder has not subscribed to {missing[0]} (not in the graph seen from '
+                    f'rec: {missing[1]}) after {STARTUP:g} s; recorder: {recorder.tail()}')
+    return {'sim': sim, 'watcher': watcher, 'recorder': recorder, 'pilot': pilot}
+
+
+def cut_and_restore(net, hosts):
+    """Take the pilot's link down until failsafe, then up until the pilot drives again.
+
+    Returns the wall time [s] just before the cut.
+    """
+    watcher = hosts['watcher']
+    net.arm_cut('pilot')
+    t_cut = time.time()  # before the cut: the measured latency can only be longer
+    net.cut()
+    wait_for(lambda: any(e['t'] >= t_cut and e['fault'] == FAULT_FAILSAFE
+                         for e in watcher.records('esc')), 30.0,
+             message='the receiver in failsafe after the cut')
+    wait_for(lambda: any(s['t'] >= t_cut and s['failsafe'] for s in watcher.records('status')),
+             30.0, message='receiver/status in failsafe after the cut')
+    for role in ('sim', 'pilot'):  # a lost link ends no process
+        assert hosts[role].proc.poll() is None, hosts[role].tail()
+    t_up = time.time()
+    net.restore('pilot')
+    wait_for(lambda: any(s['t'] >= t_up and s['link_ok'] and not s['failsafe']
+                         for s in watcher.records('status')), 60.0,
+             message="the receiver's link back after the pilot's link came up")
+    # ... and the pilot's stick (the mission's full forward) drives the roll ESC again.
+    wait_for(lambda: any(e['t'] >= t_up and e['fault'] != FAULT_FAILSAFE and e['duty'] > 0.5
+                         for e in watcher.records('esc')), 60.0,
+             message='the roll ESC forward again after the link came back')
+    return t_cut
+
+
+def stop(recorder):
+    recorder.proc.send_signal(signal.SIGINT)
+    try:
+        recorder.proc.wait(timeout=STARTUP)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f'the recorder still runs {STARTUP:g} s after SIGINT: {recorder.tail()}')
+    assert recorder.proc.returncode == 0, recorder.tail()
+
+
+def check_bag(bag, seen):
+    """Every topic of the three hosts is in the bag with messages, every other one recorded.
+
+    Some topics carry nothing unless used (cmd_vel, setpoints, /parameter_events); the hidden
+    ones (``_action/...``) ``record -a`` leaves out, as ros2 bag does.
+    """
+    with BagReader(str(bag)) as reader:
+        counts = {name: info.message_count for name, info in reader.topics.items()}
+    print('bag:', ', '.join(f'{k} {v}' for k, v in sorted(counts.items())))
+    assert TOPICS <= set(seen), sorted(TOPICS - set(seen))
+    missing = sorted(t for t in TOPICS if not counts.get(t))
+    assert not missing, f'topics missing from the bag: {missing}'
+    hidden = {t for t in seen if any(part.startswith('_') for part in t.split('/'))}
+    assert set(seen) - hidden <= set(counts), sorted(set(seen) - hidden - set(counts))
 
 
 @pytest.mark.graph
@@ -181,59 +272,17 @@ def test_graph_over_three_namespaces(lab, tmp_path):
     addresses = host_addresses()
     with HostWatch(net.subnet, dds_ports(int(os.environ['ROS_DOMAIN_ID']))) as watch:
         watch.send_marker()
-        sim = start(net, procs, 'sim', [*CLI, 'up', '--only', 'dynamics,receiver',
-                                        '--medium', 'water'])
-        wait_for(lambda: any('[up] graph up: 2 nodes' in x for x in sim.err)
-                 or sim.proc.poll() is not None, STARTUP, message='the graph up in sim')
-        assert sim.proc.poll() is None, sim.tail()
-        watcher = start(net, procs, 'rec', [sys.executable, WATCH, '--namespace', NS])
-        recorder = start(net, procs, 'rec', [*CLI, 'bag', 'record', '-a', '-o', str(bag)])
-        wait_for(lambda: watcher.records('state'), STARTUP,
-                 message='the robot state across the link in rec')
-        mission = tmp_path / 'forward.yaml'  # full forward until the test ends, however slow
-        mission.write_text(MISSION)
-        pilot = start(net, procs, 'pilot', [*CLI, 'teleop', '--mission', str(mission),
-                                            '--clock', 'realtime'])
-        wait_for(lambda: any(s['speed'] > MOVING for s in watcher.records('state'))
-                 or pilot.proc.poll() is not None, STARTUP,
-                 message=f'the robot faster than {MOVING} m/s')
-        assert pilot.proc.poll() is None, pilot.tail()
-        # The recorder subscribes to a topic once it has discovered it: before the cut, every
-        # topic of the three hosts must be in its bag (rc/frame, the pilot's, comes last).
-        wait_for(lambda: TOPICS <= set(watcher.records('graph')[-1]['recorded']), STARTUP,
-                 message='the recorder subscribed to every topic')
-        seen = watcher.records('graph')[-1]['topics']
+        hosts = fly(net, procs, tmp_path, bag)
+        seen = hosts['watcher'].records('graph')[-1]['topics']
         # UDPv4 only on both ends of the link: no node there maps a shared-memory segment.
-        ends = {'sim': descendants(sim.proc.pid), 'pilot': [pilot.proc.pid]}
+        ends = {'sim': descendants(hosts['sim'].proc.pid), 'pilot': [hosts['pilot'].proc.pid]}
         assert len(ends['sim']) >= 2, ends
         shm = {role: set().union(*(shared_memory_segments(p) for p in pids))
                for role, pids in ends.items()}
-        recorder_shm = shared_memory_segments(recorder.proc.pid)
-        t_cut = time.time()  # before the cut: the measured latency can only be longer
-        net.cut('pilot')
-        wait_for(lambda: any(e['t'] >= t_cut and e['fault'] == FAULT_FAILSAFE
-                             for e in watcher.records('esc')), 30.0,
-                 message='the receiver in failsafe after the cut')
-        wait_for(lambda: any(s['t'] >= t_cut and s['failsafe']
-                             for s in watcher.records('status')), 30.0,
-                 message='receiver/status in failsafe after the cut')
-        assert sim.proc.poll() is None and pilot.proc.poll() is None, sim.tail() + pilot.tail()
-        t_up = time.time()
-        net.restore('pilot')
-        wait_for(lambda: any(s['t'] >= t_up and s['link_ok'] and not s['failsafe']
-                             for s in watcher.records('status')), 60.0,
-                 message="the receiver's link back after the pilot's link came up")
-        # ... and the pilot's stick (the mission's full forward) drives the roll ESC again.
-        wait_for(lambda: any(e['t'] >= t_up and e['fault'] != FAULT_FAILSAFE and e['duty'] > 0.5
-                             for e in watcher.records('esc')), 60.0,
-                 message='the roll ESC forward again after the link came back')
-        recorder.proc.send_signal(signal.SIGINT)
-        try:
-            recorder.proc.wait(timeout=STARTUP)
-        except subprocess.TimeoutExpired:
-            pytest.fail(f'the recorder still runs {STARTUP:g} s after SIGINT: {recorder.tail()}')
-        assert recorder.proc.returncode == 0, recorder.tail()
-        states = watcher.records('state')
+        recorder_shm = shared_memory_segments(hosts['recorder'].proc.pid)
+        t_cut = cut_and_restore(net, hosts)
+        stop(hosts['recorder'])
+        states = hosts['watcher'].records('state')
     print(f'shared-memory segments mapped: {shm}; by the recorder (LOCALHOST) '
           f'{len(recorder_shm)}')
     assert shm == {'sim': set(), 'pilot': set()}
@@ -242,22 +291,11 @@ def test_graph_over_three_namespaces(lab, tmp_path):
     moved = max(s['x'] for s in states) - states[0]['x']
     print(f'robot: {moved:.3f} m forward, top speed {max(s["speed"] for s in states):.3f} m/s')
     assert moved > 0.05
-    # -- the bag holds every topic of the three hosts, each with messages.
-    with BagReader(str(bag)) as reader:
-        counts = {name: info.message_count for name, info in reader.topics.items()}
-    print('bag:', ', '.join(f'{k} {v}' for k, v in sorted(counts.items())))
-    assert TOPICS <= set(seen), sorted(TOPICS - set(seen))
-    missing = sorted(t for t in TOPICS if not counts.get(t))
-    assert not missing, f'topics missing from the bag: {missing}'
-    # Every other topic the graph offers is in the bag too (recorded; some carry nothing
-    # unless used: cmd_vel, setpoints, /parameter_events), but the hidden ones (_action/...)
-    # that record -a leaves out, as ros2 bag does.
-    hidden = {t for t in seen if any(part.startswith('_') for part in t.split('/'))}
-    assert set(seen) - hidden <= set(counts), sorted(set(seen) - hidden - set(counts))
+    check_bag(bag, seen)
     # -- the cut: failsafe within the bound, measured on the receiver's stamps.
     timeout = receiver_failsafe_timeout()
-    esc, status, period = first_failsafe(bag, t_cut)
-    assert esc is not None and status is not None, 'no failsafe in the bag'
+    esc, status, period = first_failsafe(hosts['watcher'], t_cut)
+    assert esc is not None and status is not None, 'no failsafe after the cut'
     print(f'cut -> failsafe: ESC outputs {esc - t_cut:.3f} s, receiver/status '
           f'{status - t_cut:.3f} s (status every {period:.3f} s; failsafe_timeout {timeout} s)')
     # The last frame came before the cut: the failsafe cannot come sooner than the timeout

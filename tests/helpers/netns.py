@@ -104,12 +104,35 @@ class Lab:
         """``argv`` run inside the namespace of ``role`` (ip netns exec execs it: same pid)."""
         return ['ip', 'netns', 'exec', self.namespaces[role], *argv]
 
-    def cut(self, role):
-        """Take the link of ``role`` down (its veth end): its namespace is cut off."""
-        _ip('-n', self.namespaces[role], 'link', 'set', self.interface(role), 'down')
+    def arm_cut(self, role):
+        """Start an ``ip -batch`` in the namespace of ``role`` that waits for :meth:`cut`.
+
+        So that the cut is one line written to a running process, not a process start (which
+        takes tens of ms on a loaded machine) after the time taken as the cut's.
+        """
+        self._cutter = subprocess.Popen(['ip', '-n', self.namespaces[role], '-batch', '-'],
+                                        stdin=subprocess.PIPE, text=True)
+        self._cut_line = f'link set dev {self.interface(role)} down\n'
+
+    def cut(self):
+        """Take the armed link down (its veth end): that namespace is cut off."""
+        self._cutter.stdin.write(self._cut_line)
+        self._cutter.stdin.flush()
+
+    def _disarm(self):
+        cutter, self._cutter = getattr(self, '_cutter', None), None
+        if cutter is not None:
+            cutter.stdin.close()
+            try:
+                return cutter.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                cutter.kill()
+                return cutter.wait()
+        return 0
 
     def restore(self, role):
         """Bring the link of ``role`` up again, with its multicast route (a down link lost it)."""
+        assert self._disarm() == 0, 'ip -batch failed to take the link down'
         ns, dev = self.namespaces[role], self.interface(role)
         _ip('-n', ns, 'link', 'set', dev, 'up')
         _ip('-n', ns, 'route', 'replace', '224.0.0.0/4', 'dev', dev)
@@ -117,6 +140,7 @@ class Lab:
     def destroy(self):
         """Delete every namespace this lab made (their veths and bridge go with them)."""
         errors = []
+        self._disarm()
         for ns in reversed(self.made):
             proc = subprocess.run(['ip', 'netns', 'del', ns], capture_output=True, text=True,
                                   check=False)
