@@ -20,6 +20,10 @@ from gymnasium.utils.env_checker import check_env
 import numpy as np
 import pytest
 
+# The first test pays for the model's numba compile when the cache is cold (a fresh install):
+# minutes on a loaded 2-core machine.
+pytestmark = pytest.mark.timeout(600)
+
 
 @pytest.fixture(scope='module', autouse=True)
 def warm():
