@@ -37,3 +37,14 @@ start:                          # optional: where the robot starts (it rests or 
   x: -12.0                      # [m] on the map: inside the profile's x range (a heightfield's
   y: 0.0                        # [m] rectangle); default 0
   yaw_deg: 0.0                  # [deg] heading, counter-clockwise from east (+x); default 0
+
+# Several robots instead of `start` (the two are exclusive): one mapping per robot, each with
+# its own namespace /NAME, receiver and transmitter. Without `robots` the world holds one robot
+# named `ampsphere` at `start`, bound to transmitter 0x5A17 (the single-robot graph).
+# robots:
+#   - name: red                 # a ROS name: a letter, then letters, digits, single '_'
+#     x: -12.0                  # [m] on the map, like start.x
+#     y: 0.0                    # [m]
+#     yaw_deg: 0.0              # [deg]
+#     transmitter_id: 23063     # [-] integer in [0, 2^32), unique; default 0x5A17 + index
+#   - {name: blue, x: -12.0, y: 1.0, yaw_deg: 0.0, transmitter_id: 23064}

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 import yaml
 
-SHIPPED = ('beach', 'calm_water', 'flat_land', 'ramps', 'river', 'waves')
+SHIPPED = ('arena', 'beach', 'calm_water', 'flat_land', 'ramps', 'river', 'waves')
 
 
 def _valid():
@@ -57,7 +57,7 @@ _DELETE = object()
 
 
 def test_shipped_worlds_are_the_documented_set():
-    """The six worlds of docs/world.md ship and load; --medium names map onto two of them."""
+    """The seven worlds of docs/world.md ship and load; --medium names map onto two of them."""
     assert set(SHIPPED) <= set(world_names())
     for name in world_names():
         world = load_world(name)

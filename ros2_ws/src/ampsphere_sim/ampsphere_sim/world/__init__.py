@@ -28,9 +28,15 @@ from ampsphere_sim.world.loader import (
                                         WORLDS_DIR,
 )
 from ampsphere_sim.world.model import Ground, Heightfield, Start, Water, Waves, World, WorldError
+from ampsphere_sim.world.robots import (
+                                        DEFAULT_ROBOT_NAME,
+                                        DEFAULT_TRANSMITTER_ID,
+                                        Robot,
+                                        valid_robot_name,
+)
 
-__all__ = ['Ground', 'ground_friction', 'ground_height', 'ground_normal', 'Heightfield',
-           'load_world', 'MEDIUM_WORLDS', 'parse_world', 'resolve_world_path',
+__all__ = ['DEFAULT_ROBOT_NAME', 'DEFAULT_TRANSMITTER_ID', 'Ground', 'ground_friction', 'ground_height', 'ground_normal', 'Heightfield',
+           'load_world', 'MEDIUM_WORLDS', 'parse_world', 'resolve_world_path', 'Robot',
            'solve_dispersion', 'Start', 'Water', 'water_elevation', 'water_velocity', 'Waves',
-           'wave_number', 'wavelength', 'World', 'world_argument', 'world_names',
+           'valid_robot_name', 'wave_number', 'wavelength', 'World', 'world_argument', 'world_names',
            'WorldError', 'WORLDS_DIR']

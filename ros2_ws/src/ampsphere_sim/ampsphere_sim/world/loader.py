@@ -22,6 +22,9 @@ Rules beyond types and ranges (``docs/world.md`` lists every key):
   coefficients within (0, 2].
 - The start lies on the map: inside the profile's x range (a one-point profile bounds
   nothing), inside a heightfield's rectangle.
+- ``robots`` (optional, exclusive with ``start``) lists the robots, each with a unique ROS
+  name, a unique transmitter id, a start on the map, no two shells overlapping
+  (:mod:`ampsphere_sim.world.robots`); without it the world holds one robot ``ampsphere``.
 """
 
 import math
@@ -40,6 +43,7 @@ from ampsphere_sim.world.model import (
     World,
     WorldError,
 )
+from ampsphere_sim.world.robots import parse_robots
 import yaml
 
 WORLDS_DIR = Path(__file__).resolve().parent.parent / 'worlds'
@@ -54,7 +58,7 @@ DEFAULT_FRICTION = 0.8        # [-] the model's mu_ground
 
 # The keys each mapping of a world file may hold (docs/world.md documents every one).
 KEYS = {
-    '': ('ground', 'water', 'start', 'description'),
+    '': ('ground', 'water', 'start', 'robots', 'description'),
     'ground': ('profile', 'heightfield', 'friction', 'friction_wet'),
     'ground.heightfield': ('origin', 'spacing', 'z'),
     'water': ('level', 'current', 'waves', 'depth'),
@@ -237,8 +241,12 @@ def parse_world(data: Any, source: str = '<mapping>', name: str = '', path: str 
     ground = _ground(check, data['ground'])
     water = _water(check, data.get('water'), ground)
     start = _start(check, data.get('start', {}), ground)
+    robots = parse_robots(check, data, start, ground.extent)
+    if 'robots' in data:
+        first = robots[0]
+        start = Start(x=first.x, y=first.y, yaw_deg=first.yaw_deg)
     return World(name=name, path=path, ground=ground, water=water, start=start,
-                 description=description)
+                 description=description, robots=robots)
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):

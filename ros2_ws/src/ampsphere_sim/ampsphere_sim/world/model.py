@@ -11,6 +11,7 @@ See ``docs/world.md`` for the file format and the equations of the fields.
 from dataclasses import dataclass, field
 from typing import Optional, Tuple
 
+from ampsphere_sim.world.robots import Robot
 import numpy as np
 
 
@@ -130,7 +131,7 @@ class Start:
 
 @dataclass(frozen=True, eq=False)
 class World:
-    """One amphibious world: ground, optional water, the robot's start."""
+    """One amphibious world: ground, optional water, the robots and their starts."""
 
     name: str                  # shipped name or the file's stem
     path: str                  # absolute path of the file ('' when built from a mapping)
@@ -138,6 +139,20 @@ class World:
     water: Optional[Water]     # None: a dry world
     start: Start = field(default_factory=Start)
     description: str = ''
+    robots: Tuple[Robot, ...] = (Robot(),)   # the robots; start is robots[0]'s
+
+    @property
+    def robot_names(self) -> Tuple[str, ...]:
+        """The robots' names, in file order."""
+        return tuple(robot.name for robot in self.robots)
+
+    def robot(self, name: str) -> Robot:
+        """Return the robot called ``name``; KeyError naming the known ones if none."""
+        for robot in self.robots:
+            if robot.name == name:
+                return robot
+        raise KeyError(f'{name!r}: no such robot in world {self.name or self.path!r} '
+                       f'(robots: {", ".join(self.robot_names)})')
 
     @property
     def has_water(self) -> bool:
