@@ -100,10 +100,10 @@ def parse_robots(check, data, start, extent) -> Tuple[Robot, ...]:
         robot = _robot(check, item, i, extent)
         for j, other in enumerate(robots):
             if other.name == robot.name:
-                check.fail(f'robots[{i}].name', f'{robot.name!r} is already robots[{j}]\'s')
+                check.fail(f'robots[{i}].name', f"{robot.name!r} is already robots[{j}]'s")
             if other.transmitter_id == robot.transmitter_id:
                 check.fail(f'robots[{i}].transmitter_id', f'{robot.transmitter_id} is already '
-                           f'robots[{j}] ({other.name})\'s')
+                           f"robots[{j}] ({other.name})'s")
             gap = math.hypot(robot.x - other.x, robot.y - other.y)
             if gap < MIN_SEPARATION:
                 check.fail(f'robots[{i}]', f'{robot.name} starts {gap:.3g} m from '
