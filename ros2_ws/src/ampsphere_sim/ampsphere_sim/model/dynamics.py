@@ -31,6 +31,7 @@ from ampsphere_sim.model.layout import (
     N_STATE,
     S_CHARGE,
     S_ENERGY,
+    U_EXT,
 )
 from ampsphere_sim.model.motors import battery_ocv, motor_current, MotorConstants
 from ampsphere_sim.world import (
@@ -497,6 +498,10 @@ def reference_rhs(y, t, params, derived, u, world):
         fin_forces(q, v_o, w_s, eta - q[2], t, p, derived, world, loads)
     d, n = ground_contact(q, qd, w_s, eta, p, world, loads)
     fin_contact(q, qd, w_s, eta, d, n, p, derived, world, loads)
+    external = np.asarray(u[U_EXT:U_EXT + 6], float)   # other robots' shells (model/fleet.py)
+    loads.force += external[0:3]
+    loads.torque += external[3:6]
+    e['work_robots'] = float(external[0:3] @ v_o + external[3:6] @ w_s)
     b += np.concatenate([loads.force, np.zeros(5)]) + js.T @ loads.torque
     qdd = np.linalg.solve(m, b)
     dy = np.zeros(N_STATE)

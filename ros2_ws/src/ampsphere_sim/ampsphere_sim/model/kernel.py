@@ -19,6 +19,7 @@ import math
 from ampsphere_sim.model.kernel_bodies import (
     bias_terms,
     gravity,
+    K_WS,
     kinematics,
     mass_matrix,
     N_KIN,
@@ -37,7 +38,7 @@ from ampsphere_sim.model.kernel_forces import (
 )
 from ampsphere_sim.model.kernel_ground import fin_contact, ground_contact
 from ampsphere_sim.model.kernel_util import HAVE_NUMBA, njit
-from ampsphere_sim.model.layout import A_INDEX, S_ENERGY
+from ampsphere_sim.model.layout import A_INDEX, E_INDEX, S_ENERGY, U_EXT
 from ampsphere_sim.world.compiled import (
     fluid_velocity_at,
     surface_at,
@@ -50,6 +51,7 @@ from ampsphere_sim.world.compiled import (
 import numpy as np
 
 A_IMM = A_INDEX['immersion']
+E_ROBOTS = E_INDEX['work_robots']
 DT_FLUID = 1e-4  # [s] half-interval of the water acceleration's central difference
 
 __all__ = ['fin_table', 'HAVE_NUMBA', 'morsi_alexander', 'rhs', 'rhs_ws', 'rk4_advance',
@@ -144,6 +146,13 @@ def rhs_ws(y, t, p, fins, pts, u, wf, hf, dy, aux, J, W, V, kin, ft):
         fin_forces(y, t, eta - y[2], kin, fins, p, wf, ft, e, aux)
     d, nx, ny, nz = ground_contact(y, eta, kin, p, wf, hf, ft, e, aux)
     fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux)
+    # The external wrench (other robots' shells) and its power on this robot.
+    ws = K_WS
+    e[E_ROBOTS] = (u[U_EXT] * y[8] + u[U_EXT + 1] * y[9] + u[U_EXT + 2] * y[10]
+                   + u[U_EXT + 3] * kin[ws] + u[U_EXT + 4] * kin[ws + 1]
+                   + u[U_EXT + 5] * kin[ws + 2])
+    for i in range(6):
+        ft[i] += u[U_EXT + i]
     Js = J[1]
     for i in range(8):
         b[i] += Js[0, i] * ft[3] + Js[1, i] * ft[4] + Js[2, i] * ft[5]

@@ -20,7 +20,7 @@ S_CHARGE = 16
 ENERGY_TERMS = ('work_roll_motor', 'work_spin_motor', 'diss_internal', 'diss_pressure',
                 'diss_friction', 'diss_traction', 'diss_fins', 'diss_heave', 'diss_yaw_water',
                 'diss_ground_slip', 'diss_rolling', 'diss_pivot', 'work_fluid',
-                'work_contact_spring', 'diss_contact')
+                'work_contact_spring', 'diss_contact', 'work_robots')
 S_ENERGY = 17
 N_STATE = S_ENERGY + len(ENERGY_TERMS)
 E_INDEX = {name: i for i, name in enumerate(ENERGY_TERMS)}
@@ -32,9 +32,12 @@ MEDIUM_SHORE = 2
 MEDIA = {'land': MEDIUM_LAND, 'water': MEDIUM_WATER, 'shore': MEDIUM_SHORE}
 MEDIUM_NAMES = {v: k for k, v in MEDIA.items()}
 
-# Inputs: per motor a mode (0 torque, 1 voltage) and a value; power switch; servo current.
+# Inputs: per motor a mode (0 torque, 1 voltage) and a value; power switch; servo current;
+# an external wrench on the shell (world frame: force [N] at the centre, torque [N m] about it),
+# which other robots' shells exert in a shared world (model/fleet.py; zero for one robot).
 U_MODE_L, U_VAL_L, U_MODE_R, U_VAL_R, U_POWER, U_SERVO_I = range(6)
-N_INPUT = 6
+U_EXT = 6
+N_INPUT = 12
 MODE_TORQUE = 0.0
 MODE_VOLTAGE = 1.0
 

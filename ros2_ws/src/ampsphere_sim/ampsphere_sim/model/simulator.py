@@ -42,7 +42,7 @@ from ampsphere_sim.model.layout import (
 )
 from ampsphere_sim.model.motors import MotorConstants, PanServo
 from ampsphere_sim.model.params import default_params, ModelParams
-from ampsphere_sim.world import load_world, MEDIUM_WORLDS, World
+from ampsphere_sim.world import load_world, MEDIUM_WORLDS, Start, World
 from ampsphere_sim.world.compiled import pack_world
 import numpy as np
 
@@ -133,7 +133,8 @@ class Simulator:
     """
 
     def __init__(self, params: ModelParams | None = None, medium: str = 'water',
-                 max_step: float = 1e-3, backend: str = 'compiled', world: World | None = None):
+                 max_step: float = 1e-3, backend: str = 'compiled', world: World | None = None,
+                 start: Start | None = None):
         if backend not in BACKENDS:
             raise ValueError('backend: must be one of %s, got %r' % (BACKENDS, backend))
         if not (math.isfinite(max_step) and max_step > 0.0):
@@ -151,6 +152,7 @@ class Simulator:
         self._aux = np.zeros(N_AUX)
         self._servo = PanServo(self.params.servo_slew, self.params.servo_limit)
         self.t = 0.0
+        self.start = start    # None: the world's start (a fleet gives each robot its own)
         if world is None:
             world = _medium_world(medium)
         self._set_world(world)
@@ -164,12 +166,12 @@ class Simulator:
     def reset(self, state: dict | None = None) -> None:
         """Rest at the world's start (or at named coordinates/velocities), full battery.
 
-        Unnamed x, y and psi come from ``world.start``; an unnamed z is the static
-        equilibrium there (resting on the ground or floating, whichever holds).
+        Unnamed x, y and psi come from ``start`` (default ``world.start``); an unnamed z is
+        the static equilibrium there (resting on the ground or floating, whichever holds).
         """
         self.t = 0.0
         self._y = np.zeros(N_STATE)
-        start = self.world.start
+        start = self.start or self.world.start
         self._y[0], self._y[1], self._y[5] = start.x, start.y, math.radians(start.yaw_deg)
         names = COORDINATES + tuple(c + '_dot' for c in COORDINATES)
         for name, value in (state or {}).items():
@@ -279,10 +281,8 @@ class Simulator:
         dt == 0 returns the current output; dt < 0 or non-finite raises ValueError.
         """
         dt = _finite('dt', dt)
-        n, h = substeps(dt, self.max_step)
+        n, h = self._begin_step(dt)
         if n:
-            moving = self._servo.step(dt)
-            self._u[U_SERVO_I] = self.params.servo_current if moving else 0.0
             if self.backend == 'compiled':
                 kernel.rk4_advance(self._y, self.t, h, n, self._p, self._fins, self._pts,
                                    self._u, self._wf, self._hf, self._aux)
@@ -293,9 +293,20 @@ class Simulator:
                     self._y = rk4_step_t(self._reference_f, t0 + k * h, self._y, h)
                 self.t += dt
                 self._refresh_aux()
-            if not math.isfinite(float(self._y.sum())):
-                raise FloatingPointError('simulation diverged at t = %.6g s' % self.t)
+            self._check_finite()
         return self.output()
+
+    def _begin_step(self, dt: float) -> tuple:
+        """Split a checked dt [s] into (n, h) substeps and move the servo by dt."""
+        n, h = substeps(dt, self.max_step)
+        if n:
+            moving = self._servo.step(dt)
+            self._u[U_SERVO_I] = self.params.servo_current if moving else 0.0
+        return n, h
+
+    def _check_finite(self) -> None:
+        if not math.isfinite(float(self._y.sum())):
+            raise FloatingPointError('simulation diverged at t = %.6g s' % self.t)
 
     def _reference_f(self, t: float, y: np.ndarray) -> np.ndarray:
         return reference_rhs(y, t, self.params, self.derived, self._u, self.world)[0]

@@ -70,6 +70,10 @@ class TfFrames:
             return
         self._static_key = key
         stamp = self.now_stamp()
-        self.tf_static_pub.publish(TFMessage(transforms=[
-            _transform(self.prefix, parent, child, translation, quaternion, stamp)
-            for parent, child, translation, quaternion in fixed]))
+        transforms = [_transform(self.prefix, parent, child, translation, quaternion, stamp)
+                      for parent, child, translation, quaternion in fixed]
+        world_frame = getattr(self, 'world_frame', '')
+        if world_frame:   # several robots: world -> NAME/odom (identity: odom is world-fixed)
+            transforms.append(_transform('', world_frame, self.prefix + 'odom',
+                                         (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), stamp))
+        self.tf_static_pub.publish(TFMessage(transforms=transforms))
