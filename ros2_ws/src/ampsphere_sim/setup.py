@@ -27,6 +27,7 @@ setup(
     entry_points={
         'console_scripts': [
             'dynamics = ampsphere_sim.dynamics_node:main',
+            'fleet = ampsphere_sim.fleet_node:main',
             'simulate = ampsphere_sim.headless:main',
         ],
     },

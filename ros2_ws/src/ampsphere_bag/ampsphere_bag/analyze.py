@@ -99,6 +99,20 @@ def _save(fig: Figure, path: str):
     fig.savefig(path, dpi=100)
 
 
+def robot_namespaces(topics) -> List[str]:
+    """Return the namespaces NS (sorted) of the bag's ``NS/state`` RobotState topics.
+
+    ``topics`` maps topic name to type name (``BagReader.topics``) or to an object with a
+    ``type`` attribute.
+    """
+    found = []
+    for name, info in topics.items():
+        kind = info if isinstance(info, str) else getattr(info, 'type', '')
+        if name.endswith('/state') and kind.replace('/msg/', '/') == 'ampsphere_msgs/RobotState':
+            found.append(name[:-len('/state')] or '/')
+    return sorted(found)
+
+
 def analyze(bag, out_dir: str, *, namespace: str = '/ampsphere',
             topics: Optional[Dict[str, str]] = None, max_points: int = 4000,
             speed_threshold: float = 0.4, steady_fraction: float = 0.2) -> dict:

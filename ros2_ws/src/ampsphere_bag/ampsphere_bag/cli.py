@@ -237,6 +237,9 @@ def build_parser(prog='ampsphere bag'):
     ana.add_argument('--out', required=True, metavar='DIR', help='output directory')
     ana.add_argument('--namespace', default='/ampsphere',
                      help='namespace of the robot topics (default /ampsphere)')
+    ana.add_argument('--all-robots', action='store_true',
+                     help='every robot of the bag (each namespace NS with a NS/state topic), '
+                          'each into DIR/NAME/')
     ana.add_argument('--threshold', type=_nonneg_float, default=0.4, metavar='M_PER_S',
                      help='report when the speed first reaches this (default 0.4 m/s)')
     ana.add_argument('--steady-fraction', type=_pos_float, default=0.2, metavar='F',
@@ -458,6 +461,21 @@ def cmd_analyze(args, prog, ros_args):
         raise BagError('--steady-fraction must be in (0, 1]')
     if args.max_points < 2:
         raise BagError('--max-points must be >= 2')
+    if args.all_robots:
+        from .analyze import robot_namespaces
+        from .reader import open_bag
+        found = robot_namespaces(open_bag(args.bag).topics)
+        if not found:
+            raise BagError(f'{args.bag}: no robot in the bag (no NS/state topic of '
+                           'ampsphere_msgs/msg/RobotState)')
+        for ns in found:
+            summary = analyze(args.bag, os.path.join(args.out, ns.strip('/').replace('/', '_')),
+                              namespace=ns, topics=dict(args.topic_overrides) or None,
+                              max_points=args.max_points, speed_threshold=args.threshold,
+                              steady_fraction=args.steady_fraction)
+            print(f'{ns}: wrote {len(summary["plots"])} plot(s) and summary.json to '
+                  f'{os.path.abspath(os.path.join(args.out, ns.strip("/").replace("/", "_")))}')
+        return 0
     summary = analyze(args.bag, args.out, namespace=args.namespace,
                       topics=dict(args.topic_overrides) or None, max_points=args.max_points,
                       speed_threshold=args.threshold, steady_fraction=args.steady_fraction)

@@ -21,6 +21,7 @@ from ament_index_python.packages import (
 )
 from ampsphere_sim.world import load_world, world_argument, world_names, WorldError
 
+from .fleet_plan import fleet_commands, is_fleet
 from .graph import (
     check_namespace,
     check_respawn_delay,
@@ -164,18 +165,22 @@ def plan_graph(args):
     if port is not None and not 0 <= port <= 65535:
         raise GraphError(f'--port must lie in 0-65535, got {port}')
     sets = parse_set(args.set)
-    world = None
+    world = loaded = None
     if getattr(args, 'world', None) is not None:
         # Checked here, so that a bad file stops `up` with one line before any node starts;
         # a relative path is made absolute: the nodes may run in another directory.
         world = world_argument(args.world)
         try:
-            load_world(args.world)
+            loaded = load_world(args.world)
         except WorldError as exc:
             raise GraphError(str(exc)) from None
     unknown = set(sets) - {n.name for n in graph.nodes}
     if unknown:
         raise GraphError(f'--set names unknown node(s): {", ".join(sorted(unknown))}')
+    if is_fleet(loaded):   # several robots: one simulation, each robot's nodes in /NAME
+        commands = fleet_commands(args, graph, loaded, world, sets, resolve_executable,
+                                  resolve_share)
+        return commands, respawn_plan(args, graph, [name for name, _ in commands])
     commands, hosted = [], []
     own = []
     for spec in graph.nodes:

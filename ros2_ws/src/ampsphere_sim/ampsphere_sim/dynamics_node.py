@@ -69,13 +69,11 @@ OUTPUT_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
 class DynamicsNode(Inputs, Outputs, TfFrames, Services, SimulationInterfaces, RealtimeLoop,
                    FastLoop, Node):
 
-    def __init__(self):
-        super().__init__('dynamics')
+    def __init__(self, **node_kwargs):
+        super().__init__('dynamics', **node_kwargs)
         p = self._declare_parameters()
         self.p = p
-        self.world = self._load_world(p)
-        self.sim = Simulator(self.params, world=self.world, max_step=p['physics_dt'])
-        self._reset_state()
+        self._make_sim(p)
         self.paused = bool(p['start_paused'])
         self.fast = p['clock_mode'] == 'fast'
         self.sim_time_ns = 0
@@ -103,6 +101,12 @@ class DynamicsNode(Inputs, Outputs, TfFrames, Services, SimulationInterfaces, Re
             f"clock {p['clock_mode']}"
             + (f", speed {p['speed']:g}x" if self.fast and p['speed'] else
                ', lockstep' if self.fast else '') + (', paused' if self.paused else ''))
+
+    def _make_sim(self, p):
+        """Load the world and the robot's Simulator at its start (fleet_node: a fleet's)."""
+        self.world = self._load_world(p)
+        self.sim = Simulator(self.params, world=self.world, max_step=p['physics_dt'])
+        self._reset_state()
 
     # ---- parameters -----------------------------------------------------------------------
 

@@ -132,8 +132,22 @@ def grid_mesh(heights, xs, ys):
     return pts, tri.reshape(-1).astype(int).tolist()
 
 
+# Robot colours of a world with several robots (in world order, then again).
+ROBOT_COLORS = ((0.9, 0.2, 0.2), (0.2, 0.4, 0.95), (0.2, 0.75, 0.3), (0.95, 0.75, 0.1),
+                (0.7, 0.3, 0.85), (0.1, 0.8, 0.8), (0.95, 0.5, 0.2), (0.5, 0.5, 0.5))
+
+
+def robot_color(index):
+    """Return the (r, g, b) of robot ``index`` of a world (ROBOT_COLORS, cycled)."""
+    return ROBOT_COLORS[int(index) % len(ROBOT_COLORS)]
+
+
 class SceneBuilder:
     """Builds the scene of one robot. ``prefix``: frame-id prefix (the graph's namespace).
+
+    With a ``label`` (several robots in one world) the robot's entity ids carry the prefix
+    too (``red/shell``: unique in the shared scene), its shell is tinted with ``color``
+    (r, g, b) and a text with the label floats above it.
 
     :param params: the model parameters (``ampsphere_sim.model.params.ModelParams``).
     :param world: a :class:`ampsphere_view.worldview.SceneWorld`.
@@ -145,7 +159,7 @@ class SceneBuilder:
     """
 
     def __init__(self, params, world, prefix='', trail_seconds=30.0, transmitter=(0.0, 0.0),
-                 ranges=(60.0, 500.0), extent=15.0, cells=30):
+                 ranges=(60.0, 500.0), extent=15.0, cells=30, label='', color=None):
         if not trail_seconds > 0 or not extent > 0 or int(cells) < 1:
             raise ValueError('trail_seconds and extent must be > 0 and cells >= 1')
         self.params = params
@@ -157,11 +171,13 @@ class SceneBuilder:
         self.extent = float(extent)
         self.cells = int(cells)
         self.derived = derive(params)
+        self.label = str(label)
+        self.color = tuple(float(c) for c in color) if color is not None else None
         self.trail = deque()
         self._fins = fin_triangles(params)
         self._static = self._static_entities()
         # Built once: the bodies never change shape (frame-locked, their stamp is not used).
-        self._static_list = [SceneEntity(frame_id=self.frame(frame), id=name,
+        self._static_list = [SceneEntity(frame_id=self.frame(frame), id=self.entity_id(name),
                                          frame_locked=True, **parts)
                              for name, (frame, parts) in self._static.items()]
         self._ground_cache = {}
@@ -170,6 +186,10 @@ class SceneBuilder:
 
     def frame(self, name):
         return self.prefix + name
+
+    def entity_id(self, name):
+        """Entity id: ``name``, or ``PREFIX name`` for a labelled robot (several robots)."""
+        return self.prefix + name if self.label else name
 
     def height_offset(self, state):
         from .worldview import medium_name
@@ -180,13 +200,15 @@ class SceneBuilder:
     def _static_entities(self):
         p, d = self.params, self.derived
         r = p.radius
+        tint = self.color
         shell = {
             'spheres': [SpherePrimitive(pose=_IDENTITY, size=Vector3(x=2 * r, y=2 * r, z=2 * r),
-                                     color=_color(SHELL_COLOR))],
+                                     color=_color(tint + (0.35,) if tint else SHELL_COLOR))],
             'lines': [LinePrimitive(type=LinePrimitiveLineType.LineLoop, pose=_IDENTITY,
                                  thickness=2.0, scale_invariant=True,
                                  points=_points(circle(r * 1.002, 72, axis)),
-                                 color=_color(RING_COLOR)) for axis in ('y', 'x')],
+                                 color=_color(tint + (0.9,) if tint else RING_COLOR))
+                      for axis in ('y', 'x')],
             'triangles': [TriangleListPrimitive(pose=_IDENTITY,
                                              points=_points(self._fins.reshape(-1, 3)),
                                              color=_color(FIN_COLOR))] if len(self._fins) else []}
@@ -206,8 +228,14 @@ class SceneBuilder:
                                  thickness=2.0, scale_invariant=True,
                                  points=_points([(0, 0, 0), (0.6, 0, 0)]),
                                  color=_color((0.1, 0.9, 0.9, 1.0)))]}
-        return {'shell': ('shell', shell), 'idu': ('base_link', idu),
-                'rotator': ('rotator', rotator), 'camera': ('camera', camera)}
+        entities = {'shell': ('shell', shell), 'idu': ('base_link', idu),
+                    'rotator': ('rotator', rotator), 'camera': ('camera', camera)}
+        if self.label:
+            entities['label'] = ('base_link', {'texts': [TextPrimitive(
+                pose=_pose((0.0, 0.0, r + 0.15)), billboard=True, font_size=16.0,
+                scale_invariant=True, color=_color((tint or (1.0, 1.0, 1.0)) + (1.0,)),
+                text=self.label)]})
+        return entities
 
     def add_trail(self, t, state):
         """Remember the centre at time ``t`` [s] (kept for ``trail_seconds``)."""
@@ -229,22 +257,31 @@ class SceneBuilder:
         entities = list(self._static_list)
         if len(self.trail) >= 2:
             entities.append(SceneEntity(
-                timestamp=stamp, frame_id=self.frame('odom'), id='trail', frame_locked=True,
+                timestamp=stamp, frame_id=self.frame('odom'), id=self.entity_id('trail'),
+                frame_locked=True,
                 lines=[LinePrimitive(type=LinePrimitiveLineType.LineStrip, pose=_IDENTITY,
                                      thickness=3.0, scale_invariant=True,
                                      points=_points([p for _, p in self.trail]),
                                      color=_color(TRAIL_COLOR))]))
         return SceneUpdate(entities=entities)
 
-    def transforms(self, state, t_ns):
-        """FrameTransforms of odom -> base_link -> shell, rotator, camera (-> camera_optical)."""
+    def transforms(self, state, t_ns, world_frame=''):
+        """FrameTransforms of odom -> base_link -> shell, rotator, camera (-> camera_optical).
+
+        With ``world_frame`` (several robots) also ``world_frame`` -> PREFIX odom (identity:
+        every robot's odom is world-fixed), which joins the robots' trees.
+        """
         stamp = timestamp(t_ns)
+        frames = list(frame_transforms(state, self.params.l_oa, self.prefix,
+                                       self.height_offset(state)))
+        if world_frame:
+            frames.insert(0, (world_frame, self.frame('odom'), (0.0, 0.0, 0.0),
+                              (0.0, 0.0, 0.0, 1.0)))
         return FrameTransforms(transforms=[
             FrameTransform(timestamp=stamp, parent_frame_id=parent, child_frame_id=child,
                            translation=Vector3(x=t[0], y=t[1], z=t[2]),
                            rotation=Quaternion(x=q[0], y=q[1], z=q[2], w=q[3]))
-            for parent, child, t, q in frame_transforms(state, self.params.l_oa, self.prefix,
-                                                        self.height_offset(state))])
+            for parent, child, t, q in frames])
 
     # -- world -----------------------------------------------------------------------------
 

@@ -34,7 +34,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from .ros.params_bridge import ParamBridge
 from .ros.relay import Relay
-from .scene import SceneBuilder
+from .scene import robot_color, SceneBuilder
 from .server import ViewServer, ViewServerError
 from .viewparams import view_config, VIEW_SPECS
 from .worldview import load_scene_world, WorldViewError
@@ -78,6 +78,16 @@ def twist_from_json(data):
                 raise ValueError(f'{part}.{axis} is not finite')
             setattr(getattr(msg, part), axis, value)
     return msg
+
+
+WORLD_FRAME = 'world'   # several robots: world -> NAME/odom (as the fleet's /tf_static)
+
+
+class ViewedRobot:
+    """One robot of the scene: its name ('' alone), builder, state reader, last state."""
+
+    def __init__(self, name, builder, state):
+        self.name, self.builder, self.state, self.last = name, builder, state, None
 
 
 class ViewNode(Node):
@@ -125,6 +135,16 @@ class ViewNode(Node):
         # The scene reads the newest state on demand (no message of it reaches Python unless
         # the timer takes it); the relay subscribes to it only while a client watches it.
         self.state = LatestMessage(self, RobotState, 'state', LATEST, raw=True)
+        # Several robots: one builder (own frames, colour, name) and state reader each.
+        self.robots = [ViewedRobot('', self.builder, self.state)]
+        if cfg['robot_names']:
+            self.robots = [ViewedRobot(name, SceneBuilder(
+                default_params(), world, name + '/', cfg['trail_seconds'],
+                (cfg['transmitter_x'], cfg['transmitter_y']),
+                (cfg['video_range'], cfg['control_range']), cfg['extent'], label=name,
+                color=robot_color(i)), LatestMessage(self, RobotState, f'/{name}/state',
+                                                     LATEST, raw=True))
+                for i, name in enumerate(cfg['robot_names'])]
         self.graph_time_ns = None
         sim = bool(self.get_parameter('use_sim_time').value)
         self.relay = Relay(self.relay_node, self.server, exclude=cfg['relay_exclude'],
@@ -143,33 +163,38 @@ class ViewNode(Node):
         self.entity_every = max(1, round(cfg['scene_rate_hz'] / cfg['entity_rate_hz']))
         self.world_every = max(1, round(cfg['scene_rate_hz'] / cfg['world_rate_hz']))
         self.ticks = 0
-        self.last = None
         if cfg['services']:
             self.create_timer(2.0, self._offer_services, clock=wall)
 
     # -- scene -----------------------------------------------------------------------------
 
     def _tick(self):
-        data = self.state.take()
-        if data is None:
-            data = self.last  # paused or slow graph: the scene stays for new clients
-        if data is None:
-            return
-        self.last = data
-        msg = deserialize_message(data, RobotState)
-        state, t_ns = state_dict(msg), stamp_ns(msg)
-        self.graph_time_ns = t_ns
-        b, s = self.builder, self.server
-        b.add_trail(t_ns * 1e-9, state)
-        s.broadcast_time(t_ns)
-        s.tf.log(b.transforms(state, t_ns), log_time=t_ns)
-        # Entities are frame-locked and persist in Foxglove: sent now and then, for new
-        # clients and the trail; the transforms move them in between.
-        if self.ticks % self.entity_every == 0:
-            s.scene.log(b.robot_update(t_ns), log_time=t_ns)
-        if self.ticks % self.world_every == 0:
-            s.world.log(b.world_update((state['x'], state['y']), t_ns * 1e-9, t_ns),
-                        log_time=t_ns)
+        s = self.server
+        first = True
+        for robot in self.robots:
+            data = robot.state.take()
+            if data is None:
+                data = robot.last  # paused or slow graph: the scene stays for new clients
+            if data is None:
+                continue
+            robot.last = data
+            msg = deserialize_message(data, RobotState)
+            state, t_ns = state_dict(msg), stamp_ns(msg)
+            b = robot.builder
+            b.add_trail(t_ns * 1e-9, state)
+            if first:
+                self.graph_time_ns = t_ns
+                s.broadcast_time(t_ns)
+            s.tf.log(b.transforms(state, t_ns, WORLD_FRAME if robot.name else ''),
+                     log_time=t_ns)
+            # Entities are frame-locked and persist in Foxglove: sent now and then, for new
+            # clients and the trail; the transforms move them in between.
+            if self.ticks % self.entity_every == 0:
+                s.scene.log(b.robot_update(t_ns), log_time=t_ns)
+            if first and self.ticks % self.world_every == 0:
+                s.world.log(b.world_update((state['x'], state['y']), t_ns * 1e-9, t_ns),
+                            log_time=t_ns)
+            first = False
         self.ticks += 1
 
     # -- from Foxglove clients -------------------------------------------------------------

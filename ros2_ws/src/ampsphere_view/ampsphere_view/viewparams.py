@@ -33,6 +33,9 @@ VIEW_SPECS = (
               'Foxglove clients'),
     ParamSpec('parameters', True, '-', "offer the graph nodes' parameters to Foxglove "
               'clients (get and set, as NODE.PARAM)'),
+    ParamSpec('robots', '', '-', "several robots: their names, comma-separated (each one's "
+              "/NAME/state and frames NAME/, each with its colour and name); '' = the one "
+              "robot of the view's namespace"),
 )
 
 CAMERA_SPECS = (
@@ -59,6 +62,18 @@ def _range(cfg, name, lo, hi, lo_open=True, hi_open=False):
                          f'{")" if hi_open else "]"}, got {v!r}')
 
 
+def robot_names(text):
+    """Return the robot names of a comma-separated list; ValueError naming a bad one."""
+    from ampsphere_sim.world import valid_robot_name
+    names = [name.strip() for name in str(text).split(',') if name.strip()]
+    for name in names:
+        if not valid_robot_name(name):
+            raise ValueError(f'robots: {name!r} is not a valid ROS name')
+    if len(set(names)) != len(names):
+        raise ValueError(f'robots: a name is given twice in {text!r}')
+    return names
+
+
 def view_config(params):
     cfg = resolve_params(VIEW_SPECS, params, 'view')
     if not 0 <= cfg['port'] <= 65535:
@@ -78,6 +93,7 @@ def view_config(params):
         raise ValueError(f"medium: must be 'water' or 'land', got {cfg['medium']!r}")
     if not 0 <= cfg['nice'] <= 19:
         raise ValueError(f'nice: must lie in 0-19, got {cfg["nice"]}')
+    cfg['robot_names'] = robot_names(cfg['robots'])
     return cfg
 
 

@@ -1,0 +1,115 @@
+"""Two robots in one world (``./ampsphere up --world W`` with ``robots``), flown apart.
+
+One graph for the module (real time, no camera): red and blue, each with its own receiver
+bound to its own transmitter id (from the world), PIDs and topics in ``/red`` and ``/blue``,
+one simulation stepping both. Two probes, one per namespace, are the two pilots' transmitters:
+red full forward, blue full reverse. Checks: they move in opposite directions; each receiver
+accepts its own pilot's frames and refuses the other's; each robot's messages carry its own
+frames (``red/odom``); every publisher of a robot's ESC and override topics lives in that
+robot's namespace; resetting red puts red alone back at its start.
+"""
+
+import math
+
+from graphtools import AMPSPHERE, Processes, wait_for
+from helpers.graph_probe import channels, GraphProbe
+import pytest
+from std_srvs.srv import Trigger
+
+pytestmark = pytest.mark.graph
+
+STARTUP_TIMEOUT = 180.0   # [s] wall, a loaded machine
+RUN_TIMEOUT = 120.0
+RED_ID, BLUE_ID = 0x1001, 0x1002
+WORLD = f"""description: two robots side by side on flat ground (test_fleet_graph)
+ground: {{profile: [[0.0, 0.0]], friction: 0.8}}
+robots:
+  - {{name: red, x: 0.0, y: 0.0, yaw_deg: 0.0, transmitter_id: {RED_ID}}}
+  - {{name: blue, x: 0.0, y: 2.0, yaw_deg: 0.0, transmitter_id: {BLUE_ID}}}
+"""
+
+
+@pytest.fixture(scope='module')
+def fleet(tmp_path_factory):
+    world = tmp_path_factory.mktemp('fleet') / 'two.yaml'
+    world.write_text(WORLD)
+    processes = Processes()
+    red = blue = None
+    try:
+        up = processes.start([AMPSPHERE, 'up', '--world', str(world), '--no-camera'])
+        lines = []
+
+        def graph_up():
+            line = up.stderr.readline()
+            lines.append(line)
+            return '[up] graph up:' in line or up.poll() is not None
+        wait_for(graph_up, STARTUP_TIMEOUT, message='[up] graph up')
+        assert up.poll() is None, ''.join(lines)
+        red = GraphProbe(namespace='/red', record=('state', 'status'))
+        blue = GraphProbe(namespace='/blue', record=('state', 'status'))
+        for probe in (red, blue):
+            wait_for(lambda p=probe: p.subscribers(p.frame_pub) > 0 and p.states,
+                     STARTUP_TIMEOUT, message='receiver subscribed and state arriving')
+        red.transmit(channels(roll=1.0), transmitter_id=RED_ID)
+        blue.transmit(channels(roll=-1.0), transmitter_id=BLUE_ID)
+        wait_for(lambda: red.states[-1].x > 0.1 and blue.states[-1].x < -0.1, RUN_TIMEOUT,
+                 message='red forward and blue backward by 0.1 m')
+        yield red, blue
+    finally:
+        for probe in (red, blue):
+            if probe is not None:
+                probe.close()
+        processes.reap()
+
+
+def test_two_transmitters_fly_two_robots_in_opposite_directions(fleet):
+    red, blue = fleet
+    r, b = red.latest(red.states), blue.latest(blue.states)
+    assert r.x > 0.1 and b.x < -0.1
+    assert abs(r.y) < 0.05 and abs(b.y - 2.0) < 0.05       # each on its own lane
+    for probe, tid in ((red, RED_ID), (blue, BLUE_ID)):
+        status = probe.latest(probe.statuses)
+        assert status.bound_transmitter_id == tid
+        assert status.frames_accepted > 0 and not status.failsafe
+
+
+def test_each_robots_messages_carry_its_own_frames(fleet):
+    red, blue = fleet
+    assert red.latest(red.states).header.frame_id == 'red/odom'
+    assert blue.latest(blue.states).header.frame_id == 'blue/odom'
+
+
+def test_a_robots_command_topics_have_publishers_of_its_own_namespace_only(fleet):
+    red, _ = fleet
+    for robot in ('red', 'blue'):
+        for topic in ('esc/roll', 'esc/spin', 'rc/override'):
+            infos = red.node.get_publishers_info_by_topic(f'/{robot}/{topic}')
+            assert infos, f'/{robot}/{topic}'
+            assert {info.node_namespace for info in infos} == {f'/{robot}'}, topic
+
+
+def test_one_pilots_frames_never_reach_the_other_robot(fleet):
+    """Blue's transmitter id on red's radio is refused as foreign; blue flies on."""
+    red, blue = fleet
+    before = red.latest(red.statuses).rejected_foreign_transmitter
+    red.transmit(channels(roll=1.0), transmitter_id=BLUE_ID)
+    wait_for(lambda: red.latest(red.statuses).rejected_foreign_transmitter >= before + 10,
+             RUN_TIMEOUT, message="red's receiver refuses blue's id")
+    red.transmit(channels(roll=1.0), transmitter_id=RED_ID)
+    assert not blue.latest(blue.statuses).failsafe
+    assert blue.latest(blue.statuses).rejected_foreign_transmitter == 0
+
+
+def test_resetting_one_robot_leaves_the_other_where_it_is(fleet):
+    red, blue = fleet
+    red.silence()
+    blue.silence()
+    wait_for(lambda: red.latest(red.statuses).failsafe and blue.latest(blue.statuses).failsafe,
+             RUN_TIMEOUT, message='both in failsafe (pilots silent)')
+    blue_x = blue.latest(blue.states).x
+    assert red.call(Trigger, 'reset_simulation', Trigger.Request()).success
+    count = len(red.states)
+    wait_for(lambda: len(red.states) > count + 20, RUN_TIMEOUT, message='red states after reset')
+    assert math.hypot(red.latest(red.states).x, red.latest(red.states).y) < 0.02
+    assert blue.latest(blue.states).x == pytest.approx(blue_x, abs=0.05)
+    assert blue.latest(blue.states).x < -0.1
