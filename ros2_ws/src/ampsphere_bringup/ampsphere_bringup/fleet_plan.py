@@ -6,8 +6,8 @@ frame prefix ``NAME``; one process ``dynamics`` (``ampsphere_sim fleet WORLD``) 
 all robots and serves each robot's ``/NAME/dynamics`` node; with ``--view`` one view
 (namespace ``/``, parameter ``robots``) showing every robot in its colour with its name.
 Process names are ``NAME/NODE`` (``dynamics`` and ``view`` for the shared ones).
-``--set NODE.PARAM=V`` applies to that node of every robot. Not with several robots: ``--one-process``, ``--namespace``,
-``--frame-prefix`` (each is a one-line error).
+``--set NODE.PARAM=V`` applies to that node of every robot. Not with several robots:
+``--one-process``, ``--namespace``, ``--frame-prefix`` (each is a one-line error).
 """
 
 from .graph import GraphError, node_command
