@@ -6,13 +6,18 @@ time; beside the single robot's ``Simulator`` of the same run (the baseline), an
 four robots pressed together on flat land (every pair in contact, the contact's own cost).
 Prints one JSON object to stdout.
 
-The graph's figures with several robots (real-time deadline misses and CPU with 1, 2 and 4
-robots, fast lockstep speed with 1 and 4) are reported as not measured: the dynamics node and
-``ampsphere up`` do not yet bring up more than one robot (the fleet is pure core only).
+Graph level (``ampsphere up --world W --no-camera``, no pilot: the receivers hold failsafe,
+the physics steps every robot all the same): for today's single-robot graph (``flat_land``,
+the baseline) and worlds of 1, 2 and 4 robots (the fleet process), in real time the physics
+deadline misses [%] and the CPU of every graph process [% of a core] over ``RT_SECONDS``; in
+fast lockstep the simulated seconds per wall second over ``FAST_SECONDS``.
 """
 
 import json
 import os
+from pathlib import Path
+import sys
+import tempfile
 import time
 
 from ampsphere_sim.model import default_params, Simulator
@@ -20,6 +25,10 @@ from ampsphere_sim.model.fleet import Fleet
 from ampsphere_sim.world import parse_world
 
 SIM_TIME = 20.0   # [s] simulated per figure
+RT_SECONDS = 15.0   # [s] wall, real-time graph
+FAST_SECONDS = 20.0  # [s] wall, fast lockstep
+ROOT = Path(__file__).resolve().parent.parent
+AMPSPHERE = str(ROOT / 'ampsphere')
 
 
 def _world(count, water=True, spacing=2.0):
@@ -59,8 +68,82 @@ def _figure(value, unit, target):
     return {'value': round(value, 2), 'unit': unit, 'target': target}
 
 
+def _world_file(directory, count):
+    path = Path(directory) / f'robots_{count}.yaml'
+    robots = ', '.join(f'{{name: r{i}, x: {2.0 * i}, y: 0.0}}' for i in range(count))
+    path.write_text(f'ground: {{profile: [[0.0, 0.0]]}}\nrobots: [{robots}]\n')
+    return str(path)
+
+
+def _graph_phase(world, fast):
+    """Run ``up --world world``: (deadline miss %, CPU % of a core) or sim s per wall s."""
+    sys.path.insert(0, str(ROOT / 'benchmarks'))
+    from ampsphere_bringup.procs import descendants, end_group
+    from bench_graph import cpu_seconds, Diagnostics, start, wait_graph_up
+    args = [AMPSPHERE, 'up', '--world', world, '--no-camera']
+    if fast:
+        args += ['--clock', 'fast']
+    up = start(args)
+    try:
+        wait_graph_up(up)
+        _PROBE.spin_for(3.0)
+        diag = Diagnostics(_PROBE)
+        pids = descendants(up.pid)
+        cpu0, wall0 = cpu_seconds(pids), time.monotonic()
+        _PROBE.spin_for(2.0, lambda: diag.samples)
+        sim0, w0 = diag.sim_s(), time.monotonic()
+        _PROBE.spin_for(FAST_SECONDS if fast else RT_SECONDS)
+        cpu = 100.0 * (cpu_seconds(pids) - cpu0) / (time.monotonic() - wall0)
+        rate = (diag.sim_s() - sim0) / (time.monotonic() - w0)
+        loops = [values for _, _, values in diag.samples[-20:]
+                 if int(values.get('steps', 0)) > 0]
+        diag.close()
+    finally:
+        end_group(up)
+    if fast:
+        return rate if rate > 0 else None
+    if not loops:
+        return None, cpu
+    last = max(loops, key=lambda v: int(v['steps']))
+    return 100.0 * int(last.get('deadline_misses', 0)) / int(last['steps']), cpu
+
+
+_PROBE = None
+
+
+def _graph_figures():
+    """Measure the graph: real time with 1, 2, 4 robots and today's graph; fast 1 and 4."""
+    global _PROBE
+    from ampsphere_bringup.domain import claim_domain_id
+    os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id())
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    sys.path.insert(0, str(ROOT / 'benchmarks'))
+    from bench_graph import Probe
+    _PROBE = Probe()
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        worlds = {'single': 'flat_land'}
+        worlds.update({f'{n}_robots': _world_file(tmp, n) for n in (1, 2, 4)})
+        for label, world in worlds.items():
+            miss, cpu = _graph_phase(world, fast=False)
+            why = 'no physics-loop diagnostics arrived'
+            out[f'fleet_graph_realtime_miss_pct_{label}'] = (
+                {'value': round(miss, 4), 'unit': '%', 'target': '< 0.1'} if miss is not None
+                else {'value': None, 'unit': '%', 'target': '< 0.1', 'not_measured': why})
+            out[f'fleet_graph_realtime_cpu_pct_{label}'] = _figure(cpu, '% of a core',
+                                                                   'report')
+        for label in ('single', '1_robots', '4_robots'):
+            rate = _graph_phase(worlds[label], fast=True)
+            out[f'fleet_graph_fast_lockstep_rtf_{label}'] = (
+                _figure(rate, 'x', 'report') if rate is not None else
+                {'value': None, 'unit': 'x', 'target': 'report',
+                 'not_measured': 'simulated time did not advance'})
+    return out
+
+
 def main() -> None:
     """Measure and print the figures as JSON."""
+    graph = _graph_figures() if '--no-graph' not in sys.argv else {}
     if hasattr(os, 'sched_setaffinity'):
         try:
             os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
@@ -76,11 +159,7 @@ def main() -> None:
         out[f'fleet_{n}_robots_rtf'] = _figure(value, 'x', '>= %d' % (20 // n))
     out['fleet_4_robots_cost_per_robot_vs_single'] = _figure(
         single / rtf[4] / 4.0, 'x', '<= 1.5')
-    why = ('not measured: the dynamics node and ampsphere up bring up one robot only; '
-           'the fleet is pure core (issue 14, part 3 not done)')
-    for name in ('graph_realtime_miss_pct_2_robots', 'graph_realtime_miss_pct_4_robots',
-                 'graph_fast_lockstep_rtf_4_robots'):
-        out[name] = {'value': None, 'unit': '', 'target': '-', 'not_measured': why}
+    out.update(graph)
     print(json.dumps(out))
 
 
