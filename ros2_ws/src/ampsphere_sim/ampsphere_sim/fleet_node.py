@@ -133,6 +133,7 @@ def make_fleet_nodes(world):
     nodes = [leader]
     for robot in others:
         node = RobotDynamics(robot, world, fleet=leader.fleet, leader=leader)
+        node.timing = leader.timing   # one physics loop: every robot reports its timing
         nodes.append(node)
         leader.followers.append(node)
     return nodes
