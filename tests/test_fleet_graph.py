@@ -1,17 +1,22 @@
 """Two robots in one world (``./ampsphere up --world W`` with ``robots``), flown apart.
 
-One graph for the module (real time, no camera): red and blue, each with its own receiver
-bound to its own transmitter id (from the world), PIDs and topics in ``/red`` and ``/blue``,
-one simulation stepping both. Two probes, one per namespace, are the two pilots' transmitters:
+One graph for the module (real time, no camera, the view on a free port): red and blue,
+each with its own receiver bound to its own transmitter id (from the world), PIDs and topics
+in ``/red`` and ``/blue``, one simulation stepping both. Two probes, one per namespace, are the two pilots' transmitters:
 red full forward, blue full reverse. Checks: they move in opposite directions; each receiver
 accepts its own pilot's frames and refuses the other's; each robot's messages carry its own
 frames (``red/odom``); every publisher of a robot's ESC and override topics lives in that
-robot's namespace; resetting red puts red alone back at its start.
+robot's namespace; the view's scene shows both, each with its name; resetting red puts red
+alone back at its start.
 """
 
 import math
+import re
+import subprocess
+import threading
 
 from graphtools import AMPSPHERE, Processes, wait_for
+from helpers.foxglove_client import FoxgloveClient
 from helpers.graph_probe import channels, GraphProbe
 import pytest
 from std_srvs.srv import Trigger
@@ -21,6 +26,7 @@ pytestmark = pytest.mark.graph
 STARTUP_TIMEOUT = 180.0   # [s] wall, a loaded machine
 RUN_TIMEOUT = 120.0
 RED_ID, BLUE_ID = 0x1001, 0x1002
+VIEW_URL = r'view: listening on (ws://127\.0\.0\.1:\d+)'
 WORLD = f"""description: two robots side by side on flat ground (test_fleet_graph)
 ground: {{profile: [[0.0, 0.0]], friction: 0.8}}
 robots:
@@ -36,15 +42,16 @@ def fleet(tmp_path_factory):
     processes = Processes()
     red = blue = None
     try:
-        up = processes.start([AMPSPHERE, 'up', '--world', str(world), '--no-camera'])
+        up = processes.start([AMPSPHERE, 'up', '--world', str(world), '--no-camera', '--view',
+                              '--port', '0'], stdout=subprocess.DEVNULL)
         lines = []
-
-        def graph_up():
-            line = up.stderr.readline()
-            lines.append(line)
-            return '[up] graph up:' in line or up.poll() is not None
-        wait_for(graph_up, STARTUP_TIMEOUT, message='[up] graph up')
-        assert up.poll() is None, ''.join(lines)
+        threading.Thread(target=lambda: [lines.append(x) for x in up.stderr],
+                         daemon=True).start()
+        wait_for(lambda: (any('[up] graph up:' in x for x in list(lines))
+                          and any('view: listening' in x for x in list(lines)))
+                 or up.poll() is not None, STARTUP_TIMEOUT,
+                 message='[up] graph up and the view listening')
+        assert up.poll() is None, ''.join(lines[-40:])
         red = GraphProbe(namespace='/red', record=('state', 'status'))
         blue = GraphProbe(namespace='/blue', record=('state', 'status'))
         for probe in (red, blue):
@@ -54,7 +61,9 @@ def fleet(tmp_path_factory):
         blue.transmit(channels(roll=-1.0), transmitter_id=BLUE_ID)
         wait_for(lambda: red.states[-1].x > 0.1 and blue.states[-1].x < -0.1, RUN_TIMEOUT,
                  message='red forward and blue backward by 0.1 m')
-        yield red, blue
+        url = next(m.group(1) for m in (re.search(VIEW_URL, line) for line in list(lines))
+                   if m)
+        yield red, blue, url
     finally:
         for probe in (red, blue):
             if probe is not None:
@@ -63,7 +72,7 @@ def fleet(tmp_path_factory):
 
 
 def test_two_transmitters_fly_two_robots_in_opposite_directions(fleet):
-    red, blue = fleet
+    red, blue, _ = fleet
     r, b = red.latest(red.states), blue.latest(blue.states)
     assert r.x > 0.1 and b.x < -0.1
     assert abs(r.y) < 0.05 and abs(b.y - 2.0) < 0.05       # each on its own lane
@@ -74,13 +83,13 @@ def test_two_transmitters_fly_two_robots_in_opposite_directions(fleet):
 
 
 def test_each_robots_messages_carry_its_own_frames(fleet):
-    red, blue = fleet
+    red, blue, _ = fleet
     assert red.latest(red.states).header.frame_id == 'red/odom'
     assert blue.latest(blue.states).header.frame_id == 'blue/odom'
 
 
 def test_a_robots_command_topics_have_publishers_of_its_own_namespace_only(fleet):
-    red, _ = fleet
+    red, _, _ = fleet
     for robot in ('red', 'blue'):
         for topic in ('esc/roll', 'esc/spin', 'rc/override'):
             infos = red.node.get_publishers_info_by_topic(f'/{robot}/{topic}')
@@ -90,7 +99,7 @@ def test_a_robots_command_topics_have_publishers_of_its_own_namespace_only(fleet
 
 def test_one_pilots_frames_never_reach_the_other_robot(fleet):
     """Blue's transmitter id on red's radio is refused as foreign; blue flies on."""
-    red, blue = fleet
+    red, blue, _ = fleet
     before = red.latest(red.statuses).rejected_foreign_transmitter
     red.transmit(channels(roll=1.0), transmitter_id=BLUE_ID)
     wait_for(lambda: red.latest(red.statuses).rejected_foreign_transmitter >= before + 10,
@@ -101,7 +110,7 @@ def test_one_pilots_frames_never_reach_the_other_robot(fleet):
 
 
 def test_resetting_one_robot_leaves_the_other_where_it_is(fleet):
-    red, blue = fleet
+    red, blue, _ = fleet
     red.silence()
     blue.silence()
     wait_for(lambda: red.latest(red.statuses).failsafe and blue.latest(blue.statuses).failsafe,
@@ -113,3 +122,22 @@ def test_resetting_one_robot_leaves_the_other_where_it_is(fleet):
     assert math.hypot(red.latest(red.states).x, red.latest(red.states).y) < 0.02
     assert blue.latest(blue.states).x == pytest.approx(blue_x, abs=0.05)
     assert blue.latest(blue.states).x < -0.1
+
+
+def test_the_view_shows_every_robot_with_its_name(fleet):
+    _, _, url = fleet
+    with FoxgloveClient(url) as client:
+        client.wait_topics(['/view/scene', '/view/tf'])
+        client.subscribe('/view/scene')
+        seen = {}
+
+        def both():
+            for _, update in client.messages.get('/view/scene', []):
+                for entity in update.entities:
+                    seen[entity.id] = entity
+            return {'red/shell', 'blue/shell', 'red/label', 'blue/label'} <= set(seen)
+        wait_for(both, RUN_TIMEOUT, message="the scene's red and blue entities")
+    assert seen['red/label'].texts[0].text == 'red'
+    assert seen['blue/shell'].frame_id == 'blue/shell'
+    red_color, blue_color = (seen[f'{n}/shell'].spheres[0].color for n in ('red', 'blue'))
+    assert (red_color.r, red_color.b) != (blue_color.r, blue_color.b)
