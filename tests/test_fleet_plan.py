@@ -46,6 +46,16 @@ def test_the_view_of_several_robots_shows_each_of_them():
     assert '__ns:=/' in plan['view'] and _param(plan['view'], 'port') == '0'
 
 
+def test_one_robot_named_ampsphere_keeps_todays_graph_with_its_transmitter_id(tmp_path):
+    world = tmp_path / 'one.yaml'
+    world.write_text('ground: {profile: [[0.0, 0.0]]}\n'
+                     'robots: [{name: ampsphere, x: 1.0, transmitter_id: 77}]\n')
+    plan = _plan('--world', str(world))
+    assert '__ns:=/ampsphere' in plan['receiver'] and 'dynamics' in plan
+    assert _param(plan['receiver'], 'bound_transmitter_id') == '77'
+    assert _param(_plan('--world', 'beach')['receiver'], 'bound_transmitter_id') is None
+
+
 @pytest.mark.parametrize('option', [['--one-process'], ['--namespace', '/x'],
                                     ['--frame-prefix', 'x']])
 def test_options_for_one_robot_are_one_line_errors_with_several(option):

@@ -19,7 +19,13 @@ from ament_index_python.packages import (
     get_package_share_directory,
     PackageNotFoundError,
 )
-from ampsphere_sim.world import load_world, world_argument, world_names, WorldError
+from ampsphere_sim.world import (
+    DEFAULT_TRANSMITTER_ID,
+    load_world,
+    world_argument,
+    world_names,
+    WorldError,
+)
 
 from .fleet_plan import fleet_commands, is_fleet
 from .graph import (
@@ -219,6 +225,9 @@ def plan_graph(args):
                 extra['start_paused'] = True
         if spec.name == RECEIVER_NODE and args.power_off:
             extra['power_on'] = False
+        if spec.name == RECEIVER_NODE and loaded is not None \
+                and loaded.robots[0].transmitter_id != DEFAULT_TRANSMITTER_ID:
+            extra['bound_transmitter_id'] = loaded.robots[0].transmitter_id  # robots: [one]
         extra.update(sets.get(spec.name, {}))
         argv = node_command(spec, namespace, resolve_executable, resolve_share, extra)
         commands.append((spec.name, argv))
