@@ -1,13 +1,13 @@
 """Two robots in one world (``./ampsphere up --world W`` with ``robots``), flown apart.
 
-One graph for the module (real time, no camera, the view on a free port): red and blue,
-each with its own receiver bound to its own transmitter id (from the world), PIDs and topics
-in ``/red`` and ``/blue``, one simulation stepping both. Two probes, one per namespace, are
-the two pilots' transmitters: red full forward, blue full reverse. Checks: they move in
-opposite directions; each receiver accepts its own pilot's frames and refuses the other's; each robot's messages carry its own
-frames (``red/odom``); every publisher of a robot's ESC and override topics lives in that
-robot's namespace; the view's scene shows both, each with its name; resetting red puts red
-alone back at its start.
+One graph for the module (real time, no camera, the view on a free port): red and blue, each
+with its own receiver bound to its own transmitter id (from the world), PIDs and topics in
+``/red`` and ``/blue``, one simulation stepping both. Two probes, one per namespace, are the
+two pilots' transmitters: red full forward, blue full reverse. Checks: they move in opposite
+directions; each receiver accepts its own pilot's frames and refuses the other's; each
+robot's messages carry its own frames (``red/odom``); every publisher of a robot's ESC and
+override topics lives in that robot's namespace; the view's scene shows both, each with its
+name; resetting red puts red alone back at its start.
 """
 
 import math
