@@ -25,8 +25,8 @@ from ampsphere_sim.model.fleet import Fleet
 from ampsphere_sim.world import parse_world
 
 SIM_TIME = 20.0   # [s] simulated per figure
-RT_SECONDS = 15.0   # [s] wall, real-time graph
-FAST_SECONDS = 20.0  # [s] wall, fast lockstep
+RT_SECONDS = 10.0   # [s] wall, real-time graph
+FAST_SECONDS = 10.0  # [s] wall, fast lockstep
 ROOT = Path(__file__).resolve().parent.parent
 AMPSPHERE = str(ROOT / 'ampsphere')
 
@@ -86,8 +86,12 @@ def _graph_phase(world, fast):
     up = start(args)
     try:
         wait_graph_up(up)
-        _PROBE.spin_for(3.0)
         diag = Diagnostics(_PROBE)
+        # the processes start after 'graph up': on a loaded machine the simulation's first
+        # diagnostics (1 Hz) can take tens of seconds
+        _PROBE.spin_for(180.0, lambda: any(int(v.get('steps', 0)) > 0
+                                           for _, _, v in diag.samples))
+        _PROBE.spin_for(2.0)
         pids = descendants(up.pid)
         cpu0, wall0 = cpu_seconds(pids), time.monotonic()
         _PROBE.spin_for(2.0, lambda: diag.samples)
@@ -144,6 +148,9 @@ def _graph_figures():
 def main() -> None:
     """Measure and print the figures as JSON."""
     graph = _graph_figures() if '--no-graph' not in sys.argv else {}
+    if '--graph-only' in sys.argv:
+        print(json.dumps(graph))
+        return
     if hasattr(os, 'sched_setaffinity'):
         try:
             os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
