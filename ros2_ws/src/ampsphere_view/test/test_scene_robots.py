@@ -4,8 +4,21 @@ from ampsphere_sim.model.params import default_params
 from ampsphere_view.scene import robot_color, ROBOT_COLORS, SceneBuilder
 from ampsphere_view.viewparams import robot_names
 from ampsphere_view.worldview import load_scene_world
+from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 import pytest
-from test_scene import decoded, STATE
+
+STATE = {'x': 1.0, 'y': -2.0, 'z': 0.01, 'phi': 0.1, 'theta': -0.3, 'psi': 2.0,
+         'alpha_s': 0.7, 'alpha_r': -1.2, 'camera_pan': 0.4, 'medium': 0}
+
+
+def decoded(msg):
+    """Decode an SDK message with the protobuf schema it carries."""
+    schema = msg.get_schema()
+    pool = descriptor_pool.DescriptorPool()
+    for fd in descriptor_pb2.FileDescriptorSet.FromString(bytes(schema.data)).file:
+        pool.Add(fd)
+    cls = message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
+    return cls.FromString(msg.encode())
 
 
 def _builders():
