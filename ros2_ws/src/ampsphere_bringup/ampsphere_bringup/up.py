@@ -19,8 +19,15 @@ from ament_index_python.packages import (
     get_package_share_directory,
     PackageNotFoundError,
 )
-from ampsphere_sim.world import load_world, world_argument, world_names, WorldError
+from ampsphere_sim.world import (
+    DEFAULT_TRANSMITTER_ID,
+    load_world,
+    world_argument,
+    world_names,
+    WorldError,
+)
 
+from .fleet_plan import fleet_commands, is_fleet
 from .graph import (
     check_namespace,
     check_respawn_delay,
@@ -203,13 +210,13 @@ def plan_graph(args):
     if port is not None and not 0 <= port <= 65535:
         raise GraphError(f'--port must lie in 0-65535, got {port}')
     sets = parse_set(args.set)
-    world = None
+    world = loaded = None
     if getattr(args, 'world', None) is not None:
         # Checked here, so that a bad file stops `up` with one line before any node starts;
         # a relative path is made absolute: the nodes may run in another directory.
         world = world_argument(args.world)
         try:
-            load_world(args.world)
+            loaded = load_world(args.world)
         except WorldError as exc:
             raise GraphError(str(exc)) from None
     unknown = set(sets) - {n.name for n in graph.nodes}
@@ -218,6 +225,10 @@ def plan_graph(args):
     select_nodes(args, graph)
     if port is not None and not any(s.enabled for s in graph.nodes if s.name == VIEW_NODE):
         raise GraphError('--port needs --view')
+    if is_fleet(loaded):   # several robots: one simulation, each robot's nodes in /NAME
+        commands = fleet_commands(args, graph, loaded, world, sets, resolve_executable,
+                                  resolve_share)
+        return commands, respawn_plan(args, graph, [name for name, _ in commands])
     commands, hosted = [], []
     own = []
     for spec in graph.nodes:
@@ -252,6 +263,9 @@ def plan_graph(args):
                 extra['start_paused'] = True
         if spec.name == RECEIVER_NODE and args.power_off:
             extra['power_on'] = False
+        if spec.name == RECEIVER_NODE and loaded is not None \
+                and loaded.robots[0].transmitter_id != DEFAULT_TRANSMITTER_ID:
+            extra['bound_transmitter_id'] = loaded.robots[0].transmitter_id  # robots: [one]
         extra.update(sets.get(spec.name, {}))
         argv = node_command(spec, namespace, resolve_executable, resolve_share, extra)
         commands.append((spec.name, argv))
