@@ -14,8 +14,9 @@ m residuals, n unknowns and k projected-out offsets:
 
 An unknown is flagged, not reported confidently, when its column of J is (numerically)
 zero, when J is rank-deficient along it (smallest singular value of the column-normalised
-J below RANK_TOL of the largest), when its relative standard error exceeds REL_STDERR_MAX,
-when it correlates beyond CORR_MAX with another unknown, or when it ends on a bound.
+J below RANK_TOL of the largest), when its relative standard error exceeds REL_STDERR_MAX
+(a latency: its standard error exceeds LATENCY_STDERR_MAX), when it correlates beyond
+CORR_MAX with another unknown, or when it ends on a bound.
 """
 
 from dataclasses import dataclass, field
@@ -30,6 +31,7 @@ from scipy.optimize import least_squares
 RANK_TOL = 1e-6      # [-] singular value ratio below which J counts as rank-deficient
 REL_STDERR_MAX = 0.5  # [-] stderr / |value| above which a parameter is 'not determined'
 CORR_MAX = 0.95      # [-] |correlation| above which two unknowns are flagged
+LATENCY_STDERR_MAX = 0.05  # [s] a latency's stderr above which it is 'not determined'
 _INSIDE = 1e-6       # [-] relative margin keeping open bounds open
 
 
@@ -176,6 +178,9 @@ def flag_unknowns(unknowns, values, stderr, corr, jac, active) -> list:
         v, e = values[i], stderr[i]
         if not math.isfinite(e):
             warnings.append('%s: not determined (no finite standard error)' % name)
+        elif name.startswith('latency:'):
+            if e > LATENCY_STDERR_MAX:  # absolute: a latency of 0 is a fine estimate
+                warnings.append('%s: poorly determined: stderr %.3g s' % (name, e))
         elif abs(v) > 0 and e / abs(v) > REL_STDERR_MAX:
             warnings.append('%s: poorly determined: stderr %.3g is %.0f %% of the value %.4g'
                             % (name, e, 100.0 * e / abs(v), v))
