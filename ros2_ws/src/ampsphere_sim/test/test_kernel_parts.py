@@ -4,7 +4,7 @@ from ampsphere_sim.model import dynamics
 from ampsphere_sim.model import kernel_bodies as kb
 from ampsphere_sim.model import kernel_forces as kf
 from ampsphere_sim.model.kernel import fin_table, workspace
-from ampsphere_sim.model.kernel_ground import fin_contact, ground_contact
+from ampsphere_sim.model.kernel_ground import fin_contact, ground_contact, stick_friction
 from ampsphere_sim.model.layout import (
     A_INDEX,
     derive,
@@ -13,6 +13,7 @@ from ampsphere_sim.model.layout import (
     N_AUX,
     N_STATE,
     pack,
+    S_STICK,
 )
 from ampsphere_sim.model.params import ModelParams
 from ampsphere_sim.world import load_world, parse_world
@@ -140,6 +141,8 @@ def test_ground_and_fin_contact(seed):
     y[3] = 0.45  # lean: fins reach the ground
     sim_z = dynamics.rest_height(P, D, SLOPE, y[0], y[1])
     y[2] = sim_z - 0.003 * seed
+    # A bristle deflection up to 1 mm: sticking (seed 0, small) or slipping (the others).
+    y[S_STICK:S_STICK + 3] = np.random.default_rng(seed).normal(scale=3e-4 * seed + 1e-6, size=3)
     q, qd = y[0:8], y[8:16]
     J, W, V, kin, ft = _kin(y)
     w_s = J[1] @ qd
@@ -148,16 +151,22 @@ def test_ground_and_fin_contact(seed):
     e = np.zeros(len(ENERGY_TERMS))
     aux = np.zeros(N_AUX)
     ft[:] = 0.0
-    d, nx, ny, nz = ground_contact(y, eta, kin, PK, wf, hf, ft, e, aux)
+    dy = np.zeros(N_STATE)
+    d, nx, ny, nz = ground_contact(y, eta, kin, PK, wf, hf, ft, e, aux, dy)
     fin_contact(y, eta, kin, D.fin_points, d, nx, ny, nz, PK, wf, hf, ft, e, aux)
     loads = dynamics.Loads()
-    d_ref, n_ref = dynamics.ground_contact(q, qd, w_s, eta, P, SLOPE, loads)
+    d_ref, n_ref = dynamics.ground_contact(q, qd, w_s, eta, P, SLOPE, loads,
+                                           y[S_STICK:S_STICK + 3])
+    np.testing.assert_allclose(dy[S_STICK:S_STICK + 3], loads.stick_rate, rtol=1e-10,
+                               atol=1e-12)
     dynamics.fin_contact(q, qd, w_s, eta, d_ref, n_ref, P, D, SLOPE, loads)
     assert d == pytest.approx(d_ref, abs=1e-12)
     np.testing.assert_allclose((nx, ny, nz), n_ref, atol=1e-12)
     _check_loads(ft, e, aux, loads, ['diss_ground_slip', 'diss_rolling', 'diss_pivot',
-                                     'work_contact_spring', 'diss_contact'])
+                                     'work_contact_spring', 'diss_contact',
+                                     'work_stick_spring'])
     assert aux[A_INDEX['normal_force']] > 0.0
+    assert e[E_INDEX['diss_ground_slip']] <= 0.0
     assert aux[A_INDEX['fin_contact_force']] > 0.0
     assert e[E_INDEX['diss_contact']] <= 0.0
 
@@ -184,3 +193,48 @@ def test_whole_rhs_in_the_worlds(name, x):
     scale = np.maximum(np.abs(reference), 1.0)
     assert np.max(np.abs(compiled - reference) / scale) < 1e-8
     assert np.max(np.abs(aux_c - aux_r) / np.maximum(np.abs(aux_r), 1.0)) < 1e-8
+
+
+def _stick(z, v, limit, n=(0.0, 0.0, 1.0)):
+    y = np.zeros(N_STATE)
+    y[S_STICK:S_STICK + 3] = z
+    e = np.zeros(len(ENERGY_TERMS))
+    dy = np.zeros(N_STATE)
+    f = np.array(stick_friction(y, v[0], v[1], v[2], n[0], n[1], n[2], limit, PK, e, dy))
+    return f, dy[S_STICK:S_STICK + 3], e
+
+
+def test_stick_friction_sticks_below_the_limit_and_slips_at_it():
+    """If the trial force is below mu N, then F = -k_t z - c_t v and z' = v; else |F| = mu N.
+
+    The slip branch keeps F = -k_t z - c_t z' (Kelvin-Voigt) and is continuous with the stick
+    branch at the limit; the bristle's power is minus its stored energy's rate, the rest is
+    never positive; off the ground (limit 0) the bristle relaxes at k_t / c_t.
+    """
+    k, c = P.stick_stiffness, P.stick_damping
+    z = np.array([2e-4, -1e-4, 0.0])
+    v = np.array([0.01, 0.02, 0.0])
+    trial = -k * z - c * v
+    f, rate, e = _stick(z, v, 1.01 * np.linalg.norm(trial))
+    np.testing.assert_allclose(f, trial, rtol=1e-12)
+    np.testing.assert_allclose(rate, v, rtol=1e-12)
+    f_edge, rate_edge, _ = _stick(z, v, 0.999999 * np.linalg.norm(trial))
+    np.testing.assert_allclose(rate_edge, v, rtol=1e-4, atol=1e-9)
+    limit = 0.5 * np.linalg.norm(trial)
+    f, rate, e = _stick(z, v, limit)
+    assert np.linalg.norm(f) == pytest.approx(limit, rel=1e-12)
+    np.testing.assert_allclose(f / limit, trial / np.linalg.norm(trial), rtol=1e-12)
+    np.testing.assert_allclose(f, -k * z - c * rate, rtol=1e-12)
+    for limit in (0.0, 0.3 * np.linalg.norm(trial), 2.0 * np.linalg.norm(trial)):
+        f, rate, e = _stick(z, v, limit)
+        assert e[E_INDEX['work_stick_spring']] == pytest.approx(-k * z @ rate, rel=1e-12)
+        assert e[E_INDEX['diss_ground_slip']] == pytest.approx(f @ v - e[E_INDEX[
+            'work_stick_spring']], rel=1e-12)
+        assert e[E_INDEX['diss_ground_slip']] <= 1e-15
+    f, rate, _ = _stick(z, v, 0.0)
+    np.testing.assert_allclose(f, 0.0, atol=1e-15)
+    np.testing.assert_allclose(rate, -k / c * z, rtol=1e-12)
+    # A deflection along the normal carries no force and relaxes.
+    f, rate, _ = _stick(np.array([0.0, 0.0, 1e-4]), np.zeros(3), 100.0)
+    np.testing.assert_allclose(f, 0.0, atol=1e-15)
+    np.testing.assert_allclose(rate, [0.0, 0.0, -k / c * 1e-4], rtol=1e-12)

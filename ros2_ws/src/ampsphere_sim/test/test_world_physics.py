@@ -9,6 +9,7 @@ import math
 
 from ampsphere_sim.model import default_params, simulate, Simulator
 from ampsphere_sim.model.dynamics import gravity, mass_matrix
+from ampsphere_sim.model.layout import S_STICK
 from ampsphere_sim.world import load_world, parse_world, water_elevation
 import numpy as np
 import pytest
@@ -47,11 +48,15 @@ def test_static_balance_on_a_slope(along_y):
     """If tau = M g R sin(alpha) on a slope, then the robot holds still.
 
     If the roll torque is M g R sin(alpha), then the robot holds with the pendulum at asin(M R
-    sin(alpha) / (m_r l_OA)); 1.5 x that torque climbs, 0.5 x rolls back.
+    sin(alpha) / (m_r l_OA)); 1.5 x that torque climbs, 0.5 x rolls back. Still: the shell
+    sticks (the bristle carries the downhill weight M g sin(alpha), below mu N), so the
+    centre moves only by the bristle's static deflection F / k_t (50 um) while it loads, and
+    not at all once the pendulum has settled.
     """
     world = _slope_world(SLOPE, along_y)
     theta_star = math.asin(M * R * math.sin(SLOPE) / (P.m_r * P.l_oa))
     tau = M * G * R * math.sin(SLOPE)
+    deflection = M * G * math.sin(SLOPE) / P.stick_stiffness
     moved = {}
     for factor in (1.0, 1.5, 0.5):
         sim = Simulator(P, world=world)
@@ -60,21 +65,53 @@ def test_static_balance_on_a_slope(along_y):
         sim.set_roll_torque(factor * tau)
         sim.set_spin_torque(0.0)
         if factor == 1.0:
-            thetas, speeds = [], []
+            thetas, ups = [], []
             for _ in range(300):
                 out = sim.step(0.01)
                 thetas.append(out['theta'])
-                speeds.append(out['speed'])
+                ups.append(_uphill(sim, along_y))
             late = slice(100, None)
             assert np.mean(thetas[late]) == pytest.approx(-theta_star, rel=0.01)
-            assert abs(np.mean(speeds[late])) < 0.01  # creep of the regularised friction
             assert sim.medium == 'land'
+            z = sim.state[S_STICK:S_STICK + 3]
+            assert np.linalg.norm(z) == pytest.approx(deflection, rel=0.01)
+            # From 1 s to 3 s only the pendulum's decaying swing remains: well below the
+            # deflection itself (a creep of 0.1 mm/s would move 4 x that deflection).
+            assert abs(ups[-1] - ups[99]) < 0.1 * deflection
         else:
             sim.step(3.0)
         moved[factor] = _uphill(sim, along_y) - start
-    assert abs(moved[1.0]) < 0.03
+    assert abs(moved[1.0]) < 1.5 * deflection
     assert moved[1.5] > 0.3
     assert moved[0.5] < -0.3
+
+
+@pytest.mark.parametrize('margin, sticks', [(1.1, True), (0.9, False)])
+def test_the_shell_sticks_below_mu_n_and_slips_at_it(margin, sticks):
+    """If the friction mu is above tan(alpha), then the held robot stays; below, it slides.
+
+    The holding torque on a 5 deg slope makes the contact carry F = M g sin(alpha) against
+    mu N = mu M g cos(alpha): with mu = 1.1 tan(alpha) it stays within the bristle's static
+    deflection; with mu = 0.9 tan(alpha) the shell slips and the robot slides down
+    (Coulomb: a = g cos(alpha) (tan(alpha) - mu) at least while the pendulum holds).
+    """
+    mu = margin * math.tan(SLOPE)
+    t = math.tan(SLOPE)
+    world = parse_world({'ground': {'profile': [[-50.0, -50.0 * t], [50.0, 50.0 * t]],
+                                    'friction': mu}})
+    theta_star = math.asin(M * R * math.sin(SLOPE) / (P.m_r * P.l_oa))
+    sim = Simulator(P, world=world)
+    sim.reset({'theta': -theta_star})
+    start = sim.state[0]
+    sim.set_roll_torque(M * G * R * math.sin(SLOPE))
+    sim.step(2.0)
+    moved = (sim.state[0] - start) / math.cos(SLOPE)
+    deflection = M * G * math.sin(SLOPE) / P.stick_stiffness
+    if sticks:
+        assert abs(moved) < 1.5 * deflection
+    else:
+        coulomb = 0.5 * G * math.cos(SLOPE) * (math.tan(SLOPE) - mu) * 2.0 ** 2
+        assert moved < -0.5 * coulomb
 
 
 def test_power_off_roll_down_matches_the_rolling_lagrangian():
@@ -102,7 +139,8 @@ def test_power_off_roll_down_matches_the_rolling_lagrangian():
     kkt[0:8, 0:8] = m
     kkt[0:8, 8:10] = -con.T
     kkt[8:10, 0:8] = con
-    q_dd = np.linalg.solve(kkt, np.concatenate([gravity(q, p), np.zeros(2)]))[0:8]
+    solution = np.linalg.solve(kkt, np.concatenate([gravity(q, p), np.zeros(2)]))
+    q_dd, lam = solution[0:8], solution[8:10]
     a_expected = float(q_dd[0:3] @ t)
     assert a_expected < 0.0
     # The centre outruns g sin(alpha) (the free pendulum swings back and pushes it), the
@@ -112,14 +150,17 @@ def test_power_off_roll_down_matches_the_rolling_lagrangian():
     ja[0, 4] = -P.l_oa  # rotator CoM at rest: x_A = x - l_OA sin(theta) (theta = 0)
     a_com = ((P.m_s + P.m_p) * q_dd[0:3] + P.m_r * ja @ q_dd) @ t / M
     assert -G * math.sin(SLOPE) < a_com < 0.0
+    # The stiction bristle starts loaded with the KKT's friction lam_t (F = -k_t z), as the
+    # rigid constraint would be at once: no bristle transient; fit before the pendulum swings.
+    assert abs(lam[1]) < world.ground.friction * lam[0]
+    sim._y[S_STICK:S_STICK + 3] = -lam[1] * t / p.stick_stiffness
     ts, vs = [], []
-    for _ in range(20):
+    for _ in range(15):
         out = sim.step(0.001)
         ts.append(out['t'])
         vs.append(out['x_dot'] * math.cos(SLOPE) + out['z_dot'] * math.sin(SLOPE))
     ts, vs = np.array(ts), np.array(vs)
-    # After the friction's creep transient (a few ms), before the pendulum swings (9 rad/s).
-    window = (ts >= 0.005) & (ts <= 0.015)
+    window = ts <= 0.015
     a_measured = np.polyfit(ts[window], vs[window], 1)[0]
     assert a_measured == pytest.approx(a_expected, rel=0.01)
 
@@ -215,6 +256,11 @@ def test_energy_is_continuous_through_the_waterline_and_the_shore():
     assert max(abs(v) for v in residuals) < 1e-4 * work
     assert all(v <= 1e-9 for k, v in bal.items() if k.startswith('diss_'))
     assert bal['work_contact_spring'] != 0.0 and bal['diss_contact'] < 0.0
+    # The stiction bristle's work is minus its stored energy k_t |z|^2 / 2 (z = 0 at reset).
+    z = sim.state[S_STICK:S_STICK + 3]
+    stored = 0.5 * P.stick_stiffness * float(z @ z)
+    assert stored > 0.0
+    assert bal['work_stick_spring'] == pytest.approx(-stored, rel=1e-3, abs=1e-4 * work)
 
 
 @pytest.mark.parametrize('name, expected', [('flat_land', 'land'), ('calm_water', 'water'),

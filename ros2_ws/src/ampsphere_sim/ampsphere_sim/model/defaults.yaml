@@ -36,11 +36,13 @@ model:
   mu_ground: 0.8  # [-] unused by the model: the world file sets the friction
   c_rr: 0.03  # [-] rolling-resistance coefficient (lever c_rr * R)
   pivot_radius: 0.001  # [m] effective pivot-friction radius r_p (torque mu N r_p)
-  v_creep: 0.05  # [m/s] creep speed regularising ground friction
+  v_creep: 0.05  # [m/s] creep speed regularising the fins' ground friction
   omega_creep: 0.05  # [rad/s] creep rate regularising rolling resistance
   pivot_creep: 0.005  # [rad/s] creep yaw rate regularising pivot friction (static-like below it)
   contact_stiffness: 100000.0  # [N/m] penalty stiffness of a shell or fin contact (sinkage N/k); > 0, RK4 at 1 ms stable to about 3e6
   contact_damping: 1000.0  # [N s/m] penalty damping of a contact (0.66 of critical for 5.8 kg); >= 0
+  stick_stiffness: 100000.0  # [N/m] tangential stiffness of the shell-ground stiction bristle (pre-slip deflection mu N / k); > 0
+  stick_damping: 300.0  # [N s/m] damping of the stiction bristle (Kelvin-Voigt; relaxation rate k / c in slip); > 0
   roll_k_t: 0.022716258914485834  # [N m/A] roll motor torque / back-EMF constant (motor side)
   roll_gear: 300.0  # [-] roll reduction ratio, motor to main axis
   roll_r_w: 8.0  # [ohm] roll motor winding resistance

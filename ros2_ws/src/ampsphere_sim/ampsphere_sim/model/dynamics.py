@@ -31,6 +31,7 @@ from ampsphere_sim.model.layout import (
     N_STATE,
     S_CHARGE,
     S_ENERGY,
+    S_STICK,
 )
 from ampsphere_sim.model.motors import battery_ocv, motor_current, MotorConstants
 from ampsphere_sim.world import (
@@ -214,6 +215,7 @@ class Loads:
         self.torque = np.zeros(3)
         self.e = dict.fromkeys(ENERGY_TERMS, 0.0)
         self.aux = dict.fromkeys(AUX_NAMES, 0.0)
+        self.stick_rate = np.zeros(3)
 
 
 def buoyancy(hh, h_still, vz, wz, params, loads):
@@ -350,13 +352,20 @@ def _wet(eta, z):
     return w * w * (3.0 - 2.0 * w)
 
 
-def _point_contact(delta, v, n, mu, params, loads):
-    """Penalty normal force and creep-regularised Coulomb friction at one contact point."""
+def _normal_force(delta, vn, params, loads):
+    """Penalty normal force N = max(0, k delta - c v_n) [N]; tally its spring's power."""
     p = params
-    vn = float(v @ n)
     normal = max(0.0, p.contact_stiffness * delta - p.contact_damping * vn)
     loads.e['work_contact_spring'] += p.contact_stiffness * delta * vn
     loads.e['diss_contact'] += (normal - p.contact_stiffness * delta) * vn
+    return normal
+
+
+def _point_contact(delta, v, n, mu, params, loads):
+    """Penalty normal force and creep-regularised Coulomb friction at one fin point."""
+    p = params
+    vn = float(v @ n)
+    normal = _normal_force(delta, vn, p, loads)
     vt = v - vn * n
     f = -mu * normal * vt / math.sqrt(vt @ vt + p.v_creep ** 2)
     loads.e['diss_ground_slip'] += float(f @ vt)
@@ -368,11 +377,39 @@ def _ground(world, x, y):
     return z, np.array([float(c) for c in ground_normal(world, x, y)])
 
 
-def ground_contact(q, qd, w_s, eta, params, world, loads):
+def stick_friction(z, v, n, limit, params, loads):
+    """Kelvin-Voigt stiction bristle of deflection z [m]: return its friction force [N].
+
+    F* = -k_t z_t - c_t v_t in the plane normal to n; F = F* while |F*| <= limit (= mu N;
+    stick, z_t' = v_t), else F = limit F* / |F*| (slip, z_t' = -(F + k_t z_t) / c_t). The
+    part of z along n relaxes at k_t / c_t. Sets loads.stick_rate = z'; the bristle's power
+    -k_t z . z' is ``work_stick_spring``, the rest of F . v_t ``diss_ground_slip``.
+    """
+    k, c = params.stick_stiffness, params.stick_damping
+    z = np.asarray(z, float)
+    zn = float(z @ n)
+    z_t = z - zn * n
+    v_t = v - float(v @ n) * n
+    f = -k * z_t - c * v_t
+    mag = float(np.linalg.norm(f))
+    if mag <= limit:
+        rate = v_t
+    else:
+        f = limit / mag * f
+        rate = -(f + k * z_t) / c
+    rate = rate - k / c * zn * n
+    loads.stick_rate = rate
+    stored = k * float(z @ rate)
+    loads.e['work_stick_spring'] -= stored
+    loads.e['diss_ground_slip'] += float(f @ v_t) + stored
+    return f
+
+
+def ground_contact(q, qd, w_s, eta, params, world, loads, z=(0.0, 0.0, 0.0)):
     """Shell-ground penalty contact at -R n; return (d, n): centre-to-ground distance, normal.
 
     d = n . (O - G) with G the ground point below the centre (exact for a plane); the
-    shell penetrates by delta = R - d.
+    shell penetrates by delta = R - d. z is the stiction bristle's deflection [m].
     """
     p = params
     R = p.radius
@@ -380,11 +417,13 @@ def ground_contact(q, qd, w_s, eta, params, world, loads):
     d = n[2] * (q[2] - zg)
     delta = R - d
     if delta <= 0.0:
+        stick_friction(z, np.zeros(3), n, 0.0, p, loads)
         return d, n
     r_c = -R * n
     v_c = qd[0:3] + np.cross(w_s, r_c)
     mu = float(ground_friction(world, _wet(eta, q[2] + r_c[2])))
-    f, normal = _point_contact(delta, v_c, n, mu, p, loads)
+    normal = _normal_force(delta, float(v_c @ n), p, loads)
+    f = normal * n + stick_friction(z, v_c, n, mu * normal, p, loads)
     w_n = float(w_s @ n)
     w_t = w_s - w_n * n
     t_roll = -p.c_rr * R * normal * w_t / math.sqrt(w_t @ w_t + p.omega_creep ** 2)
@@ -495,7 +534,7 @@ def reference_rhs(y, t, params, derived, u, world):
         buoyancy(0.0, h_still, qd[2], 0.0, p, loads)
     if eta - q[2] > -derived.fin_reach:
         fin_forces(q, v_o, w_s, eta - q[2], t, p, derived, world, loads)
-    d, n = ground_contact(q, qd, w_s, eta, p, world, loads)
+    d, n = ground_contact(q, qd, w_s, eta, p, world, loads, y[S_STICK:S_STICK + 3])
     fin_contact(q, qd, w_s, eta, d, n, p, derived, world, loads)
     b += np.concatenate([loads.force, np.zeros(5)]) + js.T @ loads.torque
     qdd = np.linalg.solve(m, b)
@@ -504,6 +543,7 @@ def reference_rhs(y, t, params, derived, u, world):
     dy[8:16] = qdd
     i_batt = p.base_current + is_l + is_r + u[5]
     dy[S_CHARGE] = i_batt
+    dy[S_STICK:S_STICK + 3] = loads.stick_rate
     dy[S_ENERGY:] = [e[k] for k in ENERGY_TERMS]
     aux = loads.aux
     aux.update(roll_torque=tau_l, spin_torque=tau_r, roll_motor_current=i_l,

@@ -142,7 +142,7 @@ def rhs_ws(y, t, p, fins, pts, u, wf, hf, dy, aux, J, W, V, kin, ft):
         buoyancy(0.0, h_still, y[10], 0.0, p, ft, e)
     if eta - y[2] > -p[51]:
         fin_forces(y, t, eta - y[2], kin, fins, p, wf, ft, e, aux)
-    d, nx, ny, nz = ground_contact(y, eta, kin, p, wf, hf, ft, e, aux)
+    d, nx, ny, nz = ground_contact(y, eta, kin, p, wf, hf, ft, e, aux, dy)
     fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux)
     Js = J[1]
     for i in range(8):

@@ -15,13 +15,16 @@ import numpy as np
 
 COORDINATES = ('x', 'y', 'z', 'phi', 'theta', 'psi', 'alpha_s', 'alpha_r')
 N_Q = 8
-# State vector: q (8), q_dot (8), charge drawn from the battery, energy accumulators.
+# State vector: q (8), q_dot (8), charge drawn from the battery, the shell-ground stiction
+# bristle's deflection z (world frame, 3; docs/model.md Section 3, friction), energy
+# accumulators.
 S_CHARGE = 16
+S_STICK = 17
 ENERGY_TERMS = ('work_roll_motor', 'work_spin_motor', 'diss_internal', 'diss_pressure',
                 'diss_friction', 'diss_traction', 'diss_fins', 'diss_heave', 'diss_yaw_water',
                 'diss_ground_slip', 'diss_rolling', 'diss_pivot', 'work_fluid',
-                'work_contact_spring', 'diss_contact')
-S_ENERGY = 17
+                'work_contact_spring', 'diss_contact', 'work_stick_spring')
+S_ENERGY = 20
 N_STATE = S_ENERGY + len(ENERGY_TERMS)
 E_INDEX = {name: i for i, name in enumerate(ENERGY_TERMS)}
 
@@ -54,7 +57,7 @@ PACKED = ('radius', 'm_s', 'm_p', 'm_r', 'l_oa', 'i_s', 'i_p_xx', 'i_p_yy', 'i_r
           'spin_k_t', 'spin_gear', 'spin_r_w', 'spin_i_max', 'spin_eff',
           'battery_v_full', 'battery_v_empty', 'battery_charge', 'battery_r_int',
           'base_current', 'pivot_creep', 'contact_stiffness', 'contact_damping',
-          'fin_reach')
+          'fin_reach', 'stick_stiffness', 'stick_damping')
 PI = {name: i for i, name in enumerate(PACKED)}
 
 

@@ -77,7 +77,7 @@ class ModelParams:
     mu_ground: float = _p(0.8, '-', 'unused by the model: the world file sets the friction')
     c_rr: float = _p(0.03, '-', 'rolling-resistance coefficient (lever c_rr * R)')
     pivot_radius: float = _p(0.001, 'm', 'effective pivot-friction radius r_p (torque mu N r_p)')
-    v_creep: float = _p(0.05, 'm/s', 'creep speed regularising ground friction')
+    v_creep: float = _p(0.05, 'm/s', "creep speed regularising the fins' ground friction")
     omega_creep: float = _p(0.05, 'rad/s', 'creep rate regularising rolling resistance')
     pivot_creep: float = _p(0.005, 'rad/s',
                             'creep yaw rate regularising pivot friction (static-like below it)')
@@ -87,6 +87,12 @@ class ModelParams:
     contact_damping: float = _p(1000.0, 'N s/m',
                                 'penalty damping of a contact (0.66 of critical for 5.8 kg); '
                                 '>= 0')
+    stick_stiffness: float = _p(1.0e5, 'N/m',
+                                'tangential stiffness of the shell-ground stiction bristle '
+                                '(pre-slip deflection mu N / k); > 0')
+    stick_damping: float = _p(300.0, 'N s/m',
+                              'damping of the stiction bristle (Kelvin-Voigt; relaxation '
+                              'rate k / c in slip); > 0')
     # Rolling motor: a 37 mm 24 V brushed spur gearmotor (10 000 rpm, 3 A stall class) on a
     # 150:1 gearbox and a 2:1 final pair (300:1), current-limited by its ESC so that its
     # torque stays below the pendulum's m_r g l_OA (docs/model.md Section 5).
@@ -138,7 +144,7 @@ _POSITIVE = ('radius', 'm_s', 'm_p', 'm_r', 'i_s', 'i_p_yy', 'i_r_yy', 'g', 'rho
              'roll_k_t', 'roll_gear', 'roll_r_w', 'roll_i_max', 'spin_k_t', 'spin_gear',
              'spin_r_w', 'spin_i_max', 'battery_capacity', 'servo_slew', 'servo_limit',
              'v_eps', 'v_creep', 'omega_creep', 'pivot_creep', 'fin_base',
-             'contact_stiffness')
+             'contact_stiffness', 'stick_stiffness', 'stick_damping')
 _NON_NEGATIVE = ('l_oa', 'zeta', 'zeta_r', 'added_mass_h', 'added_mass_v', 'heave_damping',
                  'yaw_damping_water', 'r_f_scale', 'r_f_paper', 'c_traction', 'c_d_scale',
                  'fin_height', 'c_lmax', 'c_dmax', 'mu_ground', 'c_rr', 'pivot_radius',
