@@ -1,13 +1,23 @@
 """The report's sweep sections (uncertainty, deviation map), on a tiny sweep of short runs."""
 
 import math
+from pathlib import Path
+import re
 
 from ampsphere_bringup.paper import sweeps
 from ampsphere_bringup.paper.series import Run
 from ampsphere_sim.sweep import paper, table
 import pytest
 
+MODEL_DOC = (Path(__file__).resolve().parents[1] / 'docs' / 'model.md').read_text()
 SHORT = {'durations': (2.0, 2.0, 2.0), 'fig8_s': 2.0, 'workers': 1}
+
+
+def _failures_are_explained(section):
+    """Every failing check names a known deviation explained where it says (as the demo test)."""
+    for c in section.checks:
+        if not c.passed:
+            assert re.search(r'docs/model.md, ([^)]+)\)', c.deviation).group(1) in MODEL_DOC, c
 
 
 def test_sections_are_registered_last():
@@ -46,6 +56,7 @@ def test_tiny_deviation_map_through_the_demo(tmp_path):
     assert section.checks[0].value == sum(sweeps._flag(r['holds_all']) for r in rows)
     assert section.figures[0][1][:4] == b'\x89PNG'
     assert 'Fig. 8a' in section.text and 'Fig. 12' in section.text
+    _failures_are_explained(section)
     assert 'Deviation map' in (tmp_path / 'report.html').read_text()
     data = json.loads((tmp_path / 'report.json').read_text())
     assert data['sections'][0]['metrics']['configs'] == 2.0
@@ -61,6 +72,7 @@ def test_tiny_uncertainty(tmp_path):
     runs = {sweeps.UNCERTAINTY_RUN.name: Run(str(tmp_path / 'unc'))}
     section = sweeps.analyse_uncertainty(runs)
     assert len(section.checks) == len(paper.HEADLINE)
+    _failures_are_explained(section)
     values = [r['v_land'] for r in rows[1:]]
     mean = sum(values) / 2.0
     assert section.metrics['v_land_mean'] == pytest.approx(mean, rel=1e-12)

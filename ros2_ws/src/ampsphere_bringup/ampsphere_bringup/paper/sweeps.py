@@ -32,7 +32,7 @@ from .series import Run
 from .view import ALL_EXPERIMENTS as _BEFORE
 
 GROUP = 'beyond'
-MC_SAMPLES = 20
+MC_SAMPLES = 12
 MC_SEED = 0
 TABLE = 'table.csv'
 META = 'meta.json'
@@ -134,8 +134,10 @@ def analyse_uncertainty(runs: Dict[str, Run]) -> Section:
                     f'{_fmt(s["p5"])}..{_fmt(s["p95"])}; {int(s["finite"])} of {int(s["n"])} '
                     f'finite; {s["in_tolerance"]:.0%} in tolerance; nominal '
                     f'{_fmt(nominal[key])})')
-        known = '' if paper.holds(key, nominal[key]) else \
-            'the nominal model misses it too (docs/model.md, Section 8)'
+        known = ('the nominal model misses it too (docs/model.md, Paper value vs model value)'
+                 if not paper.holds(key, nominal[key]) else
+                 'the draws spread it beyond the tolerance: five targets leave c_traction and '
+                 'fin_height undetermined (docs/model.md, parameter uncertainty)')
         # The mean of the finite draws, or 'never' when most draws never get there.
         value = s['mean'] if s['finite'] >= 0.5 * s['n'] else math.inf
         checks.append(Check('Uncertainty', quantity, ref, value, unit, lo, hi,
@@ -191,7 +193,8 @@ def analyse_deviation_map(runs: Dict[str, Run]) -> Section:
                   "(Fig. 8a's sign and Fig. 12's bare time among them)",
                   'a region, or the map as evidence', float(len(every)), '-', 1.0, math.inf,
                   '>= 1', source='project',
-                  deviation='' if every else 'none in the bounded ranges: the map shows why')
+                  deviation='' if every else 'none in the bounded ranges: the map is the '
+                  'evidence (docs/model.md, Both deviations put to the test)')
     return Section('Deviation map', 'Deviation map: where Fig. 8a and Fig. 12 would hold', text,
                    [('Number of the headline checks holding over the grid '
                      "(8: Fig. 8a's sign holds, T: Fig. 12's bare time holds).", fig)],
