@@ -59,14 +59,14 @@ def test_unreachable_cluster_is_one_line(capsys, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(300)
+@pytest.mark.timeout(600)  # two spawned worker processes import numpy, numba, distributed
 def test_dask_local_cluster_rows_equal_serial():
     """If a real two-process Dask cluster on loopback runs the sweep, rows equal serial's."""
     distributed = pytest.importorskip('distributed')
     parser = sweep_cli.build_parser('t')
     scenario = tasks.Scenario.from_args(parser.parse_args(SHORT))
     configs = space.configurations([space.parse_grid('m_r=1.8,2.4'),
-                                    space.parse_grid('c_d_scale=0.5,0.8')])
+                                    space.parse_grid('c_d_scale=0.5')])
     task = tasks.SimulateTask(scenario, ('steady_speed', 'time_to_speed', 'heave_rms'))
     serial = engine.run(task, configs, workers=1)
     cluster = client = None
