@@ -17,14 +17,16 @@ without running anything.
 """
 
 from dataclasses import dataclass
+import io
 import json
 import math
 from pathlib import Path
 from typing import Dict, Optional, Tuple
-import warnings
 
 from ampsphere_sim.model.params import default_params
 from ampsphere_sim.sweep import engine, paper, table
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 import numpy as np
 
 from .experiments import _figure, _png, Check, Experiment, Section
@@ -130,16 +132,19 @@ def analyse_uncertainty(runs: Dict[str, Run]) -> Section:
         ax.set_title(key, fontsize=8)
         ax.set_xticks([])
         ax.set_ylabel(unit, fontsize=8)
+        # The mean of the finite draws, or 'never' when most draws never get there.
+        value = s['mean'] if s['finite'] >= 0.5 * s['n'] else math.inf
         quantity = (f'{what}: Monte Carlo mean (std {_fmt(s["std"])}, 5-95 % '
                     f'{_fmt(s["p5"])}..{_fmt(s["p95"])}; {int(s["finite"])} of {int(s["n"])} '
                     f'finite; {s["in_tolerance"]:.0%} in tolerance; nominal '
                     f'{_fmt(nominal[key])})')
-        known = ('the nominal model misses it too (docs/model.md, Paper value vs model value)'
-                 if not paper.holds(key, nominal[key]) else
-                 'the draws spread it beyond the tolerance: five targets leave c_traction and '
-                 'fin_height undetermined (docs/model.md, parameter uncertainty)')
-        # The mean of the finite draws, or 'never' when most draws never get there.
-        value = s['mean'] if s['finite'] >= 0.5 * s['n'] else math.inf
+        if paper.holds(key, value):
+            known = ''
+        elif not paper.holds(key, nominal[key]):
+            known = 'the nominal model misses it too (docs/model.md, Paper value vs model value)'
+        else:
+            known = ('the draws spread it beyond the tolerance: five targets leave c_traction '
+                     'and fin_height undetermined (docs/model.md, parameter uncertainty)')
         checks.append(Check('Uncertainty', quantity, ref, value, unit, lo, hi,
                             "the report's tolerance", deviation=known))
         spreads.update({f'{key}_mean': s['mean'], f'{key}_std': s['std'],
@@ -207,7 +212,9 @@ def _map_figure(rows, names, grid) -> bytes:
     """Heat maps of the checks holding: the first two names as axes, a panel per third."""
     x_name, y_name = names[0], names[1] if len(names) > 1 else names[0]
     panels = grid[names[2]] if len(names) > 2 else [None]
-    fig, axes = _figure(1, len(panels), size=(3.4 * len(panels), 3.2))
+    fig = Figure(figsize=(3.6 * len(panels) + 0.8, 3.2), dpi=100, layout='constrained')
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(panels), squeeze=False)
     xs, ys = grid[x_name], grid[y_name]
     for ax, value in zip(axes[0], panels):
         counts = np.full((len(ys), len(xs)), np.nan)
@@ -229,9 +236,9 @@ def _map_figure(rows, names, grid) -> bytes:
         if value is not None:
             ax.set_title('%s = %g' % (names[2], value), fontsize=9)
     fig.colorbar(image, ax=list(axes[0]), shrink=0.8, label='checks holding')
-    with warnings.catch_warnings():  # the colour bar's axes do not take part in tight_layout
-        warnings.simplefilter('ignore', UserWarning)
-        return _png(fig)
+    buf = io.BytesIO()  # constrained layout makes room for the colour bar (tight_layout cannot)
+    fig.savefig(buf, format='png')
+    return buf.getvalue()
 
 
 SWEEP_EXPERIMENTS = (
