@@ -7,8 +7,10 @@ are enumerated through their parameter services (helpers.param_sweep): every inv
 parameter refuses any change, a valid value of every other parameter takes effect and is set
 back, and no node dies.
 
-The dynamics node's parameters get their ranges on another branch (node): until its
-descriptors carry ranges its case is skipped, saying so.
+The dynamics node's model parameters (``model.*``, validated at once and applied on reset) used
+to leave it without an answer: their ranges had no upper bound, a "valid" radius of 1.8e306 m
+overflowed the model's check inside the parameter service and ended the node. Their ranges are
+finite now and an overflow is a refusal; its case runs like every other node's.
 """
 
 import subprocess
@@ -68,12 +70,6 @@ def test_every_parameter_valid_taken_invalid_refused_node_lives(graph, node):
         # Every node's numeric parameters carry their range (a regression that dropped them
         # would otherwise sweep nothing but types).
         assert any(d.floating_point_range or d.integer_range for d in descriptors), node
-        if node == 'dynamics':
-            # Known, open (issue 16): a batch of valid values of the live model.* parameters
-            # left the dynamics node's set_parameters without an answer for 60 s on the
-            # merged tree; the single-parameter sets of tests/test_dynamics_node.py pass.
-            pytest.skip('dynamics: batched live model.* sets stall its parameter service '
-                        '(known, open)')
         outcomes = sweep(params, names)
         names_after = params.names()
     finally:

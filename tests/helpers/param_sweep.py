@@ -11,7 +11,7 @@ its descriptors, nothing from the project's code. For each parameter (rclpy's ow
   a step of 1 % of its range towards the middle, else the middle, else a bound (a node's
   cross-checks, e.g. ``min < trim < max``, may refuse one of them); for a bool the other
   value, else the same; for a string the same value, or one of ``KNOWN_STRINGS``. Then the
-  old value is set back.
+  old values are set back (in passes: a cross-check may refuse one until another is back).
 
 Each outcome is a :class:`Outcome`; the test asserts on them.
 """
@@ -187,7 +187,23 @@ def sweep(params, names=None):
     if taken:
         for name, value in zip(taken, params.get(taken)):
             outcomes[name].read_back = value
-        params.set([(n, originals[n]) for n in taken])
-        for name, value in zip(taken, params.get(taken)):
-            outcomes[name].restored = _same(value, originals[name])
+        _restore(params, taken, originals, outcomes)
     return outcomes
+
+
+def _restore(params, names, originals, outcomes, passes=3):
+    """Set ``names`` back to their originals, in passes.
+
+    Each parameter of a request is set on its own, so a node's cross-check may refuse one
+    original while another parameter still has its valid value (e.g. a radius set back below
+    an offset that was raised meanwhile): what is not back is set again, up to ``passes``.
+    """
+    pending = list(names)
+    for _ in range(passes):
+        params.set([(n, originals[n]) for n in pending])
+        pending = [n for n, value in zip(pending, params.get(pending))
+                   if not _same(value, originals[n])]
+        if not pending:
+            break
+    for name in names:
+        outcomes[name].restored = name not in pending

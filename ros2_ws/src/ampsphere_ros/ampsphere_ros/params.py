@@ -82,8 +82,9 @@ def on_set_validator(node, specs, apply=None):
     Each changed value passes :func:`coerce_param` (type, NaN/inf, range) and a read-only
     spec refuses any change (rclpy checks the descriptor first; this holds whatever the
     descriptor). Then ``apply(new_values)`` (None: check only) builds and swaps the core's
-    config; a ValueError from it refuses the change. A refusal's one-line reason is in the
-    SetParametersResult.
+    config; a ValueError (or an ArithmeticError: an overflow of the would-be configuration)
+    from it refuses the change. A refusal's one-line reason is in the SetParametersResult:
+    an exception escaping here would end the node's parameter service with the node.
     """
     by_name = {spec.name: spec for spec in specs}
 
@@ -110,6 +111,10 @@ def on_set_validator(node, specs, apply=None):
                 apply(candidate)
             except ValueError as exc:
                 return SetParametersResult(successful=False, reason=str(exc))
+            except ArithmeticError as exc:
+                return SetParametersResult(successful=False, reason=(
+                    f'{where(node)}: the would-be configuration does not compute: '
+                    f'{type(exc).__name__}: {exc}'))
         node.get_logger().info(
             'parameters changed: ' + ', '.join(f'{k}={v}' for k, v in changes.items()))
         return SetParametersResult(successful=True)

@@ -168,10 +168,14 @@ class DynamicsNode(Inputs, Outputs, TfFrames, Services, SimulationInterfaces, Re
         self.p = candidate
 
     def _check_model_parameters(self, values):
-        """Validate model changes now (they apply on reset)."""
+        """Validate model changes now (they apply on reset).
+
+        Only the would-be parameters are built and checked (no model is rebuilt or compiled
+        here); a value whose arithmetic overflows is refused like any other.
+        """
         try:
             self.params.with_overrides({name[6:]: value for name, value in values.items()})
-        except ValueError as exc:
+        except (ValueError, ArithmeticError) as exc:
             raise ValueError(f'{where(self)}: parameter model.{exc}') from None
 
     # ---- life cycle -----------------------------------------------------------------------

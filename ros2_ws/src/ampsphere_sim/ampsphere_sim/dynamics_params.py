@@ -99,23 +99,50 @@ CPU_AFFINITY = ('cpu_affinity', '', '-',
 READ_ONLY = {spec.name for spec in NODE_PARAMETERS if spec.read_only} | {'cpu_affinity'}
 
 
+# Model parameters whose range is not the generic one of model_specs: (min, max).
+MODEL_BOUNDS = {'roll_eff': (0.0, 1.0), 'spin_eff': (0.0, 1.0),
+                'fin_polar_angle': (0.0, math.pi / 2), 'fin_stagger': (0.0, TAU),
+                'servo_limit': (0.0, math.pi), 'battery_v_full': (0.0, 100.0),
+                'battery_v_empty': (0.0, 100.0), 'n_fins': (0, 64), 'fin_levels': (1, 8)}
+
+
+def model_upper_bound(value):
+    """Return the generic upper bound of a model parameter shipped as ``value`` (> 0).
+
+    The power of ten 100-1000 times above it (1 where it is 0): finite, so that no value the
+    range lets through can overflow the model's arithmetic (radius = 1.8e306 m made its
+    sphere volume raise OverflowError inside the parameter service), and far beyond any robot.
+
+    >>> model_upper_bound(0.175), model_upper_bound(9.81), model_upper_bound(1000.0)
+    (100.0, 1000.0, 100000.0)
+    """
+    if value <= 0:
+        return 1.0
+    return float(10.0 ** (math.ceil(math.log10(value) - 1e-12) + 2))
+
+
 def model_specs(params):
     """Return a ParamSpec ``model.NAME`` for every model parameter, defaults from ``params``.
 
-    Every number is >= 0 (the model's own check refuses a 0 where it needs > 0, and its
-    cross-checks); efficiencies lie in [0, 1], the fins' polar angle in [0, pi/2].
+    Every number has a finite range: >= 0 (the model's own check refuses a 0 where it needs
+    > 0, and its cross-checks) up to :func:`model_upper_bound`; efficiencies lie in [0, 1],
+    angles within their circle, battery voltages within 0-100 V, 0-64 fins in 1-8 levels
+    (:data:`MODEL_BOUNDS`).
     """
-    bounds = {'roll_eff': (0.0, 1.0), 'spin_eff': (0.0, 1.0),
-              'fin_polar_angle': (0.0, math.pi / 2)}
     specs = []
     for name in parameter_names():
         value = getattr(params, name)
         unit, doc = parameter_unit_doc(name)
-        low, high = bounds.get(name, (0, None))
-        if not is_real(value) or value < low:
-            low = high = None
-        elif isinstance(value, float):
-            low = None if low is None else float(low)
+        low = high = None
+        if is_real(value) and value >= 0:
+            low, high = MODEL_BOUNDS.get(name, (0, None))
+            if high is None:
+                high = model_upper_bound(value)
+            if isinstance(value, float):
+                low, high = float(low), float(high)
+            else:
+                low, high = int(low), int(max(high, value))
+            high = max(high, value)  # a model file's value beyond the bound stays valid
         specs.append(ParamSpec(f'model.{name}', value, unit,
                                doc + ' (read at start and on reset)', min=low, max=high))
     return tuple(specs)

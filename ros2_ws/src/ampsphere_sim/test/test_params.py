@@ -69,3 +69,38 @@ def test_shipped_yaml_copies_agree():
     config = Path(__file__).resolve().parents[1] / 'config' / 'model.yaml'
     if config.exists():
         assert load_params(config) == default_params()
+
+
+def test_dynamics_model_parameters_have_finite_ranges_that_never_overflow():
+    """If a model parameter is set to any bound of its range, the check answers, never raises.
+
+    The dynamics node declares ``model.NAME`` with these ranges and validates a live change by
+    building the would-be parameters: a bound without a maximum once let a radius of 1.8e306 m
+    through the range, whose shell volume overflowed inside the parameter service and ended
+    the node (issue 16). Every bound, and ten times past a huge radius, is now either taken
+    or refused with the model's own one-line ParameterError.
+    """
+    import math
+
+    from ampsphere_ros.paramspec import is_real
+    from ampsphere_sim.dynamics_params import model_specs
+
+    base = default_params()
+    specs = model_specs(base)
+    tried = refused = 0
+    for spec in specs:
+        if not is_real(spec.default):
+            continue
+        assert spec.min is not None and spec.max is not None, spec.name
+        assert math.isfinite(spec.max) and spec.min <= spec.default <= spec.max, spec.name
+        for value in (spec.min, spec.max, (spec.min + spec.max) / 2):
+            value = type(spec.default)(value)
+            try:
+                base.with_overrides({spec.name[6:]: value})
+            except ParameterError as exc:
+                assert '\n' not in str(exc)
+                refused += 1
+            tried += 1
+    assert tried >= 150 and 0 < refused < tried
+    with pytest.raises(ParameterError, match='radius'):
+        base.with_overrides({'radius': 1e200})

@@ -229,7 +229,10 @@ def _validate(p: ModelParams) -> None:
     if p.battery_v_empty <= 0.0 or p.battery_v_empty >= p.battery_v_full:
         raise ParameterError('battery_v_empty: must lie in (0, battery_v_full), got %r'
                              % p.battery_v_empty)
-    sphere_mass = p.rho_w * 4.0 / 3.0 * math.pi * p.radius ** 3
+    try:
+        sphere_mass = p.rho_w * 4.0 / 3.0 * math.pi * p.radius ** 3
+    except OverflowError:
+        raise ParameterError('radius: %r m overflows the shell volume' % p.radius) from None
     if p.total_mass >= sphere_mass:
         raise ParameterError('m_r: total mass %.3g kg would sink the shell (max %.3g kg)'
                              % (p.total_mass, sphere_mass))
