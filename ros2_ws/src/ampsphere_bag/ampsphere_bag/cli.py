@@ -81,6 +81,13 @@ def _nonneg_int(text):
     return value
 
 
+def _pos_int(text):
+    value = _nonneg_int(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f'{text!r} must be > 0')
+    return value
+
+
 def _key_value(text):
     if '=' not in text:
         raise argparse.ArgumentTypeError(f'{text!r} is not KEY=VALUE')
@@ -149,6 +156,11 @@ def build_parser(prog='ampsphere bag'):
                      help='split the bag into a new file at this size (0: never)')
     rec.add_argument('-d', '--max-bag-duration', type=_nonneg_float, default=0.0, metavar='S',
                      help='split the bag into a new file after this many seconds (0: never)')
+    rec.add_argument('--max-index-memory', type=_pos_int, default=None,
+                     metavar='BYTES',
+                     help='split the bag into a new file once the chunk indexes kept in memory '
+                     "for the file's summary reach this (default 4 MiB, some 7 hours of a "
+                     "recording of 20 topics): bounds the recorder's memory")
     rec.add_argument('--compression', choices=COMPRESSIONS, default=None,
                      help='MCAP chunk compression (default zstd)')
     rec.add_argument('--compression-format', choices=COMPRESSIONS + ('',), default=None,
@@ -297,7 +309,7 @@ def cmd_record(args, prog, ros_args):
     from .record_node import output_path, Recorder
     from .ros.util import StopFlag
     from .topics import TopicSelector
-    from .writer import BagWriter
+    from .writer import BagWriter, DEFAULT_MAX_INDEX_BYTES
 
     selector = TopicSelector(args.topics, all_topics=args.all, regex=args.regex,
                              exclude_regex=args.exclude_regex,
@@ -310,7 +322,9 @@ def cmd_record(args, prog, ros_args):
     path = output_path(args.output)
     stop = StopFlag().install()
     writer = BagWriter(path, max_bag_size=args.max_bag_size,
-                       max_bag_duration=args.max_bag_duration, compression=compression,
+                       max_bag_duration=args.max_bag_duration,
+                       max_index_bytes=args.max_index_memory or DEFAULT_MAX_INDEX_BYTES,
+                       compression=compression,
                        flush_interval=0.5, metadata_interval=1.0, fsync=args.fsync,
                        custom_data=dict(args.custom_data))
     context = node = recorder = None

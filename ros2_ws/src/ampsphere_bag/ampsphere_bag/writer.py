@@ -15,6 +15,14 @@ seconds, after a flush, so it always describes bytes that reached the OS. Call `
 a timer (e.g. 10 Hz) so a quiet topic also gets flushed; ``write()`` polls as well. After a
 SIGKILL, everything flushed survives (``recover.recover_bag`` turns the files into complete
 ones); with the defaults that is all but the last second or so.
+
+Bounded memory. ``mcap.Writer`` keeps one ChunkIndex per chunk (with an offset per channel)
+until ``finish()`` writes the summary: as Python objects about 1.6 KiB a chunk over 20 topics,
+so a recorder writing two chunks a second grew by some 11 MiB an hour. This writer keeps them
+packed instead, as the very records the summary will hold (:class:`_PackedChunkIndexes`, about
+0.3 KiB a chunk over 20 topics), and starts a new file once they reach ``max_index_bytes``
+(default 4 MiB: some 7 hours of such a recording): what a file's index holds in memory is
+bounded whatever the length of the recording.
 """
 
 import logging
@@ -23,6 +31,7 @@ import sys
 import time
 from typing import Callable, Dict, List, Optional, Sequence
 
+from mcap.data_stream import RecordBuilder
 from mcap.writer import CompressionType
 from mcap.writer import LIBRARY_IDENTIFIER as MCAP_LIBRARY
 from mcap.writer import Writer as McapWriter
@@ -37,6 +46,11 @@ __version__ = '0.1.0'
 LIBRARY = f'ampsphere_bag/{__version__}; {MCAP_LIBRARY}'
 DEFAULT_CHUNK_SIZE = 1024 * 1024  # [bytes] uncompressed
 _MESSAGE_RECORD_OVERHEAD = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, seq, 2 times
+DEFAULT_MAX_INDEX_BYTES = 4 * 1024 * 1024  # [bytes] chunk indexes held for one file's summary
+# A ChunkIndex record: opcode, length, 2 times, offset, length, offsets length, index length,
+# compression string length and up to 4 characters, 2 sizes; plus 10 bytes a channel.
+_CHUNK_INDEX_BYTES = 1 + 8 + 8 * 4 + 4 + 8 + 4 + 4 + 8 * 2
+_CHUNK_INDEX_PER_CHANNEL = 2 + 8
 _COMPRESSION = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
                 'none': CompressionType.NONE, '': CompressionType.NONE}
 _LOG = logging.getLogger(__name__)
@@ -53,6 +67,55 @@ def _check_compression(name: str) -> str:
         except ImportError:
             raise BagError(f'{key} compression needs the python package {module}') from None
     return 'none' if key == '' else key
+
+
+class _PackedChunkIndexes:
+    """Stand-in for ``mcap.Writer``'s list of ChunkIndex records: keeps them serialized.
+
+    ``append(index)`` (the writer's, after each chunk) stores the record as mcap's own
+    ``ChunkIndex.write`` serializes it, in one bytearray; iterating (the writer's ``finish``)
+    yields one object whose ``write(builder)`` puts all of them into the summary, byte for byte
+    what the list of objects would have written. ``nbytes``: what is held.
+    """
+
+    def __init__(self):
+        self.data = bytearray()
+        self.count = 0
+
+    def append(self, index):
+        builder = RecordBuilder()
+        index.write(builder)
+        self.data += builder.end()
+        self.count += 1
+
+    @property
+    def nbytes(self) -> int:
+        return len(self.data)
+
+    def __len__(self):
+        return self.count
+
+    def __iter__(self):
+        yield self
+
+    def write(self, builder):
+        builder.write(bytes(self.data))
+
+
+def _pack_chunk_indexes(writer: McapWriter) -> Optional[_PackedChunkIndexes]:
+    """Swap ``writer``'s ChunkIndex list for a packed one; None where its layout differs.
+
+    The list is a private attribute of ``mcap.Writer`` (``__chunk_indices``, mcap 1.6 as
+    pinned): only ``append`` and iteration in ``finish`` use it. Another version without it
+    keeps its list (``max_index_bytes`` still bounds it, estimated).
+    """
+    name = '_Writer__chunk_indices'
+    current = getattr(writer, name, None)
+    if not isinstance(current, list) or current:
+        return None
+    packed = _PackedChunkIndexes()
+    setattr(writer, name, packed)
+    return packed
 
 
 class _Topic:
@@ -78,6 +141,8 @@ class BagWriter:
     :param path: bag directory to create (must not exist or be empty unless ``overwrite``).
     :param max_bag_size: [bytes] start a new file once the current one is this big (0: never).
     :param max_bag_duration: [s] start a new file once it spans this much log time (0: never).
+    :param max_index_bytes: [bytes] start a new file once the chunk indexes held in memory for
+        the current file's summary reach this (> 0; bounds the writer's memory).
     :param compression: chunk compression ``'zstd'``, ``'lz4'`` or ``'none'``.
     :param chunk_size: [bytes] uncompressed size at which a chunk is written.
     :param flush_interval: [s] a chunk is written at the latest this long after its first
@@ -90,7 +155,8 @@ class BagWriter:
     """
 
     def __init__(self, path: str, *, max_bag_size: int = 0, max_bag_duration: float = 0.0,
-                 compression: str = 'zstd', chunk_size: int = DEFAULT_CHUNK_SIZE,
+                 max_index_bytes: int = DEFAULT_MAX_INDEX_BYTES, compression: str = 'zstd',
+                 chunk_size: int = DEFAULT_CHUNK_SIZE,
                  flush_interval: float = 1.0, metadata_interval: float = 1.0,
                  prefixes: Optional[Sequence[str]] = None,
                  definitions: Optional[MessageDefinitionSource] = None,
@@ -99,6 +165,8 @@ class BagWriter:
                  overwrite: bool = False):
         if max_bag_size < 0 or max_bag_duration < 0:
             raise BagError('max_bag_size and max_bag_duration must be >= 0')
+        if not max_index_bytes > 0:
+            raise BagError(f'max_index_bytes must be > 0, got {max_index_bytes}')
         if chunk_size <= 0:
             raise BagError(f'chunk_size must be > 0, got {chunk_size}')
         if not flush_interval > 0 or not metadata_interval > 0:
@@ -121,6 +189,7 @@ class BagWriter:
         self.name = os.path.basename(self.path.rstrip(os.sep)) or 'bag'
         self.max_bag_size = int(max_bag_size)
         self.max_bag_duration_ns = int(round(max_bag_duration * 1e9))
+        self.max_index_bytes = int(max_index_bytes)
         self.chunk_size = int(chunk_size)
         self._flush_ns = int(round(flush_interval * 1e9))
         self._metadata_ns = int(round(metadata_interval * 1e9))
@@ -138,6 +207,9 @@ class BagWriter:
         self._schema_ids: Dict[str, int] = {}
         self._pending_bytes = 0
         self._pending_messages = 0
+        self._pending_channels = set()
+        self._index = None  # the current file's packed chunk indexes (None: mcap's own list)
+        self._index_estimate = 0  # [bytes] what the chunk indexes hold, estimated without
         self._chunk_t0 = 0
         self._metadata_t = clock()
         self._metadata_dirty = True
@@ -226,6 +298,7 @@ class BagWriter:
         if self._pending_messages == 0:
             self._chunk_t0 = now
         self._pending_messages += 1
+        self._pending_channels.add(record.channel_id)
         self._pending_bytes += _MESSAGE_RECORD_OVERHEAD + len(data)
         if self._pending_bytes >= self.chunk_size:
             self._flush_chunk()
@@ -297,7 +370,19 @@ class BagWriter:
         if self._closed:
             raise BagError(f'bag {self.path} is already closed')
 
+    @property
+    def index_bytes(self) -> int:
+        """[bytes] chunk indexes held in memory for the current file's summary."""
+        return self._index.nbytes if self._index is not None else self._index_estimate
+
+    @property
+    def index_packed(self) -> bool:
+        """Whether the chunk indexes are held packed (else in mcap's own list)."""
+        return self._index is not None
+
     def _should_split(self, current: FileRecord, log_time_ns: int) -> bool:
+        if self.index_bytes >= self.max_index_bytes:
+            return True
         if self.max_bag_duration_ns and \
                 log_time_ns - current.starting_time_ns >= self.max_bag_duration_ns:
             return True
@@ -322,11 +407,14 @@ class BagWriter:
             raise BagError(f'cannot create {relative}: {err.strerror}') from None
         self._mcap = McapWriter(self._stream, chunk_size=sys.maxsize,
                                 compression=_COMPRESSION[self.compression])
+        self._index = _pack_chunk_indexes(self._mcap)
+        self._index_estimate = 0
         self._mcap.start(profile='ros2', library=LIBRARY)
         self._files.append(FileRecord(relative))
         self._schema_ids = {}
         self._pending_bytes = 0
         self._pending_messages = 0
+        self._pending_channels = set()
         for topic in self._topics.values():
             self._register(topic)
         self._stream.flush()
@@ -345,8 +433,12 @@ class BagWriter:
         self._mcap.flush()  # finishes the chunk (if it holds messages) and flushes the stream
         if self._fsync:
             os.fsync(self._stream.fileno())
+        if self._pending_messages:
+            self._index_estimate += (_CHUNK_INDEX_BYTES + _CHUNK_INDEX_PER_CHANNEL
+                                     * len(self._pending_channels))
         self._pending_bytes = 0
         self._pending_messages = 0
+        self._pending_channels = set()
 
     def _finish_file(self):
         if self._mcap is None:
@@ -362,8 +454,10 @@ class BagWriter:
         finally:
             self._stream.close()
             self._mcap = None
+            self._index = None
             self._pending_bytes = 0
             self._pending_messages = 0
+            self._pending_channels = set()
 
     def _split(self):
         self._finish_file()

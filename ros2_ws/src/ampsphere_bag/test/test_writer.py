@@ -163,3 +163,76 @@ def test_write_object_encodes_like_rclpy(tmp_path, prefixes):
     with BagReader(str(tmp_path / 'obj')) as reader:
         (message,) = list(reader.messages())
     assert message.data == serialize_message(msg)
+
+
+def _chunk_index_record_bytes(channels, compression):
+    """Size of one ChunkIndex record of the MCAP spec: header, 8 fixed fields, 10 B a channel."""
+    return 1 + 8 + 4 * 8 + 4 + 10 * channels + 8 + 4 + len(compression) + 2 * 8
+
+
+def test_chunk_index_memory_bounded_over_many_chunks(bags, tmp_path, prefixes, fake_clock):
+    """If a recording runs on for many chunks, the index it holds in memory stays bounded.
+
+    Many chunks of 5 topics each (a flush every 0.5 s of the injected clock, as the recorder
+    flushes): the writer holds the chunk indexes packed, byte for byte the summary's records,
+    starts a new file when they reach ``max_index_bytes``, and the memory Python traces stays
+    flat from one file to the next while the message count grows; mcap's seeking reader and
+    rosbags read every message back through the indexes.
+    """
+    import tracemalloc
+
+    from std_msgs.msg import String
+
+    topics = [f'/t{i}' for i in range(5)]
+    limit = 16 * 1024
+    per_chunk = _chunk_index_record_bytes(len(topics), 'zstd')
+    chunks_per_file = -(-limit // per_chunk)  # the chunk that reaches the limit is the last
+    bag = tmp_path / 'long'
+    writer = BagWriter(str(bag), prefixes=prefixes, clock=fake_clock, flush_interval=0.5,
+                       metadata_interval=1e6, max_index_bytes=limit)
+    for topic in topics:
+        writer.add_topic(topic, 'std_msgs/msg/String')
+    assert writer.index_packed  # the pinned mcap's layout: the packed index is in use
+    data = serialize_message(String(data='x' * 40))
+    held_max, held_full, traced = 0, None, []  # no list per chunk: it would grow itself
+    n_files = 4
+    total_chunks = n_files * chunks_per_file
+    tracemalloc.start()
+    try:
+        for k in range(total_chunks):
+            t = T0 + k * 500_000_000
+            for j, topic in enumerate(topics):
+                writer.write(topic, data, t + j)
+            fake_clock.advance(0.5)
+            writer.poll()
+            held_max = max(held_max, writer.index_bytes)
+            if k == chunks_per_file - 1:
+                held_full = writer.index_bytes
+            if (k + 1) % chunks_per_file == chunks_per_file // 2:  # mid-file, each file
+                traced.append(tracemalloc.get_traced_memory()[0])
+    finally:
+        tracemalloc.stop()
+    writer.close()
+    assert held_max <= limit + per_chunk
+    assert held_full == chunks_per_file * per_chunk  # exactly the summary's records
+    # Mid-file of files 2, 3 and 4: what grows is the list of files in the metadata (some
+    # hundred bytes a file), not the index: without the bound it would grow by a whole file's
+    # index (``limit``, packed; five times that as mcap's objects) from one to the next.
+    per_file = (traced[-1] - traced[1]) / (len(traced) - 2)
+    assert per_file < limit / 4, traced
+    files = sorted(n for n in os.listdir(bag) if n.endswith('.mcap'))
+    assert len(files) == n_files
+    count = 0
+    for name in files:
+        with open(bag / name, 'rb') as stream:
+            reader = make_reader(stream)
+            summary = reader.get_summary()
+            assert len(summary.chunk_indexes) == chunks_per_file
+            assert all(len(c.message_index_offsets) == len(topics)
+                       for c in summary.chunk_indexes)
+            got = [m.log_time for _, _, m in reader.iter_messages()]
+            assert got == sorted(got)
+            count += len(got)
+    assert count == total_chunks * len(topics)
+    decoded, _ = bags.rosbags_read(bag)
+    assert {t: len(v) for t, v in decoded.items()} == dict.fromkeys(topics, total_chunks)
