@@ -1,7 +1,8 @@
 """Parameter ranges hold on the real node executables, at start-up and on a live node.
 
-A bad parameter file (out of range, NaN, a wrong type) stops a node at start: exit code 2 and
-one FATAL line naming the node, the parameter and the bound. On a live receiver the failsafe
+A bad parameter file (out of range, NaN, a wrong type, rates that do not hold together) stops a
+node at start -- the receiver, the loops, teleop, the view and the camera: exit code 2 and one
+FATAL line naming the node, the parameter and the bound. On a live receiver the failsafe
 timeout cannot be stretched through the parameter service (issue 16: 1e9 s used to be taken
 and disabled the failsafe): the set is refused with its reason, the old value stays, and
 stopping the frames still gives a failsafe.
@@ -20,6 +21,7 @@ from rcl_interfaces.srv import GetParameters, SetParameters
 pytestmark = pytest.mark.graph
 
 START_TIMEOUT = 120.0  # [s] wall: generous, the machine is shared
+PACKAGES = {'view': 'ampsphere_view', 'camera': 'ampsphere_view'}  # else ampsphere_control
 
 
 def executable(package, name):
@@ -40,14 +42,22 @@ def executable(package, name):
     ('teleop', 'teleop', "frame_rate_hz: 'fast'",
      ["parameter frame_rate_hz must be of type float, got 'fast'"]),
     ('teleop', 'teleop', 'transmitter_id: -1', ['parameter transmitter_id = -1 is out of range']),
+    ('view', 'ViewNode', 'scene_rate_hz: 1000.0',
+     ['parameter scene_rate_hz = 1000 Hz is out of range (valid: 0.1 to 100 Hz)']),
+    ('view', 'ViewNode', 'entity_rate_hz: 50.0',
+     ['parameter entity_rate_hz = 50 Hz is above scene_rate_hz (20 Hz)']),
+    ('camera', 'CameraNode', 'hfov_deg: .nan',
+     ['parameter hfov_deg = nan: must be a finite number (valid: 1 to 170 deg)']),
+    ('camera', 'CameraNode', 'width: 4000',
+     ['parameter width = 4000 px is out of range (valid: 8 to 1920 px)']),
 ])
 def test_bad_parameter_file_stops_the_node_with_one_line(tmp_path, node, logger, text, words):
     """If a node starts on a bad parameter file, it exits 2 with one line naming the bound."""
     params = tmp_path / 'bad.yaml'
     params.write_text(f'/**:\n  ros__parameters:\n    {text}\n')
     proc = subprocess.run(
-        [executable('ampsphere_control', node), '--ros-args', '-r', '__ns:=/limits',
-         '--params-file', str(params)],
+        [executable(PACKAGES.get(node, 'ampsphere_control'), node), '--ros-args', '-r',
+         '__ns:=/limits', '--params-file', str(params)],
         capture_output=True, text=True, timeout=START_TIMEOUT, stdin=subprocess.DEVNULL)
     lines = [line for line in (proc.stdout + proc.stderr).splitlines() if line.strip()]
     assert proc.returncode == 2, lines

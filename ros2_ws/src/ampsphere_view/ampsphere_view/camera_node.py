@@ -19,7 +19,7 @@ import time
 from ampsphere_msgs.msg import ReceiverStatus, RobotState
 from ampsphere_ros.clock import run_node
 from ampsphere_ros.latest import LatestMessage
-from ampsphere_ros.params import declare_specs, frame_prefix, values
+from ampsphere_ros.params import declare_specs, frame_prefix, values, where
 from ampsphere_ros.qos import LATEST
 from ampsphere_sim.model.params import default_params
 from rclpy.clock import Clock, ClockType
@@ -42,7 +42,7 @@ class CameraNode(Node):
     def __init__(self):
         super().__init__('camera')
         declare_specs(self, CAMERA_SPECS)
-        cfg = camera_config(values(self, CAMERA_SPECS))
+        cfg = camera_config(values(self, CAMERA_SPECS), where(self))
         self.prefix = frame_prefix(self)
         try:
             self.world = load_scene_world(cfg['world'], cfg['medium'])

@@ -23,7 +23,7 @@ from ampsphere_bag.ros.util import import_message
 from ampsphere_msgs.msg import RobotState
 from ampsphere_ros.clock import run_node
 from ampsphere_ros.latest import LatestMessage
-from ampsphere_ros.params import declare_specs, frame_prefix, values
+from ampsphere_ros.params import declare_specs, frame_prefix, values, where
 from ampsphere_ros.qos import LATEST
 from ampsphere_sim.model.params import default_params
 from geometry_msgs.msg import Twist
@@ -85,7 +85,7 @@ class ViewNode(Node):
     def __init__(self):
         super().__init__('view')
         declare_specs(self, VIEW_SPECS)
-        cfg = view_config(values(self, VIEW_SPECS))
+        cfg = view_config(values(self, VIEW_SPECS), where(self))
         self.cfg = cfg
         if cfg['nice']:
             try:

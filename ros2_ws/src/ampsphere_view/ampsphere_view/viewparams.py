@@ -1,95 +1,103 @@
-"""Parameters of the view and camera nodes (ParamSpec tables and their checks; pure)."""
+"""Parameters of the view and camera nodes (ParamSpec tables and their checks; pure).
 
-import math
+Every number has its unit and an inclusive range (``ParamSpec`` ``min`` / ``max``: the
+node's descriptors carry it as a FloatingPointRange / IntegerRange, and
+``ampsphere_ros.paramspec.coerce_param`` refuses a wrong type, NaN / inf or a value out of
+range with one line, at start and on a live set). Both nodes read their parameters at start
+only, so every one is read-only: a live change would be taken and do nothing. What one range
+cannot say -- the entity and world rates at most the scene rate -- :func:`view_config` checks.
+"""
 
 from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
+# The receiver's ranges of the rings and of the transmitter's position (the view draws its).
+_RING = {'min': 1.0, 'max': 1e5}  # [m]
+_POSITION = {'min': -1e6, 'max': 1e6}  # [m]
+_MEDIUM = "'water' or 'land': the world when 'world' is empty"
+_NICE = {'min': 0, 'max': 19}
+
 VIEW_SPECS = (
     ParamSpec('host', '127.0.0.1', '-', 'address the Foxglove WebSocket server listens on '
-              '(loopback unless you name another host)'),
-    ParamSpec('port', 8765, '-', 'TCP port of the server, 0-65535 (0: a free port, logged)'),
-    ParamSpec('scene_rate_hz', 20.0, 'Hz', 'rate of the transforms (and server time), (0, 100]'),
+              '(loopback unless you name another host)', read_only=True),
+    ParamSpec('port', 8765, '-', 'TCP port of the server (0: a free port, logged)',
+              min=0, max=65535, read_only=True),
+    ParamSpec('scene_rate_hz', 20.0, 'Hz', 'rate of the transforms (and server time)',
+              min=0.1, max=100.0, read_only=True),
     ParamSpec('entity_rate_hz', 2.0, 'Hz', "rate of the robot's entities and trail (they "
-              'persist in Foxglove and move with the transforms), (0, scene_rate_hz]'),
+              'persist in Foxglove and move with the transforms), at most scene_rate_hz',
+              min=0.01, max=100.0, read_only=True),
     ParamSpec('world_rate_hz', 1.0, 'Hz', 'rate of the ground / water / transmitter scene, '
-              '(0, scene_rate_hz]'),
+              'at most scene_rate_hz', min=0.01, max=100.0, read_only=True),
     ParamSpec('relay_max_rate_hz', 100.0, 'Hz', 'a relayed topic faster than this (of wall '
-              'time: fast mode) is decimated to it; 0 = never, >= 0'),
-    ParamSpec('trail_seconds', 30.0, 's', 'length of the trail, (0, 3600]'),
+              'time: fast mode) is decimated to it; 0 = never', min=0.0, max=1e6,
+              read_only=True),
+    ParamSpec('trail_seconds', 30.0, 's', 'length of the trail', min=0.1, max=3600.0,
+              read_only=True),
     ParamSpec('extent', 15.0, 'm', 'half-width of the ground and water patch drawn around '
-              'the robot, (0, 500]'),
-    ParamSpec('world', '', '-', "world to draw ('' = the medium's: flat land or calm water)"),
-    ParamSpec('medium', 'water', '-', "'water' or 'land': the world when 'world' is empty"),
-    ParamSpec('transmitter_x', 0.0, 'm', "pilot's transmitter, east (as the receiver's)"),
-    ParamSpec('transmitter_y', 0.0, 'm', "pilot's transmitter, north (as the receiver's)"),
-    ParamSpec('video_range', 60.0, 'm', 'video range ring radius, > 0 (Table 1)'),
-    ParamSpec('control_range', 500.0, 'm', 'control range ring radius, > 0 (Table 1)'),
+              'the robot', min=0.5, max=500.0, read_only=True),
+    ParamSpec('world', '', '-', "world to draw ('' = the medium's: flat land or calm water)",
+              read_only=True),
+    ParamSpec('medium', 'water', '-', _MEDIUM, read_only=True),
+    ParamSpec('transmitter_x', 0.0, 'm', "pilot's transmitter, east (as the receiver's)",
+              read_only=True, **_POSITION),
+    ParamSpec('transmitter_y', 0.0, 'm', "pilot's transmitter, north (as the receiver's)",
+              read_only=True, **_POSITION),
+    ParamSpec('video_range', 60.0, 'm', 'video range ring radius (Table 1)', read_only=True,
+              **_RING),
+    ParamSpec('control_range', 500.0, 'm', 'control range ring radius (Table 1)',
+              read_only=True, **_RING),
     ParamSpec('relay', True, '-', 'offer every ROS topic of the graph to Foxglove (each is '
-              'subscribed to while a client watches it); false: only the scene'),
-    ParamSpec('relay_exclude', '', '-', 'regular expression of topics not to offer'),
-    ParamSpec('nice', 5, '-', 'niceness added to the view process, 0-19 (it yields the CPU '
-              'to the graph)'),
+              'subscribed to while a client watches it); false: only the scene',
+              read_only=True),
+    ParamSpec('relay_exclude', '', '-', 'regular expression of topics not to offer',
+              read_only=True),
+    ParamSpec('nice', 5, '-', 'niceness added to the view process (it yields the CPU to the '
+              'graph)', read_only=True, **_NICE),
     ParamSpec('services', True, '-', "offer the graph's Trigger / SetBool services to "
-              'Foxglove clients'),
+              'Foxglove clients', read_only=True),
     ParamSpec('parameters', True, '-', "offer the graph nodes' parameters to Foxglove "
-              'clients (get and set, as NODE.PARAM)'),
+              'clients (get and set, as NODE.PARAM)', read_only=True),
 )
 
 CAMERA_SPECS = (
-    ParamSpec('width', 320, 'px', 'image width, 8-1920'),
-    ParamSpec('height', 240, 'px', 'image height, 8-1080'),
-    ParamSpec('rate_hz', 10.0, 'Hz', 'frame rate, (0, 30]'),
-    ParamSpec('hfov_deg', 70.0, 'deg', 'horizontal field of view, (0, 170)'),
-    ParamSpec('jpeg_quality', 80, '-', 'JPEG quality, 1-95'),
-    ParamSpec('samples', 16, '-', 'ray-march samples per ray, 8-256'),
-    ParamSpec('max_distance', 300.0, 'm', 'farthest ground drawn, (1, 5000]'),
-    ParamSpec('world', '', '-', "world to render ('' = the medium's: flat land or calm water)"),
-    ParamSpec('medium', 'water', '-', "'water' or 'land': the world when 'world' is empty"),
-    ParamSpec('nice', 10, '-', 'niceness added to the camera process, 0-19 (rendering yields '
-              'the CPU to the physics)'),
+    ParamSpec('width', 320, 'px', 'image width', min=8, max=1920, read_only=True),
+    ParamSpec('height', 240, 'px', 'image height', min=8, max=1080, read_only=True),
+    ParamSpec('rate_hz', 10.0, 'Hz', 'frame rate (of wall time)', min=0.1, max=30.0,
+              read_only=True),
+    ParamSpec('hfov_deg', 70.0, 'deg', 'horizontal field of view', min=1.0, max=170.0,
+              read_only=True),
+    ParamSpec('jpeg_quality', 80, '-', 'JPEG quality', min=1, max=95, read_only=True),
+    ParamSpec('samples', 16, '-', 'ray-march samples per ray', min=8, max=256,
+              read_only=True),
+    ParamSpec('max_distance', 300.0, 'm', 'farthest ground drawn', min=1.0, max=5000.0,
+              read_only=True),
+    ParamSpec('world', '', '-', "world to render ('' = the medium's: flat land or calm water)",
+              read_only=True),
+    ParamSpec('medium', 'water', '-', _MEDIUM, read_only=True),
+    ParamSpec('nice', 10, '-', 'niceness added to the camera process (rendering yields the '
+              'CPU to the physics)', read_only=True, **_NICE),
 )
 
 
-def _range(cfg, name, lo, hi, lo_open=True, hi_open=False):
-    v = cfg[name]
-    ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open
-                                                                     else v <= hi)
-    if not ok:
-        raise ValueError(f'{name}: must lie in {"(" if lo_open else "["}{lo}, {hi}'
-                         f'{")" if hi_open else "]"}, got {v!r}')
-
-
-def view_config(params):
-    cfg = resolve_params(VIEW_SPECS, params, 'view')
-    if not 0 <= cfg['port'] <= 65535:
-        raise ValueError(f'port: must lie in 0-65535, got {cfg["port"]}')
-    _range(cfg, 'scene_rate_hz', 0.0, 100.0)
-    _range(cfg, 'entity_rate_hz', 0.0, cfg['scene_rate_hz'])
-    _range(cfg, 'world_rate_hz', 0.0, cfg['scene_rate_hz'])
-    _range(cfg, 'relay_max_rate_hz', 0.0, 1e6, lo_open=False)
-    _range(cfg, 'trail_seconds', 0.0, 3600.0)
-    _range(cfg, 'extent', 0.0, 500.0)
-    _range(cfg, 'video_range', 0.0, 1e6)
-    _range(cfg, 'control_range', 0.0, 1e6)
-    for name in ('transmitter_x', 'transmitter_y'):
-        if not math.isfinite(cfg[name]):
-            raise ValueError(f'{name}: must be finite, got {cfg[name]!r}')
+def _medium(cfg, where):
     if cfg['medium'] not in ('water', 'land'):
-        raise ValueError(f"medium: must be 'water' or 'land', got {cfg['medium']!r}")
-    if not 0 <= cfg['nice'] <= 19:
-        raise ValueError(f'nice: must lie in 0-19, got {cfg["nice"]}')
+        raise ValueError(f"{where}: parameter medium must be 'water' or 'land', got "
+                         f"{cfg['medium']!r}")
+
+
+def view_config(params, where='view'):
+    """Return the view's checked configuration; ValueError (one line) if it does not hold."""
+    cfg = resolve_params(VIEW_SPECS, params, where)
+    for name in ('entity_rate_hz', 'world_rate_hz'):
+        if cfg[name] > cfg['scene_rate_hz']:
+            raise ValueError(f'{where}: parameter {name} = {cfg[name]:g} Hz is above '
+                             f"scene_rate_hz ({cfg['scene_rate_hz']:g} Hz)")
+    _medium(cfg, where)
     return cfg
 
 
-def camera_config(params):
-    cfg = resolve_params(CAMERA_SPECS, params, 'camera')
-    for name, lo, hi in (('width', 8, 1920), ('height', 8, 1080), ('jpeg_quality', 1, 95),
-                         ('samples', 8, 256), ('nice', 0, 19)):
-        if not lo <= cfg[name] <= hi:
-            raise ValueError(f'{name}: must lie in {lo}-{hi}, got {cfg[name]}')
-    _range(cfg, 'rate_hz', 0.0, 30.0)
-    _range(cfg, 'hfov_deg', 0.0, 170.0, hi_open=True)
-    _range(cfg, 'max_distance', 1.0, 5000.0)
-    if cfg['medium'] not in ('water', 'land'):
-        raise ValueError(f"medium: must be 'water' or 'land', got {cfg['medium']!r}")
+def camera_config(params, where='camera'):
+    """Return the camera's checked configuration; ValueError (one line) if it does not hold."""
+    cfg = resolve_params(CAMERA_SPECS, params, where)
+    _medium(cfg, where)
     return cfg
