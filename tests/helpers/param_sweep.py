@@ -26,6 +26,7 @@ from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
 from rclpy.parameter import Parameter, parameter_value_to_python
 
 SKIP = ('use_sim_time', 'start_type_description_service')
+RESEND = 15.0  # [s] wall: send a request again after this long without a response
 KNOWN_STRINGS = {'anti_windup': ['back_calculation', 'conditional'],
                  'medium': ['land', 'water']}
 
@@ -55,17 +56,31 @@ class NodeParameters:
             ('get_parameters', GetParameters), ('set_parameters', SetParameters))}
 
     def _call(self, kind, request):
+        """Call and wait for the response; the request is sent again every ``RESEND`` s.
+
+        A response can be lost just after discovery (the server's response writer has not
+        matched this client's reader yet when the request arrives: on a loaded machine the
+        first call of a fresh graph went unanswered); every request here is idempotent.
+        """
         client = self.clients[kind]
         deadline = time.monotonic() + self.timeout
         while not client.wait_for_service(timeout_sec=0.1):
             if time.monotonic() > deadline:
                 raise TimeoutError(f'{self.fqn}/{kind}: not available after {self.timeout} s')
-        future = client.call_async(request)
-        while not future.done():
-            if time.monotonic() > deadline:
+        futures = []
+        while True:
+            futures.append(client.call_async(request))
+            resend = time.monotonic() + RESEND
+            while time.monotonic() < min(resend, deadline):
+                done = next((f for f in futures if f.done()), None)
+                if done is not None:
+                    for f in futures:
+                        if f is not done:
+                            client.remove_pending_request(f)
+                    return done.result()
+                time.sleep(0.01)
+            if time.monotonic() >= deadline:
                 raise TimeoutError(f'{self.fqn}/{kind}: no response after {self.timeout} s')
-            time.sleep(0.01)
-        return future.result()
 
     def names(self):
         result = self._call('list_parameters', ListParameters.Request()).result
