@@ -8,12 +8,14 @@ relayed topics against what the graph publishes on ROS. Checks are on the stamps
 messages (simulated time, ``--clock fast``), never on wall-time rates.
 """
 
+import json
 import math
 import re
 
 from ampsphere_sim.model.params import default_params
+from diagnostic_msgs.msg import DiagnosticArray
 from helpers.foxglove_client import FoxgloveClient, twist_cdr
-from helpers.graph_probe import GraphProbe
+from helpers.graph_probe import GraphProbe, RECORD_QOS
 from mcap_ros2._dynamic import generate_dynamic
 import numpy as np
 import pytest
@@ -67,12 +69,52 @@ def shell_centre(tf_msg):
     return t + r.apply([shell.translation.x, shell.translation.y, shell.translation.z])
 
 
+def _view_inputs(diagnostics):
+    """Return the newest counters of the view's "ampsphere/view: inputs" status, as ints."""
+    for arr in reversed(list(diagnostics)):
+        for status in arr.status:
+            if status.name == 'ampsphere/view: inputs':
+                return {kv.key: int(kv.value) for kv in status.values}
+    return {}
+
+
+def _json_twist_drives_and_bad_json_is_counted(client, probe):
+    """Drive by a JSON Twist, send bad JSON, return the view's counters once they show it."""
+    diagnostics = []
+    probe.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append,
+                                   RECORD_QOS)
+    client.advertise(8, f'{NS}/cmd_vel', 'geometry_msgs/msg/Twist', 'json')
+
+    def twist(x):
+        return json.dumps({'linear': {'x': x, 'y': 0.0, 'z': 0.0},
+                           'angular': {'x': 0.0, 'y': 0.0, 'z': 0.0}}).encode()
+
+    def moved():
+        client.publish(8, twist(0.3))
+        s = probe.latest(probe.states)
+        return s is not None and math.hypot(s.x, s.y) > 0.3
+
+    wait_for(moved, RUN_TIMEOUT, interval=0.2, message='the robot driven by a JSON Twist')
+    assert probe.latest(probe.states).x > 0.3  # forward, as asked
+    bad = [b'{"linear": {"x": NaN}}', b'{"angular": {"z": Infinity}}', b'{"linear": {"x": 0.3',
+           b'[0.3, 0.0]', b'{"linear": {"x": "fast"}}']
+    for data in bad:
+        client.publish(8, data)
+    client.publish(8, twist(0.0))
+    wait_for(lambda: _view_inputs(diagnostics).get('client_rejected_malformed', 0) >= 3
+             and _view_inputs(diagnostics).get('client_rejected_non_finite', 0) >= 2,
+             RUN_TIMEOUT, message='the view counting the bad JSON')
+    return _view_inputs(diagnostics)
+
+
 def test_view_serves_scene_transforms_relay_and_teleop(processes):
     """If a Foxglove client's own Twist drives the robot, then the view shows it.
 
     The sphere has the model's diameter and moves as the robot drives, the transforms agree
     with odom, the relayed state decodes with its ros2msg schema, a parameter of the graph is
     read and set, and the reset_simulation service called from Foxglove takes the robot back.
+    Then a Twist in JSON (what Foxglove's teleop panel may send) drives it again, and
+    malformed or non-finite JSON is refused and counted by the view, which lives on.
     """
     params = default_params()
     with GraphProbe(sim_time=True, record=('state', 'status')) as probe:
@@ -148,6 +190,12 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
             wait_for(lambda: math.hypot(probe.latest(probe.states).x,
                                         probe.latest(probe.states).y) < 0.05, RUN_TIMEOUT,
                      message='the robot back at the start after reset_simulation')
+            json_counts = _json_twist_drives_and_bad_json_is_counted(client, probe)
+    assert graph.proc.poll() is None and 'view' in graph.node_pids(), graph.log()
+    assert not any('died' in line for line in list(graph.lines)), graph.log()
+    assert json_counts['client_rejected_malformed'] >= 3, json_counts
+    assert json_counts['client_rejected_non_finite'] >= 2, json_counts
+    assert json_counts['client_published'] > 0, json_counts
     assert t1 in states, 'the transform is stamped with a relayed state'
     s = states[t1]
     base = next(t for t in tf1.transforms if t.child_frame_id == 'ampsphere/base_link')

@@ -14,24 +14,26 @@ on any topic (relative names resolve under the namespace), e.g. ``geometry_msgs/
 parameters as Foxglove parameters (``/ampsphere/receiver.video_range``).
 """
 
-import json
+import math
 import os
 import queue
 import threading
 
 from ampsphere_bag.ros.util import import_message
 from ampsphere_msgs.msg import RobotState
-from ampsphere_ros.clock import run_node
+from ampsphere_ros.clock import NodeClock, run_node
 from ampsphere_ros.latest import LatestMessage
 from ampsphere_ros.params import declare_specs, frame_prefix, values, where
 from ampsphere_ros.qos import LATEST
 from ampsphere_sim.model.params import default_params
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 
+from .inputs import check_state, ClientMessageError, InputCounts, stamp_ns, twist_from_json
 from .ros.params_bridge import ParamBridge
 from .ros.relay import Relay
 from .scene import SceneBuilder
@@ -42,14 +44,11 @@ from .worldview import load_scene_world, WorldViewError
 STATE_FIELDS = ('x', 'y', 'z', 'phi', 'theta', 'psi', 'alpha_s', 'alpha_r', 'camera_pan',
                 'medium', 'speed')
 SERVICE_TYPES = ('std_srvs/srv/Trigger', 'std_srvs/srv/SetBool')
+DIAGNOSTICS_PERIOD = 1.0  # [s] of wall time
 
 
 def state_dict(msg):
     return {name: getattr(msg, name) for name in STATE_FIELDS}
-
-
-def stamp_ns(msg):
-    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
 def srv_definition(type_name):
@@ -67,19 +66,6 @@ def srv_definition(type_name):
     raise LookupError(f'no definition of {type_name}')
 
 
-def twist_from_json(data):
-    obj = json.loads(data)
-    msg = Twist()
-    for part in ('linear', 'angular'):
-        vec = obj.get(part, {}) or {}
-        for axis in 'xyz':
-            value = float(vec.get(axis, 0.0))
-            if value != value or value in (float('inf'), float('-inf')):
-                raise ValueError(f'{part}.{axis} is not finite')
-            setattr(getattr(msg, part), axis, value)
-    return msg
-
-
 class ViewNode(Node):
 
     def __init__(self):
@@ -87,6 +73,12 @@ class ViewNode(Node):
         declare_specs(self, VIEW_SPECS)
         cfg = view_config(values(self, VIEW_SPECS), where(self))
         self.cfg = cfg
+        # Under use_sim_time, rclpy's own /clock subscription would raise in its callback on a
+        # hostile time (a negative second) and end the node: NodeClock's replaces it, refusing
+        # and counting such a message (clock_rejected). The view's timers run on wall time.
+        self.clock = NodeClock(self)
+        self.counts = InputCounts()
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         if cfg['nice']:
             try:
                 os.nice(cfg['nice'])
@@ -144,20 +136,39 @@ class ViewNode(Node):
         self.world_every = max(1, round(cfg['scene_rate_hz'] / cfg['world_rate_hz']))
         self.ticks = 0
         self.last = None
+        self.create_timer(DIAGNOSTICS_PERIOD, self._diagnostics, clock=wall)
         if cfg['services']:
             self.create_timer(2.0, self._offer_services, clock=wall)
 
     # -- scene -----------------------------------------------------------------------------
 
-    def _tick(self):
+    def _take_state(self):
+        """Return the newest good state and its stamp [ns], or the last good one, or None."""
         data = self.state.take()
-        if data is None:
-            data = self.last  # paused or slow graph: the scene stays for new clients
-        if data is None:
+        if data is not None:
+            try:
+                msg = deserialize_message(data, RobotState)
+            except Exception:  # noqa: BLE001 - rclpy raises its own error types
+                msg = None
+            if msg is None:
+                reason = 'malformed'
+            else:
+                state = state_dict(msg)
+                t_ns = stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+                reason = 'bad_stamp' if t_ns is None else check_state(state)
+            if reason is None:
+                self.last = (state, t_ns)
+            else:
+                self.counts.states[reason] += 1
+                self.get_logger().warning(f'robot state refused ({reason}): the scene keeps '
+                                          'the last good one', throttle_duration_sec=5.0)
+        return self.last  # paused or slow graph: the scene stays for new clients
+
+    def _tick(self):
+        last = self._take_state()
+        if last is None:
             return
-        self.last = data
-        msg = deserialize_message(data, RobotState)
-        state, t_ns = state_dict(msg), stamp_ns(msg)
+        state, t_ns = last
         self.graph_time_ns = t_ns
         b, s = self.builder, self.server
         b.add_trail(t_ns * 1e-9, state)
@@ -184,7 +195,7 @@ class ViewNode(Node):
         try:
             self.inbox.put_nowait((topic, schema_name, encoding, data))
         except queue.Full:
-            pass
+            self.counts.client['queue_full'] += 1
 
     def _drain(self):
         while True:
@@ -194,27 +205,69 @@ class ViewNode(Node):
                 return
             try:
                 self._publish(topic, schema_name, encoding, data)
+                self.counts.client_published += 1
+            except ClientMessageError as exc:
+                self.counts.client[exc.reason] += 1
+                self.get_logger().warning(f'message from Foxglove on {topic} refused '
+                                          f'({exc.reason}): {exc}', throttle_duration_sec=5.0)
             except Exception as exc:  # noqa: BLE001 - a client's bad message is only dropped
+                self.counts.client['unsupported'] += 1
                 self.get_logger().warning(f'message from Foxglove on {topic} dropped: '
                                           f'{str(exc).splitlines()[0] if str(exc) else exc}',
                                           throttle_duration_sec=5.0)
 
-    def _publish(self, topic, schema_name, encoding, data):
+    def _publisher(self, topic, schema_name):
         if not topic.startswith('/'):
             topic = f'{self.ns}/{topic}'
         key = (topic, schema_name)
         pub = self.publishers_out.get(key)
         if pub is None:
-            msg_type = import_message(schema_name)
+            try:
+                msg_type = import_message(schema_name)
+            except Exception as exc:  # noqa: BLE001 - the type-name check's own error types
+                raise ClientMessageError('unsupported', f'type {schema_name!r}: '
+                                         f'{str(exc).splitlines()[0] if str(exc) else exc}')
             pub = self.create_publisher(msg_type, topic, 10)
             self.publishers_out[key] = pub
-        if encoding == 'cdr':
-            pub.publish(data)
-        elif encoding == 'json' and pub.msg_type is Twist:
-            pub.publish(twist_from_json(data))
-        else:
-            raise ValueError(f'encoding {encoding!r} of {schema_name} is not supported '
-                             '(cdr; json for geometry_msgs/Twist)')
+        return pub
+
+    def _publish(self, topic, schema_name, encoding, data):
+        """Publish a client's message on ROS; ClientMessageError (counted) if it cannot be."""
+        if encoding not in ('cdr', 'json'):
+            raise ClientMessageError('unsupported', f'encoding {encoding!r}')
+        pub = self._publisher(topic, schema_name)
+        if encoding == 'json':
+            if pub.msg_type is not Twist:
+                raise ClientMessageError('unsupported', f'json of {schema_name} (only '
+                                         'geometry_msgs/Twist; cdr for every type)')
+            linear, angular = twist_from_json(data)
+            msg = Twist()
+            for vec, values_ in ((msg.linear, linear), (msg.angular, angular)):
+                vec.x, vec.y, vec.z = values_
+            pub.publish(msg)
+            return
+        try:
+            msg = deserialize_message(data, pub.msg_type)  # malformed CDR goes no further
+        except Exception:  # noqa: BLE001 - rclpy raises its own error types
+            raise ClientMessageError('malformed', f'not a CDR {schema_name}') from None
+        if pub.msg_type is Twist and not all(math.isfinite(v) for vec in (
+                msg.linear, msg.angular) for v in (vec.x, vec.y, vec.z)):
+            raise ClientMessageError('non_finite', 'a Twist component is not finite')
+        pub.publish(data)
+
+    def _diagnostics(self):
+        """/diagnostics: what the view refused, by reason (as every node of the graph)."""
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        refused = sum(self.counts.states.values()) + sum(self.counts.client.values())
+        status = DiagnosticStatus(
+            name=f'{self.get_fully_qualified_name().lstrip("/")}: inputs',
+            hardware_id=self.get_name(), level=DiagnosticStatus.OK,
+            message='ok' if not refused else f'{refused} inputs refused')
+        status.values = [KeyValue(key=k, value=str(v))
+                         for k, v in self.counts.items(self.clock.rejected)]
+        arr.status.append(status)
+        self.diag_pub.publish(arr)
 
     # -- services --------------------------------------------------------------------------
 
