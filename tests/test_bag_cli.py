@@ -196,7 +196,8 @@ def test_bag_of_another_tool(tmp_path):
 def test_usage_errors_exit_2(good_bag):
     for args in (['bag', 'play'], ['bag', 'play', str(good_bag), '--rate', '0'],
                  ['bag', 'play', str(good_bag), '--rate', 'fast'],
-                 ['bag', 'record', '--max-bag-size', '-1'], ['bag', 'frobnicate'],
+                 ['bag', 'record', '--max-bag-size', '-1'],
+                 ['bag', 'record', '--max-index-memory', '0'], ['bag', 'frobnicate'],
                  ['bag', 'export', str(good_bag)]):
         result = run_cli(*args)
         assert result.returncode == 2, (args, result.stderr)
