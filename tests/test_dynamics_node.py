@@ -261,7 +261,7 @@ nodes:
     ('esc_timeout=0.0', ('esc_timeout', '0.1 to 2 s')),
     ('physics_dt=nan', ('physics_dt', 'finite', '1e-05 to 0.01 s')),
     ('realtime_priority=120', ('realtime_priority', '0 to 99')),
-    ('model.m_r=-2.0', ('model.m_r', '>= 0')),
+    ('model.m_r=-2.0', ('model.m_r', 'valid: 0 to 1000 kg')),  # 100-1000x its 2.2 kg
     ('world=/nonexistent/world.yaml', ('world', '/nonexistent/world.yaml')),
 ])
 def test_bad_parameter_at_start_is_one_line_and_no_node(dynamics_graph, setting, fragments):
