@@ -227,12 +227,14 @@ def test_receiver_killed_motor_voltage_zero_then_esc_rearms_through_neutral(run)
     run.restart_transmitter()
 
 
+def _timeline(run, channel, since, limit):
+    """Return what the receiver reported on ``channel`` from ``since`` (a failure message)."""
+    return [(round(t - limit, 3), m.inputs_us[channel], m.outputs_us[channel], m.auto_engaged,
+             m.override_active) for t, m in run.since('status', since)][:30]
+
+
 @pytest.mark.parametrize('name,channel', [('roll_pid', 0), ('spin_pid', 1)])
 def test_pid_killed_its_override_expires_and_the_sticks_rule(run, name, channel):
-    if name == 'spin_pid':
-        # Open (issue 16): on the merged tree, after a restarted transmitter, CH2 was not seen
-        # back at the pilot's 1750 us within the override timeout; not yet diagnosed.
-        pytest.skip('spin_pid: CH2 not seen back with the pilot in time (open, issue 16)')
     if not run.in_auto():
         run.restart_transmitter()
     wait_for(run.in_auto, TIMEOUT, interval=0.1,
@@ -246,7 +248,9 @@ def test_pid_killed_its_override_expires_and_the_sticks_rule(run, name, channel)
     after = [m for t, m in run.since('status', limit) if t <= limit + 0.3]
     assert after and all(m.outputs_us[channel] == m.inputs_us[channel] == PILOT_US[channel]
                          for m in after), \
-        f'CH{channel + 1} not back with the pilot {OVERRIDE_TIMEOUT} s after the last override'
+        (f'CH{channel + 1} not back with the pilot {OVERRIDE_TIMEOUT} s after the last '
+         f'override; statuses (t - limit, input, output, AUTO, override):',
+         _timeline(run, channel, mine[-1] - 0.2, limit))
     assert all(not m.failsafe for m in after)
     run.others_alive(name)
     t_back = run.wait_respawned(name, pid)
