@@ -17,8 +17,8 @@ every process are read from /proc. Figures:
 ``make bench`` runs ``SHORT_MINUTES`` simulated minutes; ``--sim-minutes 60`` (or
 ``AMPSPHERE_SOAK_MINUTES=60``) is the hour of the issue. Measured on the machine as it is
 (shared): a stall or a slow run says how loaded it was, beside ``soak_machine_load_1min``.
-The dynamics node's own parameters are changed only with ``--dynamics-params`` (setting one
-kills the node until the node branch's ``_clock`` fix is merged).
+The dynamics node's own parameter (``esc_timeout``) is changed too with ``--dynamics-params``
+(0 failures in two short runs on 2026-12-18).
 """
 
 import argparse
