@@ -16,16 +16,8 @@ kernel calls (equal to it, tested); both interpolate linearly between the table'
 clip the state of charge to [0, 1].
 """
 
+from ampsphere_sim.jit import njit
 import numpy as np
-
-try:  # pragma: no cover - exercised implicitly when numba is installed
-    from numba import njit
-except ImportError:  # pragma: no cover
-    def njit(*args, **kwargs):
-        """Return the function unchanged (numba unavailable)."""
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
 
 CELLS_6S = 6
 # [-] state of charge (usable charge left / usable capacity), increasing.

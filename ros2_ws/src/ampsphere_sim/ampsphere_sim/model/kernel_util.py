@@ -1,19 +1,11 @@
 """Helpers shared by the compiled kernel's modules.
 
-numba's ``njit`` (or a stand-in) and the scalar cross product.
+numba's ``njit`` (or a stand-in; :mod:`ampsphere_sim.jit`) and the scalar cross product.
 """
 
-try:  # pragma: no cover - exercised implicitly when numba is installed
-    from numba import njit
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover
-    HAVE_NUMBA = False
+from ampsphere_sim.jit import HAVE_NUMBA, njit
 
-    def njit(*args, **kwargs):
-        """Return the function unchanged (numba unavailable)."""
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
+__all__ = ['cross', 'HAVE_NUMBA', 'njit']
 
 
 @njit(cache=True)

@@ -36,17 +36,9 @@ to the NumPy reference to 1e-12. Without numba they run interpreted.
 
 import math
 
+from ampsphere_sim.jit import njit
 from ampsphere_sim.world.fields import wave_number
 import numpy as np
-
-try:  # pragma: no cover - exercised implicitly when numba is installed
-    from numba import njit
-except ImportError:  # pragma: no cover
-    def njit(*args, **kwargs):
-        """Return the function unchanged (numba unavailable)."""
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
 
 KIND_PROFILE = 0.0
 KIND_HEIGHTFIELD = 1.0
