@@ -46,8 +46,11 @@ def flatten(plain, prefix=''):
     return out
 
 
-class _EchoDumper(yaml.SafeDumper):
-    pass
+class EchoDumper(yaml.SafeDumper):
+    """yaml's SafeDumper with floats as ``repr`` (shortest round trip) and NaN/inf as YAML's.
+
+    ``.nan``, ``.inf``, ``-.inf``: what ``topic echo`` prints and ``param dump`` writes.
+    """
 
 
 def _float_representer(dumper, value):
@@ -60,7 +63,7 @@ def _float_representer(dumper, value):
     return dumper.represent_scalar('tag:yaml.org,2002:float', text)
 
 
-_EchoDumper.add_representer(float, _float_representer)
+EchoDumper.add_representer(float, _float_representer)
 
 
 def to_yaml(message, no_arr=False):
@@ -75,7 +78,7 @@ def to_yaml(message, no_arr=False):
     plain = to_plain(message)
     if no_arr:
         plain = _elide_arrays(plain)
-    return yaml.dump(plain, Dumper=_EchoDumper, sort_keys=False, default_flow_style=False,
+    return yaml.dump(plain, Dumper=EchoDumper, sort_keys=False, default_flow_style=False,
                      allow_unicode=True, width=1000)
 
 

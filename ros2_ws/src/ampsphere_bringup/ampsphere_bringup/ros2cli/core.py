@@ -1,8 +1,8 @@
 """Pure core of the ros2-style verbs: errors, names, and ros2cli's output formats (no rclpy)."""
 
-import math
 import re
 
+from ampsphere_bringup.msgconv import EchoDumper
 import yaml
 
 _NUMBER = re.compile(r'[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?')
@@ -218,7 +218,7 @@ def dump_parameters(node_name, values):
     tree = {}
     for name in sorted(values):
         insert_dotted(tree, name, values[name])
-    return yaml.dump({node_name: {'ros__parameters': tree}}, Dumper=_FloatSafeDumper,
+    return yaml.dump({node_name: {'ros__parameters': tree}}, Dumper=EchoDumper,
                      default_flow_style=False, sort_keys=True)
 
 
@@ -256,20 +256,3 @@ def _flatten_params(tree, prefix, out):
             _flatten_params(value, f'{prefix}{key}.', out)
         else:
             out[f'{prefix}{key}'] = value
-
-
-class _FloatSafeDumper(yaml.SafeDumper):
-    pass
-
-
-def _represent_float(dumper, value):
-    if math.isnan(value):
-        text = '.nan'
-    elif math.isinf(value):
-        text = '.inf' if value > 0 else '-.inf'
-    else:
-        text = repr(value)
-    return dumper.represent_scalar('tag:yaml.org,2002:float', text)
-
-
-_FloatSafeDumper.add_representer(float, _represent_float)
