@@ -126,6 +126,32 @@ def settled(node, probe, spin_time):
             last, changed = value, time.monotonic()
 
 
+def settled_listing(node, kind, include_hidden, spin_time):
+    """Return the sorted [(name, types)] of the graph's ``kind`` ('topic' or 'service').
+
+    Hidden names (a part starting with '_') only with ``include_hidden``; waits for discovery
+    to settle as :func:`settled` does (``spin_time``: ``--spin-time``).
+    """
+    from .core import is_hidden
+    names_and_types = {'topic': node.get_topic_names_and_types,
+                       'service': node.get_service_names_and_types}[kind]
+
+    def probe():
+        return sorted((n, t) for n, t in names_and_types() if include_hidden or not is_hidden(n))
+
+    return settled(node, probe, spin_time)
+
+
+def print_of_type(listing, type_name, count_only):
+    """Print the names of ``listing`` that have ``type_name`` (``find``), or only their count."""
+    names = [n for n, types in listing if type_name in types]
+    if count_only:
+        print(len(names))
+    else:
+        for name in names:
+            print(name)
+
+
 def _endpoint_nodes_known(node, nodes):
     """Return True if the node of every topic endpoint in the graph is among ``nodes``."""
     known = {(ns, name) for name, ns in nodes}

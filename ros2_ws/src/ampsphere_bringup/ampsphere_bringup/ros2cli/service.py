@@ -7,7 +7,7 @@ import rclpy
 
 from . import graph
 from .args import add_spin_time, positive_float
-from .core import is_hidden, split_type, ToolError
+from .core import split_type, ToolError
 from .values import parse_values, set_message_fields
 
 WAIT_SERVICE = 2.0  # [s]
@@ -55,15 +55,10 @@ def add_parsers(sub):
     p.set_defaults(run=run_call)
 
 
-def _services(node, include_hidden):
-    return sorted((n, t) for n, t in node.get_service_names_and_types()
-                  if include_hidden or not is_hidden(n))
-
-
 def run_list(args):
     with graph.cli_node() as node:
-        listing = graph.settled(node, lambda: _services(node, args.include_hidden_services),
-                                args.spin_time)
+        listing = graph.settled_listing(node, 'service', args.include_hidden_services,
+                                        args.spin_time)
         if args.count_services:
             print(len(listing))
         for name, types in ([] if args.count_services else listing):
@@ -90,14 +85,9 @@ def run_type(args):
 def run_find(args):
     wanted = '/'.join(split_type(args.service_type, 'srv'))
     with graph.cli_node() as node:
-        listing = graph.settled(node, lambda: _services(node, args.include_hidden_services),
-                                args.spin_time)
-        names = [n for n, types in listing if wanted in types]
-        if args.count_services:
-            print(len(names))
-        else:
-            for name in names:
-                print(name)
+        listing = graph.settled_listing(node, 'service', args.include_hidden_services,
+                                        args.spin_time)
+        graph.print_of_type(listing, wanted, args.count_services)
     return 0
 
 

@@ -16,7 +16,7 @@ from .args import (
     positive_float,
     positive_int,
 )
-from .core import format_topic_list, format_topic_list_verbose, is_hidden, ToolError
+from .core import format_topic_list, format_topic_list_verbose, ToolError
 from .stats import (
     BandwidthWindow,
     DelayWindow,
@@ -119,15 +119,10 @@ def add_parsers(sub):
     p.set_defaults(run=run_pub)
 
 
-def _names_and_types(node, include_hidden):
-    return sorted((n, t) for n, t in node.get_topic_names_and_types()
-                  if include_hidden or not is_hidden(n))
-
-
 def run_list(args):
     with graph.cli_node() as node:
-        listing = graph.settled(node, lambda: _names_and_types(node, args.include_hidden_topics),
-                                args.spin_time)
+        listing = graph.settled_listing(node, 'topic', args.include_hidden_topics,
+                                        args.spin_time)
         if args.count_topics:
             print(len(listing))
         elif args.verbose:
@@ -171,14 +166,9 @@ def run_find(args):
     from .core import split_type
     wanted = '/'.join(split_type(args.topic_type))
     with graph.cli_node() as node:
-        listing = graph.settled(node, lambda: _names_and_types(node, args.include_hidden_topics),
-                                args.spin_time)
-        names = [n for n, types in listing if wanted in types]
-        if args.count_topics:
-            print(len(names))
-        else:
-            for name in names:
-                print(name)
+        listing = graph.settled_listing(node, 'topic', args.include_hidden_topics,
+                                        args.spin_time)
+        graph.print_of_type(listing, wanted, args.count_topics)
     return 0
 
 
