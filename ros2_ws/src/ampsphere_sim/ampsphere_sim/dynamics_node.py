@@ -34,6 +34,7 @@ import time
 
 from ampsphere_ros.clock import make_executor
 from ampsphere_ros.params import declare_specs, on_set_validator, values, where
+from ampsphere_ros.qos import OUTPUT as OUTPUT_QOS  # reliable, 1000 deep (ampsphere_ros.qos)
 from ampsphere_sim.dynamics_params import (
     check,
     CPU_AFFINITY,
@@ -58,12 +59,6 @@ import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-# Outputs: reliable, kept 1000 deep, so that a reliable reader that falls behind (a recorder
-# of a fast run, many times real time, on a busy machine) gets every sample resent.
-OUTPUT_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                        durability=DurabilityPolicy.VOLATILE)
 
 
 class DynamicsNode(Inputs, Outputs, TfFrames, Services, SimulationInterfaces, RealtimeLoop,
