@@ -21,7 +21,6 @@ from ampsphere_ros.clock import run_node
 from ampsphere_ros.latest import LatestMessage
 from ampsphere_ros.params import declare_specs, frame_prefix, values
 from ampsphere_ros.qos import LATEST
-from ampsphere_sim.model.params import default_params
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -30,7 +29,7 @@ from sensor_msgs.msg import CameraInfo, CompressedImage
 from .camera import CameraModel, encode_jpeg, no_signal_image, Renderer
 from .kinematics import camera_pose
 from .viewparams import camera_config, CAMERA_SPECS
-from .worldview import load_scene_world, medium_name, WorldViewError
+from .worldview import load_scene_world, WorldViewError
 
 IMAGE_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.VOLATILE)
@@ -53,7 +52,6 @@ class CameraNode(Node):
                 os.nice(cfg['nice'])
             except OSError:
                 pass
-        self.params = default_params()
         self.model = CameraModel(cfg['width'], cfg['height'], math.radians(cfg['hfov_deg']))
         self.renderer = Renderer(self.model, self.world, cfg['samples'], cfg['max_distance'])
         self.quality = cfg['jpeg_quality']
@@ -101,8 +99,7 @@ class CameraNode(Node):
         else:
             state = {name: getattr(msg, name) for name in
                      ('x', 'y', 'z', 'phi', 'theta', 'psi', 'camera_pan')}
-            offset = self.world.height_offset(self.params, medium_name(msg.medium))
-            position, rotation = camera_pose(state, offset)
+            position, rotation = camera_pose(state)
             t = stamp.sec + stamp.nanosec * 1e-9
             data = encode_jpeg(self.renderer.render(position, rotation, t), self.quality)
         image = CompressedImage()

@@ -37,15 +37,15 @@ def rot_z(angle):
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def centre(state, height_offset=0.0):
-    """World position [m] of the shell centre: (x, y, z + height_offset)."""
-    return (float(state['x']), float(state['y']), float(state['z']) + height_offset)
+def centre(state):
+    """World position [m] of the shell centre: (x, y, z) (the state's z is absolute)."""
+    return (float(state['x']), float(state['y']), float(state['z']))
 
 
-def frame_transforms(state, l_oa, prefix='', height_offset=0.0):
+def frame_transforms(state, l_oa, prefix=''):
     """Return [(parent, child, (tx, ty, tz), (qx, qy, qz, qw))] of the robot's frames."""
     v = dict(state)
-    v['z'] = float(state['z']) + height_offset
+    v['z'] = float(state['z'])
     v.setdefault('camera_pan', 0.0)
     frames = moving_frames(v, float(l_oa)) + [('camera', 'camera_optical', (0.0, 0.0, 0.0),
                                                OPTICAL_QUAT)]
@@ -53,8 +53,8 @@ def frame_transforms(state, l_oa, prefix='', height_offset=0.0):
             for parent, child, t, q in frames]
 
 
-def camera_pose(state, height_offset=0.0):
+def camera_pose(state):
     """World position (3,) and rotation (3, 3) of the camera (columns: its x fwd, y left, z up)."""
     r_idu = idu_rotation(state)
-    position = np.array(centre(state, height_offset)) + r_idu @ np.array(CAMERA_MOUNT)
+    position = np.array(centre(state)) + r_idu @ np.array(CAMERA_MOUNT)
     return position, r_idu @ rot_z(state.get('camera_pan', 0.0))

@@ -171,10 +171,6 @@ class SceneBuilder:
     def frame(self, name):
         return self.prefix + name
 
-    def height_offset(self, state):
-        from .worldview import medium_name
-        return self.world.height_offset(self.params, medium_name(state.get('medium', 1)))
-
     # -- robot -----------------------------------------------------------------------------
 
     def _static_entities(self):
@@ -211,8 +207,7 @@ class SceneBuilder:
 
     def add_trail(self, t, state):
         """Remember the centre at time ``t`` [s] (kept for ``trail_seconds``)."""
-        xyz = (float(state['x']), float(state['y']),
-               float(state['z']) + self.height_offset(state))
+        xyz = (float(state['x']), float(state['y']), float(state['z']))
         if not all(math.isfinite(v) for v in xyz) or not math.isfinite(t):
             return
         if self.trail and t < self.trail[-1][0]:
@@ -243,8 +238,7 @@ class SceneBuilder:
             FrameTransform(timestamp=stamp, parent_frame_id=parent, child_frame_id=child,
                            translation=Vector3(x=t[0], y=t[1], z=t[2]),
                            rotation=Quaternion(x=q[0], y=q[1], z=q[2], w=q[3]))
-            for parent, child, t, q in frame_transforms(state, self.params.l_oa, self.prefix,
-                                                        self.height_offset(state))])
+            for parent, child, t, q in frame_transforms(state, self.params.l_oa, self.prefix)])
 
     # -- world -----------------------------------------------------------------------------
 

@@ -42,10 +42,8 @@ def scene_png(track, index, params, world):
     from matplotlib.figure import Figure
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    from .worldview import medium_name
     s = _state(track, index)
-    offset = world.height_offset(params, medium_name(s['medium']))
-    c = np.array([s['x'], s['y'], s['z'] + offset])
+    c = np.array([s['x'], s['y'], s['z']])
     r_idu = idu_rotation(s)
     r_shell = r_idu @ _rot_y(s['alpha_s'])
     fig = Figure(figsize=(10.0, 4.6))
@@ -57,7 +55,7 @@ def scene_png(track, index, params, world):
         if half is not None:  # close up: only the trail inside the box (3D does not clip)
             keep &= (np.abs(np.asarray(track['x']) - c[0]) < half) & \
                 (np.abs(np.asarray(track['y']) - c[1]) < half)
-        zs = np.asarray(track['z']) + offset
+        zs = np.asarray(track['z'])
         ax.plot(np.asarray(track['x'])[keep], np.asarray(track['y'])[keep], zs[keep],
                 color='#e6c619', lw=2, label='trail (30 s)')
         if half is None:
@@ -106,10 +104,8 @@ def camera_png(track, index, params, world, width=320, height=240):
     """PNG of what the onboard camera sees at sample ``index`` (the camera's renderer)."""
     from PIL import Image
 
-    from .worldview import medium_name
     s = _state(track, index)
-    offset = world.height_offset(params, medium_name(s['medium']))
-    position, rotation = camera_pose(s, offset)
+    position, rotation = camera_pose(s)
     img = Renderer(CameraModel(width, height), world).render(position, rotation,
                                                              float(track['t'][index]))
     buffer = io.BytesIO()

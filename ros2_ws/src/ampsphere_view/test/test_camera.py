@@ -22,8 +22,6 @@ LEVEL = {'x': 0.0, 'y': 0.0, 'z': 0.0, 'phi': 0.0, 'theta': 0.0, 'psi': 0.0,
 
 def rest_z(p, world):
     """Return the state's z at rest: absolute with the world module, else heave 0."""
-    if world.world is None:
-        return 0.0
     if world.has_water:
         return world.water_level + p.radius - static_immersion(p.total_mass, p.radius, p.rho_w)
     return p.radius
@@ -34,7 +32,7 @@ def frame(state, medium='water', **kw):
     world = load_scene_world('', medium)
     model = CameraModel(**kw)
     state = dict(state, z=rest_z(p, world))
-    pos, rot = camera_pose(state, world.height_offset(p, medium))
+    pos, rot = camera_pose(state)
     jpeg = encode_jpeg(Renderer(model, world).render(pos, rot, 0.0))
     return model, decode_jpeg(jpeg)
 

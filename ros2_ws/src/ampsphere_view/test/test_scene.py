@@ -82,18 +82,16 @@ def test_scene_has_the_model_sphere_and_every_body():
 
 def test_transforms_put_the_shell_at_the_state_and_the_camera_at_its_pan():
     p = default_params()
-    w = load_scene_world('', 'land')
-    offset = w.height_offset(p, 'land')  # 0 with the world's absolute z, R on flat media
     tf = {child: (parent, t, q) for parent, child, t, q in
-          frame_transforms(STATE, p.l_oa, 'r1/', offset)}
+          frame_transforms(STATE, p.l_oa, 'r1/')}
     assert tf['r1/base_link'][0] == 'r1/odom'
-    assert tf['r1/base_link'][1] == pytest.approx((1.0, -2.0, 0.01 + offset))
+    assert tf['r1/base_link'][1] == pytest.approx((1.0, -2.0, 0.01))
     assert tf['r1/rotator'][1] == (0.0, 0.0, -p.l_oa)
     pan = Rotation.from_quat(tf['r1/camera'][2]).as_euler('ZYX')
     assert pan[0] == pytest.approx(0.4)
-    pos, rot = camera_pose(STATE, offset)
+    pos, rot = camera_pose(STATE)
     assert np.allclose(rot.T @ rot, np.eye(3))
-    assert np.linalg.norm(pos - np.array([1.0, -2.0, 0.01 + offset])) < p.radius
+    assert np.linalg.norm(pos - np.array([1.0, -2.0, 0.01])) < p.radius
 
 
 def test_world_patch_follows_the_robot_and_shows_the_rings():
