@@ -14,10 +14,9 @@ import math
 import os
 import subprocess
 import threading
-import time
 
 from ament_index_python.packages import get_package_prefix
-from ampsphere_bringup.adversary import Adversary
+from ampsphere_bringup.adversary import Adversary, NODE_NAME
 from ampsphere_msgs.msg import EscState, PidState, RcOverride, RobotState
 from geometry_msgs.msg import Twist
 from graphtools import alive, AMPSPHERE, wait_for
@@ -174,6 +173,20 @@ def _pids(lines):
     return pids
 
 
+def _wait_adversary_gone(probe, escs, after=10):
+    """Wait until no adversary publishes on esc/* or status, then ``after`` more ESC states."""
+    topics = [probe.node.resolve_topic_name(t) for t in ('esc/roll', 'esc/spin', 'status')]
+
+    def gone():
+        return not any(i.node_name == NODE_NAME for t in topics
+                       for i in probe.node.get_publishers_info_by_topic(t))
+
+    wait_for(gone, TIMEOUT, message="the adversary's publishers left the graph")
+    seen = len(escs.pulses)
+    wait_for(lambda: len(escs.pulses) >= seen + after, TIMEOUT,
+             message="the receiver's ESC states after the adversary left")
+
+
 def test_adversary_against_the_graph_leaves_it_alive_and_safe(processes):
     """If every topic gets hostile messages for seconds, the nodes live and stay safe."""
     with GraphProbe(sim_time=False, record=('esc', 'status')) as probe:
@@ -200,8 +213,10 @@ def test_adversary_against_the_graph_leaves_it_alive_and_safe(processes):
 
         # Afterwards a pilot flies the robot again, and the failsafe still works. The probe's
         # records hold the adversary's esc and status messages too (stamps from the future
-        # among them): let the last arrive, then start afresh.
-        time.sleep(2.0)
+        # among them): wait until its publishers have left the probe's graph and the
+        # receiver's own ESC states kept coming after that (the probe's queues are past the
+        # adversary's last messages), then start afresh.
+        _wait_adversary_gone(probe, escs)
         attack_end = len(escs.pulses)
         with probe.lock:
             probe.statuses.clear()
