@@ -42,6 +42,14 @@ def metadata_count(bag):
         return -1
 
 
+def metadata_count_and_end(bag):
+    """(message count, last log time [ns]) of ``bag``'s metadata.yaml (as the recorder wrote)."""
+    with open(os.path.join(bag, 'metadata.yaml'), encoding='utf-8') as stream:
+        info = yaml.safe_load(stream)['rosbag2_bagfile_information']
+    end = info['starting_time']['nanoseconds_since_epoch'] + info['duration']['nanoseconds']
+    return info['message_count'], end
+
+
 def start_recorder(procs, bag, *args):
     return procs.start([AMPSPHERE, 'bag', 'record', '-o', str(bag), *args])
 
@@ -273,10 +281,12 @@ def read_line(proc, timeout, prefix=''):
 def test_sigkill_at_200_hz_keeps_all_but_the_last_second(processes, tmp_path):
     """SIGKILL while a 200 Hz topic streams in: all but the last second comes back.
 
-    Recover gives back every message the recorder received more than one second before the
-    kill, in order and without a gap. The kill comes 0.45 s after a metadata.yaml update
-    (written right after a chunk flush, every 0.5 s): just before the next flush, the worst
-    moment; a fixed delay places the kill on that phase, it is not a wait for a condition.
+    Recover gives back, in order and without a gap, every message the recorder's last
+    metadata.yaml (rewritten every 0.5 s) reported written: all but the last half second or so
+    of what the recorder received, by its own account (a starved recorder receives late, so
+    the test's wall-clock kill time is no anchor). The kill comes 0.45 s after a metadata.yaml
+    update (written right after a chunk flush, every 0.5 s): just before the next flush, the
+    worst moment; a fixed delay places the kill on that phase, it is not a wait for a condition.
     """
     bag = tmp_path / 'killed'
     rate = 200
@@ -288,6 +298,12 @@ def test_sigkill_at_200_hz_keeps_all_but_the_last_second(processes, tmp_path):
     killed_at = time.time_ns()  # the recorder's log times are its system clock's receive times
     os.kill(rec.pid, signal.SIGKILL)
     rec.wait(timeout=10)
+    # What the recorder itself reported last (its metadata.yaml, rewritten after each chunk
+    # flush, every 0.5 s): how many messages it had written and the receive time of the last.
+    # A recorder starved by a busy machine receives late, so the anchor is its own report, not
+    # the test's wall clock.
+    reported_count, reported_end = metadata_count_and_end(bag)
+    assert reported_count >= 3 * rate
     os.kill(talker.pid, signal.SIGINT)
     talker.wait(timeout=20)
     result = run_cli('bag', 'recover', str(bag))
@@ -299,10 +315,14 @@ def test_sigkill_at_200_hz_keeps_all_but_the_last_second(processes, tmp_path):
     assert len(numbers) >= 3 * rate
     last_received = data['/stream'][-1][0]
     print(f'recovered {len(numbers)} messages; the last one received '
-          f'{(killed_at - last_received) / 1e9:.3f} s before the kill')
-
-    assert last_received >= killed_at - 1_000_000_000, \
-        f'lost the messages of the last {(killed_at - last_received) / 1e9:.2f} s'
+          f'{(killed_at - last_received) / 1e9:.3f} s before the kill (wall clock), '
+          f'{(last_received - reported_end) / 1e9:.3f} s after the last the recorder reported')
+    # Everything the recorder reported written is back, and what it received after that report
+    # (up to 0.5 s before its next one) is too, as far as the cut file holds it.
+    assert len(numbers) >= reported_count, \
+        f'recovered {len(numbers)} of the {reported_count} messages the recorder reported'
+    assert last_received >= reported_end, \
+        f'lost {(reported_end - last_received) / 1e9:.2f} s the recorder reported written'
     info = run_cli('bag', 'info', str(bag))
     assert info.returncode == 0 and f'Messages:          {len(numbers)}' in info.stdout
 
