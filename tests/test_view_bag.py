@@ -12,6 +12,7 @@ import os
 
 from ampsphere_bag.reader import BagReader
 from ampsphere_bag.writer import BagWriter
+from ampsphere_sim.model import default_params
 from graphtools import run_cli
 from helpers.foxglove_client import protobuf_class
 from mcap.reader import make_reader
@@ -21,6 +22,7 @@ from rosbags.highlevel import AnyReader
 T0 = 1_000_000_000_000
 DURATION = 10.0
 SPEED = 0.3
+RADIUS = default_params().radius  # [m] the shell's centre height at rest on flat land
 
 
 def make_run(path):
@@ -31,8 +33,8 @@ def make_run(path):
             writer.write_object('/ampsphere/state', {
                 'header': {'stamp': {'sec': t // 10**9, 'nanosec': t % 10**9},
                            'frame_id': 'ampsphere/odom'},
-                'x': SPEED * i * 0.01, 'alpha_s': SPEED * i * 0.01 / 0.175, 'medium': 0,
-                'z': 0.175,  # the shell's centre on flat land (absolute ENU height)
+                'x': SPEED * i * 0.01, 'alpha_s': SPEED * i * 0.01 / RADIUS, 'medium': 0,
+                'z': RADIUS,  # the shell's centre on flat land (absolute ENU height)
                 'speed': SPEED}, t)
 
 
@@ -75,12 +77,12 @@ def test_bag_viz_adds_the_scene_over_the_whole_run(tmp_path):
     assert scenes[0][0] == T0 and end - scenes[-1][0] <= 500_000_000  # entities at 2 Hz
     assert len(scenes) == pytest.approx(DURATION * 2, abs=1)
     shell = next(e for e in scenes[-1][1].entities if e.id == 'shell')
-    assert shell.spheres[0].size.x == pytest.approx(0.35)
+    assert shell.spheres[0].size.x == pytest.approx(2 * RADIUS)
     for t, tf in tfs:
         base = next(x for x in tf.transforms if x.child_frame_id == 'ampsphere/base_link')
         assert base.parent_frame_id == 'ampsphere/odom'
         assert base.translation.x == pytest.approx(SPEED * (t - T0) * 1e-9, abs=1e-9)
-        assert base.translation.z == pytest.approx(0.175)  # on flat land at rest height
+        assert base.translation.z == pytest.approx(RADIUS)  # on flat land at rest height
     trail = next(e for e in scenes[-1][1].entities if e.id == 'trail')
     assert trail.lines[0].points[-1].x == pytest.approx(SPEED * DURATION, abs=0.02)
 

@@ -64,7 +64,8 @@ def test_torque_limit_holds_6_deg_but_cannot_flip_the_pendulum():
     m, g, r = p.total_mass, p.g, p.radius
     assert need_6 == pytest.approx(m * g * r * (math.sin(math.radians(6.0))
                                                 + p.c_rr * math.cos(math.radians(6.0))))
-    assert need_6 == pytest.approx(1.337, abs=2e-3)
+    # More than gravity's share alone (rolling resistance adds), less than the drive's limit.
+    assert m * g * r * math.sin(math.radians(6.0)) < need_6 < m_.torque_limit
     # At a crawl (0.1 m/s) the motor delivers its limit, with the internal damping to spare.
     crawl = 0.1 / p.radius
     assert motor_torque(V_FULL - 0.1, crawl, m_) - p.zeta * crawl > need_6
