@@ -120,6 +120,13 @@ def build_parser(prog='ampsphere bag'):
         epilog='Run `%(prog)s COMMAND --help` for the options of one command.')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
 
+    for add in (_add_record, _add_play, _add_file_commands, _add_analyze, _add_viz):
+        add(sub)
+    return parser
+
+
+def _add_record(sub):
+    """``record``: ros2 bag record's options."""
     rec = sub.add_parser('record', help='record topics into a bag (ros2 bag record)',
                          description='Record topics of the ROS graph into a bag directory.',
                          epilog=_RECORD_EPILOG,
@@ -174,6 +181,9 @@ def build_parser(prog='ampsphere bag'):
     rec.add_argument('--max-cache-size', type=_nonneg_int, default=None,
                      help=argparse.SUPPRESS)  # accepted, ros2 bag spelling; no cache here
 
+
+def _add_play(sub):
+    """``play``: ros2 bag play's options."""
     play = sub.add_parser('play', help='play a bag back (ros2 bag play)',
                           description='Republish the messages of a bag with their recorded '
                                       'timing and QoS.', epilog=_PLAY_EPILOG,
@@ -210,6 +220,9 @@ def build_parser(prog='ampsphere bag'):
     play.add_argument('--disable-keyboard-controls', action='store_true',
                       help=argparse.SUPPRESS)  # ros2 bag spelling; there are none here
 
+
+def _add_file_commands(sub):
+    """``info``, ``export`` and ``recover``: commands on a bag's files."""
     info = sub.add_parser('info', help='summary of a bag (ros2 bag info)',
                           description='Print the summary of a bag.')
     info.add_argument('bag', help='bag directory, its metadata.yaml, or one .mcap file')
@@ -231,6 +244,9 @@ def build_parser(prog='ampsphere bag'):
                                      'summary) and rebuild metadata.yaml.')
     rcv.add_argument('bag', help='bag directory or one .mcap file')
 
+
+def _add_analyze(sub):
+    """``analyze``: plots and summary.json of a run."""
     ana = sub.add_parser('analyze', help='plots and summary.json of an AmpSphere run',
                          description='Write PNG plots and summary.json of a run.')
     ana.add_argument('bag', help='bag directory, its metadata.yaml, or one .mcap file')
@@ -246,6 +262,10 @@ def build_parser(prog='ampsphere bag'):
                      help='use another topic for state, odom, esc_roll, esc_spin, receiver')
     ana.add_argument('--max-points', type=_nonneg_int, default=4000,
                      help='points per plotted line at most (default 4000)')
+
+
+def _add_viz(sub):
+    """``viz``: the companion scene MCAP of a run."""
     viz = sub.add_parser(
         'viz', help='add the 3D scene of a recorded run (a companion MCAP for Foxglove)',
         description='Write the 3D scene and transforms of the run in BAG (from its '
@@ -263,7 +283,6 @@ def build_parser(prog='ampsphere bag'):
                      help='[Hz] ground and water (default 1)')
     viz.add_argument('--world', default='', help="world to draw (default: the run's medium)")
     viz.add_argument('--trail', type=_pos_float, default=30.0, help='[s] trail length')
-    return parser
 
 
 # -- commands --------------------------------------------------------------------------------
