@@ -9,6 +9,7 @@ energy-rate slice of dy, order ``layout.ENERGY_TERMS``); outputs into ``aux``.
 
 import math
 
+from ampsphere_sim.model import hydro
 from ampsphere_sim.model.battery import ocv_compiled
 from ampsphere_sim.model.kernel_bodies import K_AT, K_CP, K_WS
 from ampsphere_sim.model.kernel_util import cross, njit
@@ -70,24 +71,8 @@ def motors_battery(y, p, u):
     return tau_l, i_l, isup_l, tau_r, i_r, isup_r, ocv
 
 
-@njit(cache=True, inline='always')
-def morsi_alexander(re):
-    """Morsi-Alexander sphere C_D (same branches as fluids.drag.Morsi_Alexander)."""
-    if re < 0.1:
-        return 24.0 / re
-    if re < 1.0:
-        return 22.73 / re + 0.0903 / re ** 2 + 3.69
-    if re < 10.0:
-        return 29.1667 / re - 3.8889 / re ** 2 + 1.2220
-    if re < 100.0:
-        return 46.5 / re - 116.67 / re ** 2 + 0.6167
-    if re < 1000.0:
-        return 98.33 / re - 2778.0 / re ** 2 + 0.3644
-    if re < 5000.0:
-        return 148.62 / re - 4.75e4 / re ** 2 + 0.3570
-    if re < 10000.0:
-        return -490.546 / re + 57.87e4 / re ** 2 + 0.46
-    return -1662.5 / re + 5.4167e6 / re ** 2 + 0.5191
+# Morsi-Alexander sphere C_D: hydro's closed form (one definition), compiled for the kernel.
+morsi_alexander = njit(cache=True, inline='always')(hydro.morsi_alexander)
 
 
 @njit(cache=True, inline='always')
