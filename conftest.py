@@ -3,7 +3,10 @@
 Before any test runs, this claims a ROS_DOMAIN_ID that no other test run (or demo) on this
 machine holds (ampsphere_bringup.domain: an flock per domain id, held for the whole session)
 and forces ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, so that parallel runs never see each other
-and no DDS traffic leaves loopback. Every process a test spawns inherits this environment.
+and no DDS traffic leaves loopback. Every process a test spawns inherits this environment,
+ROS_LOG_DIR included: a temporary directory of the session's, removed when the session ends
+(unless the caller set ROS_LOG_DIR). The domain's lock file stays (a fixed registry of 101
+files under /tmp/ampsphere-ros-domains; see ampsphere_bringup.domain).
 
 Hypothesis profiles (the property tests, marker ``fuzz``): ``ci``, the default, runs few
 examples so that ``make test`` stays short; ``bench`` (``--hypothesis-profile=bench``, what
@@ -11,6 +14,7 @@ examples so that ``make test`` stays short; ``bench`` (``--hypothesis-profile=be
 """
 
 import os
+import shutil
 import tempfile
 
 from ampsphere_bringup.domain import claim_domain_id
@@ -23,6 +27,7 @@ settings.register_profile('bench', max_examples=1000, deadline=None, database=No
 settings.load_profile('ci')  # --hypothesis-profile (hypothesis' pytest plugin) overrides it
 
 _claimed = []
+_log_dirs = []  # the ROS_LOG_DIR this session made (removed at its end)
 
 
 def pytest_configure(config):
@@ -30,7 +35,19 @@ def pytest_configure(config):
         _claimed.append(claim_domain_id())
         os.environ['ROS_DOMAIN_ID'] = str(_claimed[0])
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='ampsphere-test-roslog-'))
+    if 'ROS_LOG_DIR' not in os.environ:
+        _log_dirs.append(tempfile.mkdtemp(prefix='ampsphere-test-roslog-'))
+        os.environ['ROS_LOG_DIR'] = _log_dirs[-1]
+
+
+def pytest_unconfigure(config):
+    """Remove the session's ROS log directory (every node of the tests logged into it).
+
+    The tests reap their processes before this runs; a test that needs a node's log reads it
+    while the test runs. A ROS_LOG_DIR the caller set is the caller's, and stays.
+    """
+    while _log_dirs:
+        shutil.rmtree(_log_dirs.pop(), ignore_errors=True)
 
 
 def pytest_report_header(config):

@@ -146,6 +146,10 @@ def main(argv=None):
                 node.destroy_node()
                 raise HostError(f'node {name}: its class names itself {node.get_name()}')
             built.append(node)
+        # Every node has read its parameters: the file goes now, so that a host killed later
+        # (SIGKILL, as the fault tests do) leaves nothing behind in the temp directory.
+        os.unlink(params_path)
+        params_path = None
         if os.environ.get('AMPSPHERE_EXECUTOR', 'events') == 'single':
             from rclpy.executors import SingleThreadedExecutor as Executor
         else:
@@ -173,7 +177,8 @@ def main(argv=None):
         for node in reversed(built):
             node.destroy_node()
         rclpy.try_shutdown()
-        os.unlink(params_path)
+        if params_path is not None:
+            os.unlink(params_path)
     return 0
 
 
