@@ -254,3 +254,62 @@ def test_every_qos_option_value_makes_a_profile():
     assert qos.liveliness_lease_duration.nanoseconds == 2_500_000_000
     for choices in (cli_args.QOS_HISTORY, cli_args.QOS_RELIABILITY, cli_args.QOS_DURABILITY):
         assert 'system_default' in choices
+
+
+class _FakeGraph:
+    """The graph queries :func:`graph.settled` makes, of a graph that changes ``changes`` times.
+
+    Nodes: ours and ``/a``; one topic ``/t`` whose publisher belongs to ``endpoint_node``.
+    """
+
+    def __init__(self, changes=0, endpoint_node='a'):
+        self.changes, self.calls, self.endpoint_node = changes, 0, endpoint_node
+
+    def get_node_names_and_namespaces(self):
+        self.calls += 1
+        n = min(self.calls, self.changes)
+        return [('_ros2cli_1', '/'), ('a', '/')] + [(f'n{i}', '/') for i in range(n)]
+
+    def get_topic_names_and_types(self):
+        return [('/t', ['std_msgs/msg/Empty'])]
+
+    def get_publishers_info_by_topic(self, topic):
+        from types import SimpleNamespace
+        return [SimpleNamespace(node_name=self.endpoint_node, node_namespace='/')]
+
+    def get_subscriptions_info_by_topic(self, topic):
+        return []
+
+
+@pytest.fixture
+def quick_settle(monkeypatch):
+    from ampsphere_bringup.ros2cli import graph
+    monkeypatch.setattr(graph, 'SETTLE', 0.05)
+    monkeypatch.setattr(graph, 'MIN_WAIT', 0.0)
+    monkeypatch.setattr(graph, 'MAX_WAIT', 1.0)
+    return graph
+
+
+def test_a_settled_graph_is_answered_without_a_note(quick_settle, monkeypatch, capsys):
+    monkeypatch.setattr(quick_settle, 'DEFAULT_SPIN_TIME', 60.0)
+    fake = _FakeGraph(changes=3)
+    assert quick_settle.settled(fake, lambda: 'listing', None) == 'listing'
+    assert fake.calls > 3  # it polled past the last change
+    assert capsys.readouterr().err == ''
+
+
+@pytest.mark.parametrize('fake', [_FakeGraph(changes=10**9), _FakeGraph(endpoint_node='ghost')],
+                         ids=['still changing', 'an endpoint of an unknown node'])
+def test_an_unsettled_graph_says_it_is_still_waiting_then_answers(quick_settle, monkeypatch,
+                                                                 capsys, fake):
+    """If discovery goes on past the answer time, stderr says so; the answer comes at MAX_WAIT."""
+    monkeypatch.setattr(quick_settle, 'DEFAULT_SPIN_TIME', 0.0)
+    assert quick_settle.settled(fake, lambda: 'listing', None) == 'listing'
+    assert capsys.readouterr().err == 'still waiting for discovery (the graph is still ' \
+                                      'changing)...\n'
+
+
+def test_an_explicit_spin_time_spins_without_a_note(quick_settle, capsys):
+    fake = _FakeGraph(changes=10**9)
+    assert quick_settle.settled(fake, lambda: 'listing', 0.1) == 'listing'
+    assert capsys.readouterr().err == ''

@@ -8,7 +8,7 @@ QOS_HISTORY = ('system_default', 'keep_last', 'keep_all')
 QOS_RELIABILITY = ('system_default', 'reliable', 'best_effort', 'best_available')
 QOS_DURABILITY = ('system_default', 'transient_local', 'volatile', 'best_available')
 QOS_LIVELINESS = ('system_default', 'automatic', 'manual_by_topic', 'best_available')
-DEFAULT_SPIN_TIME = 1.5  # [s] longest wait for the graph to settle (discovery)
+DEFAULT_SPIN_TIME = 1.5  # [s] after this, a listing still waiting for discovery says so
 
 
 class Parser(argparse.ArgumentParser):
@@ -56,8 +56,8 @@ def nonnegative_float(text):
 def add_spin_time(parser):
     parser.add_argument('--spin-time', type=nonnegative_float, default=None, metavar='S',
                         help='spin S seconds for discovery before answering (default: answer '
-                             'as soon as discovery settles, within '
-                             f'{DEFAULT_SPIN_TIME:g} s)')
+                             'as soon as discovery settles; after '
+                             f'{DEFAULT_SPIN_TIME:g} s a note says it is still waiting)')
 
 
 def add_qos_arguments(parser, what, default_profile):

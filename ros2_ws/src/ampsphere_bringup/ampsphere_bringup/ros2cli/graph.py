@@ -19,9 +19,10 @@ from rclpy.qos import (
 from .args import DEFAULT_SPIN_TIME
 from .core import ToolError
 
-POLL = 0.05  # [s] between graph polls
-SETTLE = 0.6  # [s] a listing unchanged this long is complete
-MIN_WAIT = 0.5  # [s] discovery always gets this long before a listing is trusted
+POLL = 0.02  # [s] between graph polls
+SETTLE = 0.4  # [s] a listing unchanged this long is complete
+MIN_WAIT = 0.3  # [s] discovery always gets this long before a listing is trusted
+MAX_WAIT = 10.0  # [s] a listing of a graph that never stops changing is printed after this
 WAITING_NOTE = 0.5  # [s] after this, a verb waiting for an entity says so on stderr
 
 
@@ -73,12 +74,17 @@ def spin_until(node, future, timeout):
 @contextlib.contextmanager
 def cli_node(name='_ros2cli'):
     """Yield a hidden node (name starts with '_') in its own context; always clean up."""
+    from rclpy.parameter import Parameter
     context = rclpy.Context()
     rclpy.init(context=context)
     node = None
+    # No ~/get_type_description service: a verb's node serves nothing, and that service alone
+    # (its type support import) took more than half of the node's creation time.
+    no_type_service = Parameter('start_type_description_service', value=False)
     try:
         node = rclpy.create_node(f'{name}_{os.getpid()}', context=context,
-                                 start_parameter_services=False, enable_rosout=False)
+                                 start_parameter_services=False, enable_rosout=False,
+                                 parameter_overrides=[no_type_service])
         yield node
     finally:
         if node is not None:
@@ -101,13 +107,17 @@ def executor_for(node):
 def settled(node, probe, spin_time):
     """Return ``probe()`` once discovery has settled, or after ``spin_time`` [s] if given.
 
-    Settled: another node than ours is known and neither the set of nodes nor ``probe()``
-    changed for SETTLE s (and at least MIN_WAIT s passed), at most DEFAULT_SPIN_TIME s. Without
-    a daemon caching the graph, this is what a listing has to wait for; on a busy machine
-    discovery takes longer, and an explicit ``spin_time`` (``--spin-time``) spins that long.
+    Settled: another node than ours is known, the node of every topic endpoint is known
+    (a participant's endpoints often arrive before its node names), and neither the set of
+    nodes nor ``probe()`` changed for SETTLE s (and at least MIN_WAIT s passed). Without a daemon caching the graph,
+    this is what a listing has to wait for. Should the graph still be changing after
+    DEFAULT_SPIN_TIME s (a busy machine, a graph starting up), the verb says on stderr that it
+    is still waiting for discovery and answers once the graph settles, at most MAX_WAIT s
+    after it started. An explicit ``spin_time`` (``--spin-time``, as ros2cli's) spins that long.
     """
     explicit = spin_time is not None
-    spin_time = spin_time if explicit else DEFAULT_SPIN_TIME
+    limit = spin_time if explicit else MAX_WAIT
+
     def snapshot():
         return (sorted(node.get_node_names_and_namespaces()), probe())
 
@@ -115,11 +125,17 @@ def settled(node, probe, spin_time):
     start = time.monotonic()
     last = snapshot()
     changed = start
+    noted = explicit
     while True:
         now = time.monotonic()
-        if now - start >= spin_time or (not explicit and now - start >= MIN_WAIT
-                                         and now - changed >= SETTLE and len(last[0]) > own):
+        if now - start >= limit or (not explicit and now - start >= MIN_WAIT
+                                    and now - changed >= SETTLE and len(last[0]) > own
+                                    and _endpoint_nodes_known(node, last[0])):
             return last[1]
+        if not noted and now - start >= DEFAULT_SPIN_TIME:
+            sys.stderr.write('still waiting for discovery (the graph is still changing)...\n')
+            sys.stderr.flush()
+            noted = True
         time.sleep(POLL)
         value = snapshot()
         if value != last:
