@@ -13,6 +13,13 @@ Figures (one JSON object on stdout):
   the raw subscriber did not get.
 * ``cli_topic_list_s`` / ``cli_node_list_s``: wall time of ``ampsphere topic list`` and
   ``node list`` with the talker as the graph (process start, discovery and answer).
+* ``verb_<family>_<verb>_s``: wall time (median of ``BENCH_CLI_RUNS`` runs, default 3) of
+  ``./ampsphere exec ros2 FAMILY VERB ...`` against a running ``./ampsphere up --medium land``
+  (issue 15: within 2 s, discovery included, or a note that it is still waiting; how many
+  runs printed that note is ``verb_waiting_notes``), beside the same run's baselines:
+  ``baseline_python_s`` (``python3 -c pass``), ``baseline_import_rclpy_s`` (``import rclpy``)
+  and ``baseline_rclpy_node_s`` (import, init, one node created and destroyed: what any
+  rclpy command pays before it asks the graph anything).
 
 Runs in its own ROS_DOMAIN_ID with LOCALHOST discovery. ``BENCH_CLI_MESSAGES`` (default 10000,
 10 s) sets N.
@@ -21,19 +28,46 @@ Runs in its own ROS_DOMAIN_ID with LOCALHOST discovery. ``BENCH_CLI_MESSAGES`` (
 import json
 import os
 from pathlib import Path
+import shutil
 import signal
+import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
+from _figures import figure
 from ampsphere_bringup.domain import claim_domain_id
+from ampsphere_bringup.procs import end_group
 
 ROOT = Path(__file__).resolve().parent.parent
 AMPSPHERE = str(ROOT / 'ampsphere')
 TALKER = [sys.executable, str(ROOT / 'tests' / 'helpers' / 'bag_talker.py')]
 N = int(os.environ.get('BENCH_CLI_MESSAGES', '10000'))
 TOPIC = '/bench_cli_khz'
+RUNS = int(os.environ.get('BENCH_CLI_RUNS', '3'))
+NS = '/ampsphere'
+# The verbs timed against the running graph: (figure name, arguments after `ros2`).
+VERBS = (
+    ('topic_list', ('topic', 'list')),
+    ('topic_list_t', ('topic', 'list', '-t')),
+    ('topic_info', ('topic', 'info', f'{NS}/state')),
+    ('topic_type', ('topic', 'type', f'{NS}/state')),
+    ('node_list', ('node', 'list')),
+    ('node_info', ('node', 'info', f'{NS}/receiver')),
+    ('service_list', ('service', 'list')),
+    ('param_get', ('param', 'get', f'{NS}/receiver', 'failsafe_timeout')),
+    ('topic_echo_once', ('topic', 'echo', f'{NS}/state', '--once', '--field', 'speed')),
+)
+BASELINES = (
+    ('baseline_python_s', 'pass'),
+    ('baseline_import_rclpy_s', 'import rclpy'),
+    ('baseline_rclpy_node_s', 'import rclpy; rclpy.init(); n = rclpy.create_node("_b", '
+                              'start_parameter_services=False, enable_rosout=False); '
+                              'n.destroy_node(); rclpy.shutdown()'),
+)
+WAITING = 'still waiting for discovery'
 
 RAW_SUBSCRIBER = """
 import json, sys, time
@@ -80,10 +114,72 @@ def timed(*args):
     return time.monotonic() - t0
 
 
+def _wall(args):
+    """(wall time [s], completed process) of one run of ``args``."""
+    t0 = time.monotonic()
+    proc = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=120,
+                          check=False)
+    return time.monotonic() - t0, proc
+
+
+def verb_times(runs=RUNS):
+    """Figures of every verb of VERBS against ``ampsphere up``, and the same run's baselines."""
+    up = subprocess.Popen([AMPSPHERE, 'up', '--medium', 'land'], cwd=ROOT,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                          start_new_session=True)
+    figures, notes = {}, 0
+    try:
+        deadline = time.monotonic() + 180
+        while time.monotonic() < deadline:
+            line = up.stderr.readline()
+            if not line or 'graph up' in line:
+                break
+        if up.poll() is not None or not line:
+            why = 'ampsphere up did not come up'
+            return {f'verb_{name}_s': figure(None, 's', '< 2', why=why) for name, _ in VERBS}
+        threading.Thread(target=lambda: [None for _ in up.stderr], daemon=True).start()
+        time.sleep(2.0)  # the graph's own discovery, so that every verb sees the same graph
+        for name, code in BASELINES:
+            times = [_wall([sys.executable, '-c', code])[0] for _ in range(runs)]
+            figures[name] = figure(statistics.median(times), 's', 'baseline', digits=3)
+        for name, args in VERBS:
+            times, failed = [], ''
+            for _ in range(runs):
+                wall, proc = _wall([AMPSPHERE, 'exec', 'ros2', *args])
+                notes += WAITING in proc.stderr
+                if proc.returncode != 0:
+                    failed = proc.stderr.strip().splitlines()[-1:] or ['exit status']
+                    break
+                times.append(wall)
+            figures[f'verb_{name}_s'] = figure(
+                statistics.median(times) if times and not failed else None, 's',
+                '< 2 (discovery included), or a still-waiting note',
+                why=f'ros2 {" ".join(args)} failed: {failed}', digits=3,
+                max=round(max(times), 3) if times else None)
+    finally:
+        end_group(up)
+    figures['verb_waiting_notes'] = figure(notes, 'runs', 'report')
+    return figures
+
+
 def main():
     os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id())
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='bench_cli_roslog_'))
+    log_dir = None
+    if 'ROS_LOG_DIR' not in os.environ:
+        log_dir = os.environ['ROS_LOG_DIR'] = tempfile.mkdtemp(prefix='bench_cli_roslog_')
+    try:
+        figures = talker_figures()
+        figures.update(verb_times())
+    finally:
+        if log_dir:
+            shutil.rmtree(log_dir, ignore_errors=True)
+    print(json.dumps(figures))
+    return 0
+
+
+def talker_figures():
+    """Return the 1 kHz figures (hz, echo, a raw subscriber) and two listings by the talker."""
     procs = []
     try:
         raw = start([sys.executable, '-c', RAW_SUBSCRIBER, str(N), TOPIC])
@@ -136,8 +232,7 @@ def main():
     }
     if rate is None:
         sys.stderr.write(f'topic hz printed no rate: {hz_err[-500:]}\n')
-    print(json.dumps(figures))
-    return 0
+    return figures
 
 
 if __name__ == '__main__':
