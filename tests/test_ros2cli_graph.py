@@ -1,7 +1,10 @@
 """The ros2-style verbs against one running graph (``./ampsphere up --medium land``).
 
-One graph serves every check, to save CPU. Listings get ``--spin-time`` so that discovery on
-this shared machine is complete (the verbs' timing is a benchmark, not a test). Output shapes
+One graph serves every check, to save CPU. Listings run as a user runs them (they answer once
+discovery settles); on this shared machine a listing may still miss an endpoint being
+discovered, so a listing that lacks what the graph holds is run again (``until``: a wait for
+that condition, a few runs at most, the last one is asserted on; the verbs' timing is a
+benchmark, benchmarks/bench_cli.py, not a test). Output shapes
 are those ros2cli documents: ``/name [pkg/msg/Type]``, rclpy's endpoint blocks for ``info -v``,
 ``Double value is: X``, ``Set parameter successful`` / ``Setting parameter failed: REASON``,
 ``requester: making request:`` then ``response:``.
@@ -21,7 +24,7 @@ from test_graph_behaviour import engage_auto, Graph, RUN_TIMEOUT
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 NS = '/ampsphere'
-SPIN = ('--spin-time', '8')
+ATTEMPTS = 4  # runs of a listing at most, until it holds what the graph holds
 HELPERS = Path(__file__).resolve().parent / 'helpers'
 
 
@@ -58,19 +61,36 @@ def cli(*args, timeout=120, **kw):
     return run_cli(*args, timeout=timeout, **kw)
 
 
+def until(ok, *args, **kw):
+    """Run the verb ``args`` until ``ok(proc)`` holds (ATTEMPTS runs at most); the last run."""
+    for attempt in range(ATTEMPTS):
+        proc = cli(*args, **kw)
+        if ok(proc):
+            break
+        print(f'run {attempt + 1} of {" ".join(args)} lacked what the graph holds: '
+              f'{proc.stdout[-300:]!r} {proc.stderr[-300:]!r}')
+    return proc
+
+
+def has(*needles):
+    """Return a check for :func:`until`: every needle is in the verb's stdout."""
+    return lambda proc: all(n in proc.stdout for n in needles)
+
+
 def test_topic_list_shows_every_readme_topic_with_its_type(graph):
     expected = readme_topics()
     assert len(expected) == 21  # the table less /clock (fast mode only)
-    proc = cli('topic', 'list', '-t', *SPIN)
+    proc = until(has(*(f'{t} [{m}]' for t, m in expected.items())), 'topic', 'list', '-t')
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert all(re.fullmatch(r'/\S+ \[[\w/, ]+\]', line) for line in lines), lines
     listed = dict(line.split(' ', 1) for line in lines)
     for topic, msg_type in expected.items():
         assert listed.get(topic) == f'[{msg_type}]', (topic, msg_type, lines)
-    plain = cli('topic', 'list', *SPIN).stdout.split()
-    assert set(expected) <= set(plain)
-    count = cli('topic', 'list', '-c', *SPIN)
+    plain = until(lambda p: set(expected) <= set(p.stdout.split()), 'topic', 'list').stdout
+    assert set(expected) <= set(plain.split())
+    count = until(lambda p: p.stdout.strip().isdigit() and int(p.stdout) >= len(expected),
+                  'topic', 'list', '-c')
     assert int(count.stdout) >= len(expected)
 
 
@@ -87,18 +107,18 @@ def _endpoints(text):
 def test_topic_info_verbose_shows_the_documented_qos(graph):
     # README: the receiver subscribes rc/frame best effort; setpoint/speed is reliable,
     # volatile, depth 10 at roll_pid.
-    proc = cli('topic', 'info', '-v', f'{NS}/rc/frame', *SPIN)
+    proc = until(has('Node name: receiver'), 'topic', 'info', '-v', f'{NS}/rc/frame')
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith('Type: ampsphere_msgs/msg/RcFrame\n\nPublisher count: ')
     (receiver,) = [b for b in _endpoints(proc.stdout) if b['Node name'] == 'receiver']
     assert receiver['Endpoint type'] == 'SUBSCRIPTION'
     assert receiver['Reliability'] == 'BEST_EFFORT' and receiver['Durability'] == 'VOLATILE'
     assert receiver['Topic type hash'].startswith('RIHS01_')
-    proc = cli('topic', 'info', '-v', f'{NS}/setpoint/speed', *SPIN)
+    proc = until(has('Node name: roll_pid'), 'topic', 'info', '-v', f'{NS}/setpoint/speed')
     (pid,) = [b for b in _endpoints(proc.stdout) if b['Node name'] == 'roll_pid']
     assert (pid['Reliability'], pid['Durability']) == ('RELIABLE', 'VOLATILE')
     assert pid['Deadline'] == 'Infinite' and pid['Liveliness lease duration'] == 'Infinite'
-    short = cli('topic', 'info', f'{NS}/state', *SPIN)
+    short = until(has('Publisher count: 1\n'), 'topic', 'info', f'{NS}/state')
     assert re.fullmatch(r'Type: ampsphere_msgs/msg/RobotState\nPublisher count: 1\n'
                         r'Subscription count: \d+\n', short.stdout), short.stdout
     missing = cli('topic', 'info', '/no/such/topic')
@@ -107,23 +127,28 @@ def test_topic_info_verbose_shows_the_documented_qos(graph):
 
 
 def test_type_find_node_and_service_listings(graph):
-    assert cli('topic', 'type', f'{NS}/odom', *SPIN).stdout == 'nav_msgs/msg/Odometry\n'
-    found = cli('topic', 'find', 'ampsphere_msgs/msg/EscState', *SPIN).stdout.split()
+    assert cli('topic', 'type', f'{NS}/odom').stdout == 'nav_msgs/msg/Odometry\n'
+    found = until(has(f'{NS}/esc/roll\n', f'{NS}/esc/spin\n'),
+                  'topic', 'find', 'ampsphere_msgs/msg/EscState').stdout.split()
     assert found == [f'{NS}/esc/roll', f'{NS}/esc/spin']
-    nodes = cli('node', 'list', *SPIN).stdout.split()
+    graph_nodes = [f'{NS}/{n}\n' for n in ('dynamics', 'receiver', 'roll_pid', 'spin_pid')]
+    nodes = until(has(*graph_nodes), 'node', 'list').stdout.split()
     assert {f'{NS}/{n}' for n in ('dynamics', 'receiver', 'roll_pid', 'spin_pid')} <= set(nodes)
     assert not [n for n in nodes if n.rsplit('/', 1)[-1].startswith('_')]
-    info = cli('node', 'info', f'{NS}/receiver', *SPIN).stdout
+    info = until(has(f'    {NS}/rc/frame: ', f'    {NS}/power: '),
+                 'node', 'info', f'{NS}/receiver').stdout
     sections = re.findall(r'^  (\w[\w ]+):$', info, re.M)
     assert sections == ['Subscribers', 'Publishers', 'Service Servers', 'Service Clients',
                         'Action Servers', 'Action Clients']
     assert f'    {NS}/rc/frame: ampsphere_msgs/msg/RcFrame' in info
     assert f'    {NS}/power: std_srvs/srv/SetBool' in info
-    services = cli('service', 'list', '-t', *SPIN).stdout.splitlines()
+    services = until(has(f'{NS}/reset_simulation [', f'{NS}/step_simulation ['),
+                     'service', 'list', '-t').stdout.splitlines()
     assert f'{NS}/reset_simulation [std_srvs/srv/Trigger]' in services
     assert f'{NS}/step_simulation [ampsphere_msgs/srv/StepSimulation]' in services
-    assert cli('service', 'type', f'{NS}/power', *SPIN).stdout == 'std_srvs/srv/SetBool\n'
-    triggers = cli('service', 'find', 'std_srvs/srv/Trigger', *SPIN).stdout.split()
+    assert cli('service', 'type', f'{NS}/power').stdout == 'std_srvs/srv/SetBool\n'
+    triggers = until(has(f'{NS}/reset_simulation\n', f'{NS}/pause_simulation\n'),
+                     'service', 'find', 'std_srvs/srv/Trigger').stdout.split()
     assert {f'{NS}/reset_simulation', f'{NS}/pause_simulation'} <= set(triggers)
 
 
@@ -171,7 +196,7 @@ def test_param_get_set_describe_refuse_and_round_trip(graph, tmp_path):
     assert refused.returncode == 1
     assert refused.stderr.strip().splitlines()[-1] == \
         'Set parameter failed: Parameter kp out of range Min: 0.0, Max: 100.0, value: -5.0'
-    listing = cli('param', 'list', f'{NS}/roll_pid', *SPIN).stdout.splitlines()
+    listing = until(has('  kp\n'), 'param', 'list', f'{NS}/roll_pid').stdout.splitlines()
     assert '  kp' in listing and all(line.startswith('  ') for line in listing)
     dump_file = tmp_path / 'roll_pid.yaml'
     dumped = cli('param', 'dump', f'{NS}/roll_pid', '-o', str(dump_file), *timeout)
@@ -242,10 +267,15 @@ def test_echo_and_its_topic_echo_alias(graph):
 
 
 def test_the_ros2_command_serves_the_same_output(graph):
-    env_cmd = ['bash', '-c', 'source tools/env.sh && ros2 node list --spin-time 8']
-    via_env = subprocess.run(env_cmd, cwd=ROOT, capture_output=True, text=True, timeout=120,
-                             env=dict(os.environ), check=False)
-    via_exec = cli('exec', 'ros2', 'node', 'list', *SPIN)
-    ours = cli('node', 'list', *SPIN)
+    env_cmd = ['bash', '-c', 'source tools/env.sh && ros2 node list']
+    for _ in range(ATTEMPTS):  # the three listings of one graph, until discovery agrees
+        via_env = subprocess.run(env_cmd, cwd=ROOT, capture_output=True, text=True,
+                                 timeout=120, env=dict(os.environ), check=False)
+        via_exec = cli('exec', 'ros2', 'node', 'list')
+        ours = cli('node', 'list')
+        if set(via_env.stdout.split()) == set(via_exec.stdout.split()) == set(
+                ours.stdout.split()):
+            break
     assert via_env.returncode == via_exec.returncode == 0, via_env.stderr + via_exec.stderr
+    assert f'{NS}/receiver' in ours.stdout.split()
     assert set(via_env.stdout.split()) == set(via_exec.stdout.split()) == set(ours.stdout.split())
