@@ -11,6 +11,7 @@ behaviour, run ``--clock realtime``.
 """
 
 import math
+from pathlib import Path
 import signal
 import subprocess
 import threading
@@ -467,7 +468,12 @@ def unexpected_tracebacks(lines):
 
 # [s] after the roll ESC first drives the motor (mission t = 2 s): accelerating, at top speed,
 # just before neutral (mission t = 27 s), coasting, and at the mission's end (35 s).
-SAMPLE_TIMES = (2.0, 5.0, 15.0, 24.9, 28.0, 33.0)
+# The shortened mission (tests/helpers/missions): full forward from 2 s to 14 s of the mission,
+# i.e. the first 12 s after the motor starts, then neutral; x sampled at these times after it.
+SHORT_MISSION = (Path(__file__).resolve().parent / 'helpers' / 'missions'
+                 / 'water_straight_short.yaml')
+SAMPLE_TIMES = (2.0, 5.0, 9.0, 11.9, 14.0, 17.5)
+FULL_FORWARD_END = 12.0  # [s] after the motor starts
 
 
 def teleop_reads_clock(node):
@@ -479,7 +485,7 @@ def teleop_reads_clock(node):
 
 
 def run_water_straight(processes):
-    """Run water_straight on a paused fast graph, resumed once teleop is ready.
+    """Run water_straight (shortened) on a paused fast graph, resumed once teleop is ready.
 
     Return (t_on, samples): the receiver time [s] at which the roll ESC first drove the motor
     and x [m] at SAMPLE_TIMES after it.
@@ -489,7 +495,7 @@ def run_water_straight(processes):
         node = probe.node
         wait_for(lambda: node.count_subscribers('/ampsphere/rc/frame') > 0, STARTUP_TIMEOUT,
                  message='the receiver')
-        teleop = processes.start([AMPSPHERE, 'teleop', '--mission', 'water_straight',
+        teleop = processes.start([AMPSPHERE, 'teleop', '--mission', str(SHORT_MISSION),
                                   '--clock', 'sim'], stdout=subprocess.DEVNULL)
         log = []
         threading.Thread(target=lambda: log.extend(teleop.stderr), daemon=True).start()
@@ -515,14 +521,15 @@ def test_fast_mission_is_reproducible(processes):
     """If the same mission runs twice in fast mode, then the trajectory is the same.
 
     x is compared at fixed simulated times after the roll motor starts (stamps of the graph's
-    own messages); the mission covers about 11.8 m. The mission's start in simulated time
+    own messages); the mission is water_straight shortened to 12 s of full forward (the check
+    needs the trajectory's shape, not its length). The mission's start in simulated time
     differs between runs (it starts when the receiver reports the link), so teleop's 70 Hz
     frame grid sits at another phase against the mission's steps: each stick change reaches
     the receiver up to one frame period (14.3 ms) earlier or later, and the robot has idled
     for a different time first (battery, settling). Measured spread under full forward
-    (mission 2-27 s): 0.02-1.0 mm, bound 5 mm; after the step to neutral 1-15 mm (the
-    frame-grid phase, plus teleop -- not part of the lockstep -- delivering the neutral frame
-    a tick or two late, at 0.45 m/s; up to 19 mm seen), bound 5 cm.
+    (with the 25 s mission, 2-27 s): 0.02-1.0 mm, bound 5 mm; after the step to neutral
+    1-15 mm (the frame-grid phase, plus teleop -- not part of the lockstep -- delivering the
+    neutral frame a tick or two late, at 0.45 m/s; up to 19 mm seen), bound 5 cm.
     """
     on_1, first = run_water_straight(processes)
     processes.reap()
@@ -531,8 +538,8 @@ def test_fast_mission_is_reproducible(processes):
     print(f'roll motor on at {on_1:.2f} s and {on_2:.2f} s; x at', SAMPLE_TIMES, 's after:',
           ', '.join(f'{a:.5f}/{b:.5f}' for a, b in zip(first, second)),
           f'm; spread [mm] {[round(d * 1000, 3) for d in spread]}')
-    assert first[-1] > 5.0  # it went somewhere (8.4-9.2 m with the climbing drive)
-    full_forward = [d for t, d in zip(SAMPLE_TIMES, spread) if t < 25.0]
+    assert first[-1] > 2.0  # it went somewhere (about 0.3 m/s for 12 s)
+    full_forward = [d for t, d in zip(SAMPLE_TIMES, spread) if t < FULL_FORWARD_END]
     assert max(full_forward) <= 0.005
     assert max(spread) <= 0.05
 

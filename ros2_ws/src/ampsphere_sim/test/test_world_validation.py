@@ -365,8 +365,10 @@ _BASES += [yaml.safe_load((WORLDS_DIR / f'{name}.yaml').read_text())
            for name in ('beach', 'waves', 'ramps')]
 
 
-@settings(max_examples=300, deadline=None, database=None,
-          suppress_health_check=[HealthCheck.too_slow])
+# Property tests (marker fuzz): the hypothesis profile sets how many examples (make test's
+# 'ci' few, make bench's 'bench' many; conftest.py).
+@pytest.mark.fuzz
+@settings(deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_random_mutations_raise_only_world_errors(data):
     """Whatever is replaced, deleted or added, parse_world returns a World or a one-line error."""
@@ -389,7 +391,8 @@ def test_random_mutations_raise_only_world_errors(data):
         _check_loaded(world)
 
 
-@settings(max_examples=150, deadline=None, database=None,
+@pytest.mark.fuzz
+@settings(deadline=None, database=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.text(max_size=200))
 def test_random_text_files_raise_only_world_errors(tmp_path_factory, text):
