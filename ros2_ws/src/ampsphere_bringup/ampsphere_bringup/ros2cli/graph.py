@@ -109,11 +109,12 @@ def settled(node, probe, spin_time):
 
     Settled: another node than ours is known, the node of every topic endpoint is known
     (a participant's endpoints often arrive before its node names), and neither the set of
-    nodes nor ``probe()`` changed for SETTLE s (and at least MIN_WAIT s passed). Without a daemon caching the graph,
-    this is what a listing has to wait for. Should the graph still be changing after
-    DEFAULT_SPIN_TIME s (a busy machine, a graph starting up), the verb says on stderr that it
-    is still waiting for discovery and answers once the graph settles, at most MAX_WAIT s
-    after it started. An explicit ``spin_time`` (``--spin-time``, as ros2cli's) spins that long.
+    nodes nor ``probe()`` changed for SETTLE s (and at least MIN_WAIT s passed). Without a
+    daemon caching the graph, this is what a listing has to wait for. Should the graph still
+    be changing after DEFAULT_SPIN_TIME s (a busy machine, a graph starting up), the verb
+    says on stderr that it is still waiting for discovery and answers once the graph
+    settles, at most MAX_WAIT s after it started. An explicit ``spin_time``
+    (``--spin-time``, as ros2cli's) spins that long.
     """
     explicit = spin_time is not None
     limit = spin_time if explicit else MAX_WAIT
