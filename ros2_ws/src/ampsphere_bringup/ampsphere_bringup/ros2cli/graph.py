@@ -20,8 +20,10 @@ from .args import DEFAULT_SPIN_TIME
 from .core import ToolError
 
 POLL = 0.02  # [s] between graph polls
-SETTLE = 0.4  # [s] a listing unchanged this long is complete
-MIN_WAIT = 0.3  # [s] discovery always gets this long before a listing is trusted
+# [s] a listing unchanged this long is complete: participants of a running graph were seen
+# arriving up to 0.54 s apart (load ~10), so 0.6 s, not less
+SETTLE = 0.6
+MIN_WAIT = 0.5  # [s] discovery always gets this long before a listing is trusted
 MAX_WAIT = 10.0  # [s] a listing of a graph that never stops changing is printed after this
 WAITING_NOTE = 0.5  # [s] after this, a verb waiting for an entity says so on stderr
 
