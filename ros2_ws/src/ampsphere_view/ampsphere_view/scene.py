@@ -191,10 +191,6 @@ class SceneBuilder:
         """Entity id: ``name``, or ``PREFIX name`` for a labelled robot (several robots)."""
         return self.prefix + name if self.label else name
 
-    def height_offset(self, state):
-        from .worldview import medium_name
-        return self.world.height_offset(self.params, medium_name(state.get('medium', 1)))
-
     # -- robot -----------------------------------------------------------------------------
 
     def _static_entities(self):
@@ -239,8 +235,7 @@ class SceneBuilder:
 
     def add_trail(self, t, state):
         """Remember the centre at time ``t`` [s] (kept for ``trail_seconds``)."""
-        xyz = (float(state['x']), float(state['y']),
-               float(state['z']) + self.height_offset(state))
+        xyz = (float(state['x']), float(state['y']), float(state['z']))
         if not all(math.isfinite(v) for v in xyz) or not math.isfinite(t):
             return
         if self.trail and t < self.trail[-1][0]:
@@ -272,8 +267,7 @@ class SceneBuilder:
         every robot's odom is world-fixed), which joins the robots' trees.
         """
         stamp = timestamp(t_ns)
-        frames = list(frame_transforms(state, self.params.l_oa, self.prefix,
-                                       self.height_offset(state)))
+        frames = list(frame_transforms(state, self.params.l_oa, self.prefix))
         if world_frame:
             frames.insert(0, (world_frame, self.frame('odom'), (0.0, 0.0, 0.0),
                               (0.0, 0.0, 0.0, 1.0)))
