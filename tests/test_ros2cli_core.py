@@ -313,3 +313,31 @@ def test_an_explicit_spin_time_spins_without_a_note(quick_settle, capsys):
     fake = _FakeGraph(changes=10**9)
     assert quick_settle.settled(fake, lambda: 'listing', 0.1) == 'listing'
     assert capsys.readouterr().err == ''
+
+
+class _ArrivingGraph(_FakeGraph):
+    """A graph whose nodes keep arriving; the wanted entity shows up with the ``at``-th query."""
+
+    def __init__(self, at):
+        super().__init__(changes=10**9)
+        self.at = at
+
+    def get_service_names_and_types(self):
+        return []
+
+    def probe(self):
+        return ['std_msgs/msg/Empty'] if self.calls >= self.at else None
+
+
+def test_an_entity_late_in_a_changing_graph_is_found_after_the_first_timeout(quick_settle):
+    """If the graph is still changing when the entity's timeout ends, the verb keeps looking."""
+    fake = _ArrivingGraph(at=20)
+    assert quick_settle.wait_entity(fake, fake.probe, 0.0, 'topic /t') == ['std_msgs/msg/Empty']
+
+
+def test_an_entity_absent_from_a_settled_graph_is_unknown(quick_settle):
+    """If the graph has stopped changing and the entity is not in it, the answer is None."""
+    fake = _FakeGraph(changes=0)
+    fake.get_service_names_and_types = lambda: []
+    assert quick_settle.wait_entity(fake, lambda: None, 0.0, 'topic /x') is None
+    assert fake.calls >= 2  # it looked at the graph until it held still

@@ -207,14 +207,19 @@ def test_simulation_driven_through_simulation_interfaces(processes):
         client = ActionClient(probe.node, SimulateSteps, 'simulation/simulate_steps',
                               feedback_sub_qos_profile=QoSProfile(
                                   depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-        assert client.wait_for_server(timeout_sec=60)
-        # and its feedback topic (volatile: what goes out before it is matched is lost)
+        # Feedback is counted on its topic itself: rclpy's ActionClient drops a goal's feedback
+        # that it takes after the goal's result (a service response and a topic are not ordered).
         feedback_topic = f'{NS}/simulation/simulate_steps/_action/feedback'
+        feedback = []
+        probe.node.create_subscription(
+            SimulateSteps.Impl.FeedbackMessage, feedback_topic,
+            lambda m: feedback.append(m.feedback),
+            QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        assert client.wait_for_server(timeout_sec=60)
+        # and the feedback publisher (volatile: what goes out before it is matched is lost)
         wait_for(lambda: probe.node.count_publishers(feedback_topic) > 0, TIMEOUT,
                  message='the feedback publisher')
-        feedback = []
-        goal = client.send_goal_async(SimulateSteps.Goal(steps=50),
-                                      feedback_callback=lambda f: feedback.append(f.feedback))
+        goal = client.send_goal_async(SimulateSteps.Goal(steps=50))
         wait_for(goal.done, TIMEOUT, message='goal accepted')
         done = goal.result().get_result_async()
         wait_for(done.done, TIMEOUT, message='action result')

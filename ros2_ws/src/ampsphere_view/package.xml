@@ -19,6 +19,7 @@
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <!-- foxglove-sdk has no rosdep key: pinned in requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>

@@ -21,3 +21,4 @@
     nice: 5                # [-] niceness added to the view process, 0-19
     services: true         # [-] offer the graph's Trigger / SetBool services to Foxglove
     parameters: true       # [-] offer the graph nodes' parameters (get / set) to Foxglove
+    robots: ''             # [-] several robots: their names, comma-separated ('' = the one robot of the namespace)

@@ -30,8 +30,8 @@ M_R = default_params().m_r  # [kg] nominal rotator mass
 
 DRIVE_CAP = ('the drive that climbs 6 deg turns the shell at its land rate in the water '
              "too, capping the water speed near the wetted skin's 0.42 m/s (docs/model.md, "
-             "Table 1's speeds and Fig. 12's times; the Deviation map section tests it over "
-             'the bounded coefficients)')
+             "Table 1's speeds and Fig. 12's times); the Deviation map section tests it over "
+             'the bounded coefficients')
 
 
 # A pass's worth: 'fitted' (ampsphere calibrate fitted the model to it, or it follows from
@@ -308,8 +308,8 @@ def analyse_fig8(runs: Dict[str, Run]) -> Section:
         Check('Fig. 8', 'steady speed, 0.8 m_r / m_r', 'lower (less fin area immersed)',
               ratios['fig8_m_r_0_8'], '-', 0.0, 0.995, '< 0.995',
               deviation='the lighter robot floats higher and meets less drag: '
-                        f'{ratios["fig8_m_r_0_8"] - 1.0:+.1%} (docs/model.md, Fig. 8a; the '
-                        'Deviation map section tests it over the bounded coefficients)'),
+                        f'{ratios["fig8_m_r_0_8"] - 1.0:+.1%} (docs/model.md, Fig. 8a); the '
+                        'Deviation map section tests it over the bounded coefficients'),
         Check('Fig. 8', 'steady speed, 1.2 m_r / m_r', 'no clear effect',
               ratios['fig8_m_r_1_2'], '-', 0.97, 1.03, '1 +-3 %',
               deviation='the heavier robot floats lower and meets more drag: '

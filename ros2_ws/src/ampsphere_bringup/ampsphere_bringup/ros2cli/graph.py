@@ -211,6 +211,36 @@ def wait_for(probe, timeout, what, node=None):
             time.sleep(POLL)
 
 
+def wait_entity(node, probe, timeout, what):
+    """Return ``probe()`` once truthy; None only once the graph has stopped changing.
+
+    Polls for ``timeout`` s as :func:`wait_for` does; if the entity has not appeared by then,
+    goes on while discovery is still bringing in nodes or endpoints (the graph changed within
+    SETTLE s), at most MAX_WAIT s in all: on a busy machine a running graph's participants can
+    take longer than ``timeout`` to arrive, and an entity is unknown only once they have.
+    """
+    start = time.monotonic()
+    value = wait_for(probe, timeout, what)
+    if value or timeout is None:
+        return value
+
+    def snapshot():
+        return (sorted(node.get_node_names_and_namespaces()),
+                sorted(node.get_topic_names_and_types()),
+                sorted(node.get_service_names_and_types()))
+
+    last, changed = snapshot(), time.monotonic()
+    while time.monotonic() - changed < SETTLE and time.monotonic() - start < MAX_WAIT:
+        time.sleep(POLL)
+        value = probe()
+        if value:
+            return value
+        now = snapshot()
+        if now != last:
+            last, changed = now, time.monotonic()
+    return probe() or None
+
+
 def node_names(node, include_hidden=False):
     """Full names of the nodes in the graph, sorted (hidden ones only if asked)."""
     from .core import full_node_name, is_hidden
@@ -230,7 +260,7 @@ def find_node(node, name, timeout):
                 return (ns, n)
         return None
 
-    found = wait_for(probe, timeout, f'node {wanted}')
+    found = wait_entity(node, probe, timeout, f'node {wanted}')
     if found is None:
         raise ToolError(f"Node not found: '{wanted}'")
     return found
@@ -244,7 +274,7 @@ def topic_types(node, topic, timeout, what=None):
                 return types
         return None
 
-    types = wait_for(probe, timeout, what or f'topic {topic} to appear')
+    types = wait_entity(node, probe, timeout, what or f'topic {topic} to appear')
     if types is None:
         raise ToolError(f"Unknown topic '{topic}'")
     return types

@@ -73,8 +73,8 @@ def run_type(args):
         def probe():
             return dict(node.get_service_names_and_types()).get(name)
 
-        types = graph.wait_for(probe, graph.patience(args.spin_time, WAIT_SERVICE),
-                               f'service {name}')
+        types = graph.wait_entity(node, probe, graph.patience(args.spin_time, WAIT_SERVICE),
+                                  f'service {name}')
         if not types:
             raise ToolError(f"Unknown service '{name}'")
         for t in types:
