@@ -534,7 +534,12 @@ def analyse_pid(runs: Dict[str, Run]) -> Section:
     roll = speed_run.pid('roll_pid')
     t_step = _setpoint_step(roll, 0.3, 1e-6)
     s = speed_run.state()
-    hold = (s['t'] >= t_step) & (s['t'] <= t_step + 20.0)
+    # The hold lasts while the loop's setpoint is 0.3 (20 s by the mission): a window of a
+    # fixed length from a stamp the PID publishes at 20 Hz could reach past the step back to 0.
+    after = roll['t'] > t_step
+    t_back = first_time(roll['t'][after], np.abs(roll['setpoint'][after] - 0.3) > 1e-6)
+    t_end = t_step + 20.0 if t_back is None else min(t_back, t_step + 20.0)
+    hold = (s['t'] >= t_step) & (s['t'] < t_end)
     settle = settle_time(s['t'][hold], s['speed'][hold], 0.3, 0.03, t_step)
     overshoot = max(0.0, (float(s['speed'][hold].max()) - 0.3) / 0.3 * 100.0)
     spin = heading_run.pid('spin_pid')
