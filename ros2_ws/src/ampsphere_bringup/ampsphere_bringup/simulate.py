@@ -15,9 +15,8 @@ from ampsphere_bringup.ident_io import stick_to_duty, write_run_bag
 from ampsphere_sim import headless
 from ampsphere_sim.identify.replay import Run, simulate_run, TICK
 from ampsphere_sim.identify.signals import InputError, load_profile, Signal
-from ampsphere_sim.model.params import ParameterError
 from ampsphere_sim.model.simulator import OUTPUT_COLUMNS
-from ampsphere_sim.world import load_world, MEDIUM_WORLDS, WorldError
+from ampsphere_sim.world import load_world, MEDIUM_WORLDS
 import numpy as np
 
 
@@ -120,17 +119,8 @@ def main(argv=None, prog: str = 'ampsphere simulate') -> int:
         return 2
     if not (args.bag or args.inputs) or args.list_params:
         return headless.main(argv, prog)
-    try:
-        _run(args)
-    except (headless.UsageError, ParameterError, WorldError, InputError, BagError,
-            ValueError) as exc:
-        sys.stderr.write('%s: error: %s\n' % (prog, exc))
-        return 2
-    except FloatingPointError as exc:
-        sys.stderr.write('%s: simulation failed: %s\n' % (prog, exc))
-        return 1
-    return 0
-
+    return headless.exit_status(prog, lambda: _run(args),
+                                (InputError, BagError, ValueError))
 
 if __name__ == '__main__':
     sys.exit(main())

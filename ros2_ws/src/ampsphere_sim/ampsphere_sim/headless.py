@@ -188,33 +188,16 @@ def run(args, stream, world=None) -> None:
              out['x'], out['speed'], bal['residual'])
 
 
-def main(argv=None, prog: str = 'ampsphere simulate') -> int:
-    """Entry point; return the exit status (0 ok, 1 simulation failure, 2 bad argument)."""
-    logging.basicConfig(level=logging.WARNING, format='%(name)s: %(message)s',
-                        stream=sys.stderr)
-    parser = build_parser(prog)
+def exit_status(prog: str, body, user_errors=()) -> int:
+    """Run ``body()`` and return the command's exit status.
+
+    0 when it returns; 2 with one line ``PROG: error: ...`` for a user's mistake (a bad
+    argument, parameter or world file, and the caller's own ``user_errors``); 1 with
+    ``PROG: simulation failed: ...`` when the integration itself fails (FloatingPointError).
+    """
     try:
-        args = parser.parse_args(argv)
-        if args.list_params:
-            params = _params(args)
-            for name in parameter_names():
-                sys.stdout.write('%-20s %-12s %s\n' % (name, getattr(params, name),
-                                                       parameter_doc(name)))
-            return 0
-        # Load the world before --out is opened: a bad world file leaves the old CSV intact.
-        world = load_world(args.world) if args.world is not None else None
-        if args.out:
-            try:
-                with open(args.out, 'w', encoding='utf-8') as stream:
-                    run(args, stream, world)
-            except OSError as exc:
-                raise UsageError('--out: cannot write %s (%s)'
-                                 % (args.out, exc.strerror)) from None
-        else:
-            run(args, sys.stdout, world)
-    except SystemExit as exc:  # --help
-        return int(exc.code or 0)
-    except (UsageError, ParameterError, WorldError) as exc:
+        body()
+    except (UsageError, ParameterError, WorldError) + tuple(user_errors) as exc:
         sys.stderr.write('%s: error: %s\n' % (prog, exc))
         return 2
     except FloatingPointError as exc:
@@ -222,6 +205,40 @@ def main(argv=None, prog: str = 'ampsphere simulate') -> int:
         return 1
     return 0
 
+
+def _list_params(args) -> None:
+    params = _params(args)
+    for name in parameter_names():
+        sys.stdout.write('%-20s %-12s %s\n' % (name, getattr(params, name),
+                                               parameter_doc(name)))
+
+
+def _simulate(args) -> None:
+    # Load the world before --out is opened: a bad world file leaves the old CSV intact.
+    world = load_world(args.world) if args.world is not None else None
+    if not args.out:
+        run(args, sys.stdout, world)
+        return
+    try:
+        with open(args.out, 'w', encoding='utf-8') as stream:
+            run(args, stream, world)
+    except OSError as exc:
+        raise UsageError('--out: cannot write %s (%s)' % (args.out, exc.strerror)) from None
+
+
+def main(argv=None, prog: str = 'ampsphere simulate') -> int:
+    """Entry point; return the exit status (0 ok, 1 simulation failure, 2 bad argument)."""
+    logging.basicConfig(level=logging.WARNING, format='%(name)s: %(message)s',
+                        stream=sys.stderr)
+    parser = build_parser(prog)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
+    except UsageError as exc:
+        sys.stderr.write('%s: error: %s\n' % (prog, exc))
+        return 2
+    return exit_status(prog, lambda: (_list_params if args.list_params else _simulate)(args))
 
 if __name__ == '__main__':
     sys.exit(main())
