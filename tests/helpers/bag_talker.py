@@ -18,12 +18,10 @@ import argparse
 import json
 import math
 import struct
-import sys
 import time
 
-import rclpy
+from helper_node import helper_node, script_args
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.utilities import remove_ros_args
 
 
 def _uint64_cdr(i):
@@ -115,9 +113,13 @@ def main():
     parser.add_argument('--settle', type=float, default=0.3)
     parser.add_argument('--linger', type=float, default=1.0)
     parser.add_argument('--node-name', default='bag_talker')
-    args = parser.parse_args(remove_ros_args(sys.argv)[1:])
-    rclpy.init(args=sys.argv)
-    node = rclpy.create_node(args.node_name)
+    args = script_args(parser)
+    with helper_node(args.node_name) as node:
+        talk(node, args)
+
+
+def _publishers(node, args):
+    """One [name, publisher, make, rate, count, sent] per ``--pub``, on the chosen QoS."""
     qos = QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=args.depth,
         reliability=ReliabilityPolicy.BEST_EFFORT if args.best_effort
@@ -128,42 +130,41 @@ def main():
     for name, kind, rate, count in args.pub:
         msg_type, make = _factory(kind)
         pubs.append([name, node.create_publisher(msg_type, name, qos), make, rate, count, 0])
-    try:
-        while any(p[1].get_subscription_count() < args.wait_subs for p in pubs):
-            time.sleep(0.01)  # polling the graph; the other process discovers us meanwhile
-        time.sleep(args.settle)
-        t0 = time.monotonic()
-        print(f'READY {t0:.6f}', flush=True)  # t0: CLOCK_MONOTONIC, the same for every process
-        while True:
-            now = time.monotonic() - t0
-            pending = False
-            next_due = math.inf
-            for p in pubs:
-                _, pub, make, rate, count, sent = p
-                due = min(count, int(now * rate) + 1)
-                while sent < due:
-                    pub.publish(make(sent, node))
-                    sent += 1
-                p[5] = sent
-                if sent < count:
-                    pending = True
-                    next_due = min(next_due, sent / rate)
-            if not pending:
-                break
-            wait = next_due - (time.monotonic() - t0)
-            if wait > 0.0005:
-                time.sleep(wait - 0.0003)
-        elapsed = time.monotonic() - t0
-        print(json.dumps({'sent': {p[0]: p[5] for p in pubs}, 'elapsed_s': elapsed,
-                          'rate': {p[0]: (p[5] - 1) / elapsed if elapsed > 0 else 0.0
-                                   for p in pubs}}), flush=True)
-        time.sleep(args.linger)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return pubs
 
+
+def talk(node, args):
+    """Wait for the subscribers, publish every topic on schedule, print what was sent."""
+    pubs = _publishers(node, args)
+    while any(p[1].get_subscription_count() < args.wait_subs for p in pubs):
+        time.sleep(0.01)  # polling the graph; the other process discovers us meanwhile
+    time.sleep(args.settle)
+    t0 = time.monotonic()
+    print(f'READY {t0:.6f}', flush=True)  # t0: CLOCK_MONOTONIC, the same for every process
+    while True:
+        now = time.monotonic() - t0
+        pending = False
+        next_due = math.inf
+        for p in pubs:
+            _, pub, make, rate, count, sent = p
+            due = min(count, int(now * rate) + 1)
+            while sent < due:
+                pub.publish(make(sent, node))
+                sent += 1
+            p[5] = sent
+            if sent < count:
+                pending = True
+                next_due = min(next_due, sent / rate)
+        if not pending:
+            break
+        wait = next_due - (time.monotonic() - t0)
+        if wait > 0.0005:
+            time.sleep(wait - 0.0003)
+    elapsed = time.monotonic() - t0
+    print(json.dumps({'sent': {p[0]: p[5] for p in pubs}, 'elapsed_s': elapsed,
+                      'rate': {p[0]: (p[5] - 1) / elapsed if elapsed > 0 else 0.0
+                               for p in pubs}}), flush=True)
+    time.sleep(args.linger)
 
 if __name__ == '__main__':
     main()

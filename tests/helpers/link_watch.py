@@ -12,6 +12,7 @@ import json
 import time
 
 from ampsphere_msgs.msg import EscState, ReceiverStatus, RobotState
+from helper_node import helper_node, script_args
 import rclpy
 from rclpy.qos import qos_profile_sensor_data
 
@@ -29,9 +30,13 @@ def main():
     parser.add_argument('--namespace', default='/ampsphere')
     parser.add_argument('--recorder', default='ampsphere_recorder',
                         help='node name of the recorder whose subscriptions are reported')
-    args = parser.parse_args()
-    rclpy.init()
-    node = rclpy.create_node('link_watch', namespace=args.namespace)
+    args = script_args(parser)
+    with helper_node('link_watch', namespace=args.namespace) as node:
+        watch(node, args.recorder)
+
+
+def watch(node, recorder):
+    """Print every message of the watched topics, and the graph's topics once a second."""
     node.create_subscription(
         RobotState, 'state',
         lambda m: emit(topic='state', t=stamp(m), x=m.x, y=m.y, speed=m.speed),
@@ -46,22 +51,16 @@ def main():
         lambda m: emit(topic='esc', t=stamp(m), fault=m.fault, duty=m.duty),
         qos_profile_sensor_data)
     last_list = 0.0
-    try:
-        while rclpy.ok():
-            rclpy.spin_once(node, timeout_sec=0.1)
-            if time.monotonic() - last_list > 1.0:
-                last_list = time.monotonic()
-                topics = sorted(name for name, _ in node.get_topic_names_and_types()
-                                if node.count_publishers(name) > 0)
-                recorded = [name for name in topics
-                            if any(info.node_name == args.recorder
-                                   for info in node.get_subscriptions_info_by_topic(name))]
-                emit(topic='graph', topics=topics, recorded=recorded)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    while rclpy.ok():
+        rclpy.spin_once(node, timeout_sec=0.1)
+        if time.monotonic() - last_list > 1.0:
+            last_list = time.monotonic()
+            topics = sorted(name for name, _ in node.get_topic_names_and_types()
+                            if node.count_publishers(name) > 0)
+            recorded = [name for name in topics
+                        if any(info.node_name == recorder
+                               for info in node.get_subscriptions_info_by_topic(name))]
+            emit(topic='graph', topics=topics, recorded=recorded)
 
 
 if __name__ == '__main__':

@@ -7,20 +7,23 @@ after --count frames.
 import argparse
 import json
 import os
-import sys
 
 from ampsphere_msgs.msg import RcFrame
+from helper_node import helper_node, script_args
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.utilities import remove_ros_args
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument('--count', type=int, default=5)
-    args = parser.parse_args(remove_ros_args(sys.argv)[1:])
-    rclpy.init(args=sys.argv)
-    node = rclpy.create_node('rc_listener')
+    args = script_args(parser)
+    with helper_node('rc_listener') as node:
+        listen(node, args.count)
+
+
+def listen(node, count):
+    """Print the environment facts, then each frame received, until ``count`` frames."""
     print(json.dumps({'domain_id': node.context.get_domain_id(),
                       'discovery_range': os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')}),
           flush=True)
@@ -35,12 +38,8 @@ def main():
 
     qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
     node.create_subscription(RcFrame, 'rc/frame', callback, qos)
-    try:
-        while rclpy.ok() and len(received) < args.count:
-            rclpy.spin_once(node, timeout_sec=0.1)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    while rclpy.ok() and len(received) < count:
+        rclpy.spin_once(node, timeout_sec=0.1)
 
 
 if __name__ == '__main__':

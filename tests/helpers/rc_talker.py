@@ -1,22 +1,24 @@
 """Test helper: a separate node process that publishes RcFrame until it has sent --count frames."""
 
 import argparse
-import sys
 
 from ampsphere_msgs.msg import RcFrame
+from helper_node import helper_node, script_args
 import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.utilities import remove_ros_args
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument('--count', type=int, default=1000)
     parser.add_argument('--transmitter-id', type=int, default=0x5A17)
-    args = parser.parse_args(remove_ros_args(sys.argv)[1:])
-    rclpy.init(args=sys.argv)
-    node = rclpy.create_node('rc_talker')
+    args = script_args(parser)
+    with helper_node('rc_talker') as node:
+        talk(node, args)
+
+
+def talk(node, args):
+    """Publish frame after frame every 20 ms until ``args.count`` are sent; spin."""
     qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
     pub = node.create_publisher(RcFrame, 'rc/frame', qos)
     state = {'seq': 0}
@@ -34,13 +36,7 @@ def main():
         state['seq'] += 1
 
     node.create_timer(0.02, tick)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    rclpy.spin(node)
 
 
 if __name__ == '__main__':
