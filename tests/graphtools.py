@@ -2,7 +2,9 @@
 
 Every process is started in a new session (its own process group), so that teardown can end
 the whole group it started -- SIGINT, then SIGTERM, then SIGKILL -- and nothing else, even
-when the test failed.
+when the test failed. If the test process itself dies without its teardown (a SIGKILLed
+pytest worker), the kernel ends what it started directly (``die_with_parent``); what those
+processes started in turn (``up``'s nodes) dies with them the same way.
 """
 
 import os
@@ -10,7 +12,7 @@ from pathlib import Path
 import subprocess
 import time
 
-from ampsphere_bringup.procs import alive, descendants, end_group  # noqa: F401
+from ampsphere_bringup.procs import alive, descendants, die_with_parent, end_group  # noqa: F401
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -42,7 +44,7 @@ class Processes:
         kwargs.setdefault('stderr', subprocess.PIPE)
         kwargs.setdefault('text', True)
         proc = subprocess.Popen(args, env=full_env, cwd=kwargs.pop('cwd', ROOT),
-                                start_new_session=True, **kwargs)
+                                start_new_session=True, preexec_fn=die_with_parent, **kwargs)
         self.started.append(proc)
         return proc
 

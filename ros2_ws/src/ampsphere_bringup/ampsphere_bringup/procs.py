@@ -4,10 +4,28 @@ Shared by the demo, the benchmarks and the tests, so that every one of them ends
 started -- by process group, SIGINT then SIGTERM then SIGKILL -- and reaps it.
 """
 
+import ctypes
 import os
 from pathlib import Path
 import signal
 import subprocess
+
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent():
+    """Ask the kernel to SIGKILL this process when the thread that started it exits.
+
+    Pass as ``preexec_fn`` (it runs in the child between fork and exec): a child whose parent
+    died without reaping it (a SIGKILLed supervisor or test worker) cannot outlive it.
+    SIGKILL, not SIGTERM: a node caught in rclpy's shutdown once ignored a SIGTERM and ran on
+    at 100 % CPU for an hour. Where prctl is missing nothing changes.
+    """
+    try:
+        libc = ctypes.CDLL('libc.so.6', use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except OSError:
+        pass
 
 
 def end_group(proc, grace=3.0):

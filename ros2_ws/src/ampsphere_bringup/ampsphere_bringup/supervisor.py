@@ -11,7 +11,6 @@ child started with ``respawn=True`` is started again ``respawn_delay`` seconds a
 (what launch's ``respawn`` / ``respawn_delay`` do), unless the supervisor is stopping. No rclpy.
 """
 
-import ctypes
 import os
 import selectors
 import signal
@@ -19,16 +18,7 @@ import subprocess
 import sys
 import time
 
-_PR_SET_PDEATHSIG = 1
-
-
-def _die_with_parent():  # runs in the child between fork and exec
-    try:
-        libc = ctypes.CDLL('libc.so.6', use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-    except OSError:
-        pass
-
+from ampsphere_bringup.procs import die_with_parent
 
 # A node younger than this may still be importing: SIGINT would print a KeyboardInterrupt
 # traceback from inside an import, so such a node gets SIGTERM (its silent default) instead.
@@ -91,7 +81,7 @@ class Supervisor:
     def _spawn(self, child):
         proc = subprocess.Popen(child.argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 stdin=subprocess.DEVNULL, env=child.env,
-                                start_new_session=True, preexec_fn=_die_with_parent)
+                                start_new_session=True, preexec_fn=die_with_parent)
         child.proc = proc
         child.started = time.monotonic()
         child.reported = False
