@@ -10,17 +10,12 @@ import json
 import math
 import re
 
-from ampsphere_bringup.paper.experiments import (
-    _curvature,
-    Check,
-    curvature_threshold,
-    EXPERIMENTS,
-    Section,
-    settle_time,
-    unique_runs,
-)
+from ampsphere_bringup.paper.drive_experiments import path_curvature
+from ampsphere_bringup.paper.experiments import EXPERIMENTS, unique_runs
+from ampsphere_bringup.paper.metrics import curvature_threshold, settle_time
 from ampsphere_bringup.paper.model_runs import ModelRun, run_to_bag
 from ampsphere_bringup.paper.report import render, report_json, target_met
+from ampsphere_bringup.paper.sections import Check, Section
 from graphtools import ROOT, run_cli
 import numpy as np
 import pytest
@@ -83,10 +78,10 @@ def test_curvature_of_a_circle_is_one_over_its_radius():
     radius, speed = 0.8, 0.4
     w = speed / radius
     state = {'t': t, 'x_dot': -speed * np.sin(w * t), 'y_dot': speed * np.cos(w * t)}
-    kappa = _curvature(state)
+    kappa = path_curvature(state)
     assert np.allclose(kappa[5:-5], 1.0 / radius, rtol=1e-3)
     slow = dict(state, x_dot=state['x_dot'] * 0.1, y_dot=state['y_dot'] * 0.1)
-    assert np.all(_curvature(slow) == 0.0)  # below 0.1 m/s curvature is not evaluated
+    assert np.all(path_curvature(slow) == 0.0)  # below 0.1 m/s curvature is not evaluated
 
 
 def test_curvature_threshold_matches_the_fin_contact_lean():

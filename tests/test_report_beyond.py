@@ -15,9 +15,10 @@ from ampsphere_bringup.paper.beyond import (
     slope_world,
     undulation_metrics,
 )
-from ampsphere_bringup.paper.experiments import Check, EXPERIMENTS, Section
+from ampsphere_bringup.paper.experiments import EXPERIMENTS
 from ampsphere_bringup.paper.model_runs import ModelRun, run_to_bag
 from ampsphere_bringup.paper.report import render, report_json
+from ampsphere_bringup.paper.sections import Check, Section
 from ampsphere_bringup.paper.series import Run
 from ampsphere_sim.world import ground_height, load_world
 import numpy as np

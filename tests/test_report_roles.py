@@ -3,9 +3,9 @@
 import ast
 from pathlib import Path
 
-from ampsphere_bringup.paper import experiments
-from ampsphere_bringup.paper.experiments import Check, Section
+from ampsphere_bringup import paper
 from ampsphere_bringup.paper.report import render, report_json, role_summary
+from ampsphere_bringup.paper.sections import Check, Section
 import pytest
 
 # The quantities ampsphere calibrate fits the model to (calibrate.TARGETS), as the report
@@ -16,9 +16,10 @@ CALIBRATION_TARGETS = ('top speed on ground', 'top speed on water (16 fins)',
 
 
 def _roles_in_source():
-    tree = ast.parse(Path(experiments.__file__).read_text())
     roles = {}
-    for node in ast.walk(tree):
+    trees = [ast.parse(path.read_text())
+             for path in sorted(Path(paper.__file__).parent.glob('*.py'))]
+    for node in (n for tree in trees for n in ast.walk(tree)):
         if isinstance(node, ast.Call) and getattr(node.func, 'id', '') == 'Check':
             quantity = node.args[1]
             if isinstance(quantity, ast.Constant):

@@ -33,7 +33,7 @@ def test_tiny_deviation_map_through_the_demo(tmp_path):
     import sys
 
     from ampsphere_bringup import demo
-    from ampsphere_bringup.paper.experiments import Experiment
+    from ampsphere_bringup.paper.sections import Experiment
 
     run = sweeps.SweepRun(sweeps.DEVIATION_RUN.name, 'deviation_map',
                           grid=(('c_d_scale', (0.3, 0.9)), ('c_traction', (0.5,))), **SHORT)

@@ -23,8 +23,9 @@ from ampsphere_sim.model.params import default_params
 from ampsphere_sim.world import ground_height, load_world, parse_world, water_elevation
 import numpy as np
 
-from .experiments import _axes, _figure, _png, Check, Experiment, EXPERIMENTS, INF, Section
+from .experiments import EXPERIMENTS
 from .model_runs import ModelRun
+from .sections import Check, Experiment, INF, label_axes, new_figure, Section, to_png
 from .series import Run, window_mean
 
 GROUP = 'beyond'
@@ -97,14 +98,14 @@ def analyse_beach(runs: Dict[str, Run]) -> Section:
     s = _state(runs[BEACH_RUN.name])
     m = beach_metrics(s)
     world = load_world('beach')
-    fig, axes = _figure(4, 1, size=(8.0, 9.0))
+    fig, axes = new_figure(4, 1, size=(8.0, 9.0))
     astern = s['t'] >= 1.0 + BEACH_FORWARD_S
     for ax, (name, label) in zip(axes[:, 0], (('speed', 'speed [m/s]'),
                                               ('medium', 'medium (0 land, 1 water, 2 shore)'),
                                               ('immersion_depth', 'immersion [m]'))):
         ax.plot(s['x'][~astern], s[name][~astern], label='ahead (east)', lw=1.0)
         ax.plot(s['x'][astern], s[name][astern], label='astern (west)', lw=1.0)
-        _axes(ax, 'x [m]', label, legend=name == 'speed')
+        label_axes(ax, 'x [m]', label, legend=name == 'speed')
     ax = axes[3, 0]
     xs = np.linspace(min(-10.0, float(s['x'].min())), max(12.0, float(s['x'].max())), 400)
     ax.fill_between(xs, -1.0, ground_height(world, xs, np.zeros_like(xs)), color='tan',
@@ -112,7 +113,7 @@ def analyse_beach(runs: Dict[str, Run]) -> Section:
     ax.axhline(world.water.level, color='tab:blue', lw=0.8, label='water level')
     ax.plot(s['x'], s['z'], color='k', lw=1.0, label='shell centre z')
     ax.set_ylim(-1.0, 0.8)
-    _axes(ax, 'x [m]', 'z [m]')
+    label_axes(ax, 'x [m]', 'z [m]')
     checks = [
         Check('Beach', 'reaches dry land at full throttle', 'yes', m['reached_land'], 'bool',
               1.0, 1.0, 'yes', source='issue 11 target'),
@@ -132,7 +133,7 @@ def analyse_beach(runs: Dict[str, Run]) -> Section:
             '(duty x battery voltage x motor current).')
     return Section('Beach', 'Beach landing: out of the water and back', text,
                    [("Speed, derived medium and immersion against x; the robot's height over "
-                     'the beach profile.', _png(fig))], checks, m, group=GROUP)
+                     'the beach profile.', to_png(fig))], checks, m, group=GROUP)
 
 
 # ---- Slope limit --------------------------------------------------------------------------
@@ -175,12 +176,12 @@ def slope_limit(slopes, speeds) -> float:
 
 def analyse_slope(runs: Dict[str, Run]) -> Section:
     speeds = []
-    fig, axes = _figure(1, 2, size=(10.0, 3.8))
+    fig, axes = new_figure(1, 2, size=(10.0, 3.8))
     for alpha in SLOPES_DEG:
         s = _state(runs[_slope_name(alpha)])
         speeds.append(window_mean(s['t'], s['speed'], SLOPE_HOLD_S - 10.0, SLOPE_HOLD_S))
         axes[0, 0].plot(s['t'], s['speed'], label=f'{alpha:g} deg', lw=0.9)
-    _axes(axes[0, 0], 'time [s]', 'speed [m/s]')
+    label_axes(axes[0, 0], 'time [s]', 'speed [m/s]')
     axes[0, 0].set_title('Full throttle from rest on dry slopes')
     limit, pendulum = slope_limit(SLOPES_DEG, speeds), pendulum_limit_deg()
     ax = axes[0, 1]
@@ -189,7 +190,7 @@ def analyse_slope(runs: Dict[str, Run]) -> Section:
     ax.axvline(pendulum, color='tab:red', ls='--', label=f'pendulum limit {pendulum:.1f} deg')
     if math.isfinite(limit):
         ax.axvline(limit, color='tab:green', ls=':', label=f'model limit {limit:.1f} deg')
-    _axes(ax, 'slope [deg]', 'steady speed [m/s]')
+    label_axes(ax, 'slope [deg]', 'steady speed [m/s]')
     ax.set_title('Steady speed against slope')
     at6 = speeds[SLOPES_DEG.index(6.0)]
     checks = [
@@ -208,7 +209,7 @@ def analyse_slope(runs: Dict[str, Run]) -> Section:
             'any torque of the drive could hold the robot (the ballast horizontal).')
     return Section('Slope', 'Slope limit: steady speed against slope at full throttle', text,
                    [('Left: speed over time per slope. Right: steady speed against slope, with '
-                     "the model's and the pendulum's limits.", _png(fig))], checks, metrics,
+                     "the model's and the pendulum's limits.", to_png(fig))], checks, metrics,
                    group=GROUP)
 
 
@@ -259,7 +260,7 @@ def undulation_metrics(state, world) -> dict:
 def analyse_waves(runs: Dict[str, Run]) -> Section:
     world = load_world('waves')
     m = {name: undulation_metrics(_state(runs[name]), world) for name, _, _ in WAVES_CASES}
-    fig, axes = _figure(2, 2, size=(10.0, 6.0))
+    fig, axes = new_figure(2, 2, size=(10.0, 6.0))
     for col, duty_name in enumerate(('rest', 'full')):
         for name, duty, fins in WAVES_CASES:
             if (duty > 0) != (duty_name == 'full'):
@@ -269,8 +270,8 @@ def analyse_waves(runs: Dict[str, Run]) -> Section:
             axes[0, col].plot(s['t'], s['z'], label=label, lw=0.9)
             axes[1, col].plot(s['t'], np.degrees(s['theta']), label=label, lw=0.9)
         axes[0, col].set_title('at rest' if duty_name == 'rest' else 'full throttle')
-        _axes(axes[0, col], 'time [s]', 'heave z [m]')
-        _axes(axes[1, col], 'time [s]', 'pitch theta [deg]')
+        label_axes(axes[0, col], 'time [s]', 'heave z [m]')
+        label_axes(axes[1, col], 'time [s]', 'pitch theta [deg]')
     rest16 = m['waves_rest_16_fins']
     follows = rest16['heave_rms_m'] / rest16['surface_rms_m']
     linear = heave_response(world.water.waves.omega)
@@ -299,7 +300,7 @@ def analyse_waves(runs: Dict[str, Run]) -> Section:
             "the surface the free surface at the robot's position.")
     return Section('Undulation', 'Undulation: heave and pitch in waves, fins against none', text,
                    [('Heave and pitch over time, at rest (left) and at full throttle (right).',
-                     _png(fig))], checks, metrics, group=GROUP)
+                     to_png(fig))], checks, metrics, group=GROUP)
 
 
 BEYOND_EXPERIMENTS = (

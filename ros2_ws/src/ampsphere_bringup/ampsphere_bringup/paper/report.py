@@ -12,7 +12,7 @@ import math
 import re
 from typing import Iterable, List, Mapping, Optional, Sequence
 
-from .experiments import Check, ROLES, Section
+from .sections import Check, ROLES, Section
 
 # The benchmark figures the report shows first, in this order (others follow).
 BENCH_HEADLINE = ('model_rtf', 'model_rtf_beach', 'model_rtf_waves', 'model_rtf_reference',

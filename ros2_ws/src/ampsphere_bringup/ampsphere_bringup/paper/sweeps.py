@@ -29,7 +29,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 import numpy as np
 
-from .experiments import _figure, _png, Check, Experiment, Section
+from .sections import Check, Experiment, new_figure, Section, to_png
 from .series import Run
 from .view import ALL_EXPERIMENTS as _BEFORE
 
@@ -117,7 +117,7 @@ def analyse_uncertainty(runs: Dict[str, Run]) -> Section:
     meta, rows = _load(runs[UNCERTAINTY_RUN.name])
     nominal, draws = rows[0], rows[1:]
     checks, spreads = [], {}
-    fig, axes = _figure(1, len(paper.HEADLINE), size=(2.0 * len(paper.HEADLINE), 3.2))
+    fig, axes = new_figure(1, len(paper.HEADLINE), size=(2.0 * len(paper.HEADLINE), 3.2))
     for ax, (key, (what, ref, unit, lo, hi)) in zip(axes[0], paper.HEADLINE.items()):
         s = paper.spread(draws, key)
         values = np.array([r[key] for r in draws], dtype=float)
@@ -164,7 +164,7 @@ def analyse_uncertainty(runs: Dict[str, Run]) -> Section:
             'Dots: the draws; black line: the nominal model; green: the tolerance.')
     return Section('Uncertainty', "Uncertainty: the headline checks over the calibration's "
                    'parameter uncertainty', text,
-                   [('Headline values of the Monte Carlo draws.', _png(fig))], checks,
+                   [('Headline values of the Monte Carlo draws.', to_png(fig))], checks,
                    spreads, group=GROUP)
 
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from .beyond import ALL_EXPERIMENTS as _BEFORE
 from .beyond import BEACH_RUN
-from .experiments import Experiment, Section
+from .sections import Experiment, Section
 from .series import Run
 
 MEDIUM_SHORE = 2

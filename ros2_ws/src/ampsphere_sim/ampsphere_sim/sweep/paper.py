@@ -26,7 +26,7 @@ from ampsphere_sim.model.params import default_params, ModelParams
 from ampsphere_sim.model.simulator import simulate
 import numpy as np
 
-# key -> (what, paper value, unit, lo, hi): the report's tolerances (paper/experiments.py).
+# key -> (what, paper value, unit, lo, hi): the report's tolerances (paper/drive_experiments.py).
 HEADLINE = {
     'v_land': ('Table 1: top speed on ground', '0.6 m/s', 'm/s', 0.54, 0.66),
     'v_water_fins': ('Table 1: top speed on water, 16 fins', '0.4 m/s', 'm/s', 0.36, 0.44),
