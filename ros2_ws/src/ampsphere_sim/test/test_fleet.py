@@ -1,11 +1,13 @@
 """Several robots in one world: one robot as before, momentum kept, no shell through another."""
 
+import dataclasses
 import math
 
 from ampsphere_sim.model.dynamics import mass_matrix
 from ampsphere_sim.model.fleet import ContactParams, Fleet
-from ampsphere_sim.model.kernel_multi import pair_wrench
+from ampsphere_sim.model.kernel_multi import fin_shell_wrench, pair_wrench
 from ampsphere_sim.model.layout import N_STATE
+from ampsphere_sim.model.params import default_params
 from ampsphere_sim.model.simulator import Simulator
 from ampsphere_sim.world import load_world, parse_world
 import numpy as np
@@ -172,3 +174,100 @@ def test_resetting_one_robot_keeps_the_fleets_time_and_the_others():
 def test_bad_contact_parameters_are_refused(kwargs):
     with pytest.raises(ValueError, match=next(iter(kwargs))):
         ContactParams(**kwargs)
+
+
+def _fin_law_reference(yi, yj, wi, wj, rot, pts, contact):
+    """Return (F_i, T_i, F_j, T_j, sum N) of the fin-on-shell law (docs/model.md) in NumPy."""
+    oi, oj, vi, vj = yi[0:3], yj[0:3], yi[8:11], yj[8:11]
+    f_i, t_i, f_j, t_j, total = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), 0.0
+    for b in pts:
+        r = rot @ b
+        e = oi + r - oj
+        delta = R - np.linalg.norm(e)
+        if delta <= 0.0:
+            continue
+        n = e / np.linalg.norm(e)
+        v_rel = vi + np.cross(wi, r) - (vj + np.cross(wj, e))
+        normal = contact.stiffness * delta - contact.damping * (v_rel @ n)
+        if normal <= 0.0:
+            continue
+        tang = v_rel - (v_rel @ n) * n
+        force = normal * n - contact.friction * normal * tang / math.sqrt(
+            tang @ tang + contact.creep ** 2)
+        f_i += force
+        t_i += np.cross(r, force)
+        f_j -= force
+        t_j -= np.cross(e, force)
+        total += normal
+    return f_i, t_i, f_j, t_j, total
+
+
+def test_a_fin_pressing_on_another_shell_pushes_both_at_its_point():
+    """If the fin law lost a term, or its forces acted at two points, then this fails."""
+    params = default_params()
+    pts = Simulator(params)._pts
+    tip = pts[np.argmax(np.linalg.norm(pts, axis=1))]
+    contact = ContactParams()
+    cp = contact.pack(R, pts)
+    assert cp[-1] == pytest.approx(np.linalg.norm(tip))        # the reach is the fin tip
+    angle = 0.3
+    rot = np.array([[math.cos(angle), -math.sin(angle), 0.0],
+                    [math.sin(angle), math.cos(angle), 0.0], [0.0, 0.0, 1.0]])
+    tip_world = rot @ tip
+    yi, wi = _pair_state(0.0, 0.2, wz=1.5)
+    yj, wj = _pair_state(0.0, -0.1)
+    yi[2] = yj[2] = 0.0
+    yj[0:3] = tip_world + (R - 0.003) * tip_world / np.linalg.norm(tip_world)
+    out_i, out_j = np.zeros(6), np.zeros(6)
+    normal = fin_shell_wrench(yi, yj, wi, wj, rot.ravel(), pts, cp, out_i, out_j)
+    f_i, t_i, f_j, t_j, total = _fin_law_reference(yi, yj, wi, wj, rot, pts, contact)
+    assert total > contact.stiffness * 0.003 * 0.5 and normal == pytest.approx(total)
+    np.testing.assert_allclose(out_i, np.r_[f_i, t_i], rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(out_j, np.r_[f_j, t_j], rtol=1e-12, atol=1e-9)
+    # momentum and angular momentum about the world origin are exchanged, not made
+    np.testing.assert_allclose(out_i[0:3] + out_j[0:3], 0.0, atol=1e-9)
+    moment = (np.cross(yi[0:3], out_i[0:3]) + out_i[3:6]
+              + np.cross(yj[0:3], out_j[0:3]) + out_j[3:6])
+    np.testing.assert_allclose(moment, 0.0, atol=1e-9)
+    yj[0:3] = tip_world + (R + 1e-4) * tip_world / np.linalg.norm(tip_world)
+    out_i[:] = out_j[:] = 0.0
+    assert fin_shell_wrench(yi, yj, wi, wj, rot.ravel(), pts, cp, out_i, out_j) == 0.0
+    assert not out_i.any() and not out_j.any()
+
+
+@pytest.mark.parametrize('n_fins', [16, 0])
+def test_robots_meet_fin_first_where_a_fin_points_at_the_other(n_fins):
+    """A slides at 1 m/s towards b along the direction one of its fin tips points to.
+
+    With fins the robots first touch at a centre distance beyond 2 R (a fin on b's shell) and
+    may never touch shell to shell; without fins they meet at 2 R. Momentum is kept (frictionless
+    ground) and each robot's energy book closes with the other's work.
+    """
+    params = dataclasses.replace(default_params(), n_fins=n_fins)
+    pts = Simulator(default_params())._pts      # at the start the shell frame is the world's
+    level = pts[np.abs(pts[:, 2]) < 1e-9]
+    tip = level[np.argmax(np.linalg.norm(level, axis=1))]      # a fin tip pointing sideways
+    aim = tip[0:2] / np.linalg.norm(tip[0:2])
+    world = parse_world({'ground': {'profile': [[0.0, 0.0]], 'friction': 1e-9},
+                         'robots': [{'name': 'a'},
+                                    {'name': 'b', 'x': 0.45 * aim[0], 'y': 0.45 * aim[1],
+                                     'yaw_deg': 30.0}]})
+    fleet = Fleet(world, params=params, max_step=2.5e-4)
+    fleet.reset('a', {'x_dot': aim[0], 'y_dot': aim[1]})
+    p0 = _momentum(fleet)
+    first = None
+    for _ in range(120):
+        fleet.step(0.005)
+        gap = math.dist(fleet['a'].q[0:2], fleet['b'].q[0:2])
+        if first is None and fleet.robot_contact_force('b') > 0.0:
+            first = gap
+        np.testing.assert_allclose(_momentum(fleet)[0:2], p0[0:2], atol=1e-6 * abs(p0).max())
+    reach = np.linalg.norm(pts, axis=1).max()
+    if n_fins:
+        assert 2 * R < first <= R + reach
+    else:
+        assert first <= 2 * R
+    assert fleet['b'].qd[0:2] @ aim > 0.2                 # b was pushed away along the line
+    for name in fleet.names:
+        work = fleet.work_by_robots(name)
+        assert abs(fleet[name].energy_balance()['residual']) < 1e-4 * abs(work)

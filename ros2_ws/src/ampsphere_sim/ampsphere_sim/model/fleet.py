@@ -3,10 +3,11 @@
 A :class:`Fleet` holds one :class:`~ampsphere_sim.model.simulator.Simulator` per robot of a
 world (``World.robots``: name, start, transmitter id), all with the same parameters, and
 advances them with one call of ``kernel_multi.rk4_advance_many``: each RK4 stage first
-computes the sphere-sphere contact wrenches from that stage's states, then every robot's
-equations of motion, so robots that meet push each other (docs/model.md, *Sphere-sphere
-contact*). Inputs, outputs, resets and placements go through each robot's simulator
-(``fleet[name]``); time is the fleet's. With one robot the numbers are exactly those of
+computes the contact wrenches between the robots from that stage's states (shell on shell,
+and fin on shell: the fins reach beyond the shell), then every robot's equations of motion,
+so robots that meet push each other (docs/model.md, *Sphere-sphere contact*). Inputs,
+outputs, resets and placements go through each robot's simulator (``fleet[name]``); time is
+the fleet's. With one robot the numbers are exactly those of
 ``Simulator.step`` (the tests hold them equal bit for bit).
 
 Only the compiled backend steps a fleet (the NumPy reference model takes the external wrench
@@ -16,7 +17,16 @@ as an input too, but has no multi-robot stepper).
 from dataclasses import dataclass
 import math
 
-from ampsphere_sim.model.kernel_multi import CP_C, CP_K, CP_MU, CP_R, CP_VC, N_CP, rk4_advance_many
+from ampsphere_sim.model.kernel_multi import (
+    CP_C,
+    CP_K,
+    CP_MU,
+    CP_R,
+    CP_REACH,
+    CP_VC,
+    N_CP,
+    rk4_advance_many,
+)
 from ampsphere_sim.model.layout import E_INDEX, N_AUX, N_INPUT, N_STATE, S_ENERGY
 from ampsphere_sim.model.params import default_params, ModelParams
 from ampsphere_sim.model.simulator import _medium_world, Output, Simulator
@@ -65,11 +75,19 @@ class ContactParams:
         zeta = self.damping_ratio(reduced_mass)
         return math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta * zeta)) if zeta < 1.0 else 0.0
 
-    def pack(self, radius: float) -> np.ndarray:
-        """Return the kernel's ``cp`` vector (kernel_multi.CP_*)."""
+    def pack(self, radius: float, fin_points=None) -> np.ndarray:
+        """Return the kernel's ``cp`` vector (kernel_multi.CP_*).
+
+        ``fin_points`` (P, 3) [m], shell frame: the reach of a robot is the farthest of them
+        from its centre, or ``radius`` without fins.
+        """
         cp = np.zeros(N_CP)
         cp[CP_K], cp[CP_C], cp[CP_MU], cp[CP_VC], cp[CP_R] = (
             self.stiffness, self.damping, self.friction, self.creep, radius)
+        reach = radius
+        if fin_points is not None and len(fin_points):
+            reach = max(radius, float(np.max(np.linalg.norm(fin_points, axis=1))))
+        cp[CP_REACH] = reach
         return cp
 
 
@@ -91,7 +109,8 @@ class Fleet:
         self.sims = [Simulator(self.params, max_step=max_step, world=world,
                                start=Start(r.x, r.y, r.yaw_deg)) for r in world.robots]
         self._index = {name: i for i, name in enumerate(self.names)}
-        self._cp = self.contact.pack(self.params.radius)
+        self._cp = self.contact.pack(self.params.radius, self.sims[0]._pts)
+        self._cp_pts = self.sims[0]._pts
         n = len(self.sims)
         self._Y = np.zeros((n, N_STATE))
         self._U = np.zeros((n, N_INPUT))
@@ -150,6 +169,9 @@ class Fleet:
                 self._Y[i] = sim._y
                 self._U[i] = sim._u
             first = self.sims[0]
+            if first._pts is not self._cp_pts:  # the fins changed (model parameters set live)
+                self._cp = self.contact.pack(first.params.radius, first._pts)
+                self._cp_pts = first._pts
             rk4_advance_many(self._Y, self.t, h, n, first._p, first._fins, first._pts,
                              self._U, first._wf, first._hf, self._AUX, self._cp, self._NF)
             self.t += dt

@@ -17,19 +17,34 @@ v_rel = (v_i + w_i x a n) - (v_j - w_j x a n), its normal part v_n = v_rel . n (
     f_t = -mu N t / sqrt(|t|^2 + v_c^2),  t = v_rel - v_n n   (regularised Coulomb)
     F_i = -N n + f_t,  F_j = -F_i;  T_i = a n x F_i,  T_j = (-a n) x F_j = T_i
 
-``cp`` packs (k [N/m], c [N s/m], mu [-], v_c [m/s], R [m]) (``fleet.ContactParams``).
+Fins against another robot's shell (docs/model.md, *Fin contact between robots*): the fins are
+rigid parts of the shell that reach up to ``CP_REACH - R`` beyond it (``fin_contact_points``),
+so two robots can meet fin first. Every fin outline point P = O_i + r of robot i inside robot
+j's shell (e = P - O_j, delta = R - |e| > 0, n = e / |e|) meets it with the same spring-damper
+and friction, both bodies taking the force at P itself, so momentum and angular momentum of
+the pair are kept exactly:
+
+    v_rel = (v_i + w_i x r) - (v_j + w_j x e),  v_n = -v_rel . n
+    N = max(0, k delta + c v_n),  F_i = N n + f_t,  F_j = -F_i;  T_i = r x F_i,  T_j = e x F_j
+
+A fin tip meeting another fin is not modelled (two thin plates meet edge on at a point; the
+shells and fin-on-shell contacts keep the robots apart first).
+
+``cp`` packs (k [N/m], c [N s/m], mu [-], v_c [m/s], R [m], reach [m]): ``fleet.ContactParams``;
+the reach is the largest distance of a fin point (or the shell) from a robot's centre.
 """
 
 import math
 
 from ampsphere_sim.model.kernel import rhs_ws, workspace
 from ampsphere_sim.model.kernel_bodies import K_WS, kinematics
+from ampsphere_sim.model.kernel_forces import shell_rotation
 from ampsphere_sim.model.kernel_util import njit
 from ampsphere_sim.model.layout import U_EXT
 import numpy as np
 
-CP_K, CP_C, CP_MU, CP_VC, CP_R = range(5)
-N_CP = 5
+CP_K, CP_C, CP_MU, CP_VC, CP_R, CP_REACH = range(6)
+N_CP = 6
 
 
 @njit(cache=True)
@@ -79,12 +94,79 @@ def pair_wrench(yi, yj, wsi, wsj, cp, out):
 
 
 @njit(cache=True)
-def contact_wrenches(Y, p, cp, U, NF, J, kin, WS, pw):
+def fin_shell_wrench(yi, yj, wsi, wsj, roti, pts, cp, out_i, out_j):
+    """Add the wrenches of robot i's fins pressing on robot j's shell to ``out_i``, ``out_j``.
+
+    ``roti`` (9,) is robot i's shell rotation (world <- shell, row-major), ``pts`` (P, 3) the
+    fin outline points in the shell frame [m]; each wrench is (F, T about the robot's centre)
+    [N, N m]. Returns the sum of the normal forces [N] (0: no fin inside the other shell).
+    """
+    total = 0.0
+    radius = cp[CP_R]
+    for k in range(pts.shape[0]):
+        bx, by, bz = pts[k, 0], pts[k, 1], pts[k, 2]
+        rx = roti[0] * bx + roti[1] * by + roti[2] * bz
+        ry = roti[3] * bx + roti[4] * by + roti[5] * bz
+        rz = roti[6] * bx + roti[7] * by + roti[8] * bz
+        ex = yi[0] + rx - yj[0]
+        ey = yi[1] + ry - yj[1]
+        ez = yi[2] + rz - yj[2]
+        dist = math.sqrt(ex * ex + ey * ey + ez * ez)
+        delta = radius - dist
+        if delta <= 0.0 or dist <= 0.0:
+            continue
+        nx, ny, nz = ex / dist, ey / dist, ez / dist
+        v0 = yi[8] + wsi[1] * rz - wsi[2] * ry - (yj[8] + wsj[1] * ez - wsj[2] * ey)
+        v1 = yi[9] + wsi[2] * rx - wsi[0] * rz - (yj[9] + wsj[2] * ex - wsj[0] * ez)
+        v2 = yi[10] + wsi[0] * ry - wsi[1] * rx - (yj[10] + wsj[0] * ey - wsj[1] * ex)
+        vdot = v0 * nx + v1 * ny + v2 * nz
+        normal = cp[CP_K] * delta - cp[CP_C] * vdot
+        if normal <= 0.0:
+            continue
+        t0 = v0 - vdot * nx
+        t1 = v1 - vdot * ny
+        t2 = v2 - vdot * nz
+        s = -cp[CP_MU] * normal / math.sqrt(t0 * t0 + t1 * t1 + t2 * t2 + cp[CP_VC] * cp[CP_VC])
+        f0 = normal * nx + s * t0
+        f1 = normal * ny + s * t1
+        f2 = normal * nz + s * t2
+        out_i[0] += f0
+        out_i[1] += f1
+        out_i[2] += f2
+        out_i[3] += ry * f2 - rz * f1
+        out_i[4] += rz * f0 - rx * f2
+        out_i[5] += rx * f1 - ry * f0
+        out_j[0] -= f0
+        out_j[1] -= f1
+        out_j[2] -= f2
+        out_j[3] -= ey * f2 - ez * f1
+        out_j[4] -= ez * f0 - ex * f2
+        out_j[5] -= ex * f1 - ey * f0
+        total += normal
+    return total
+
+
+@njit(cache=True)
+def _robot_kinematics(Y, r, p, J, kin, WS, ROT):
+    """Fill WS[r] (shell angular velocity) and ROT[r] (shell rotation) once per stage."""
+    if not math.isnan(WS[r, 0]):
+        return
+    kinematics(Y[r], p[4], J, kin)
+    WS[r, 0] = kin[K_WS]
+    WS[r, 1] = kin[K_WS + 1]
+    WS[r, 2] = kin[K_WS + 2]
+    rot = shell_rotation(Y[r], kin)
+    for k in range(9):
+        ROT[r, k] = rot[k]
+
+
+@njit(cache=True)
+def contact_wrenches(Y, p, pts, cp, U, NF, J, kin, WS, ROT, pw, fi, fj):
     """Write every robot's external wrench (sum over the others) into U[:, U_EXT:U_EXT + 6].
 
-    NF[i] gets the sum of the normal forces [N] on robot i. Shells are tested by their
-    centres' distance first; the shells' angular velocities are computed only for robots in
-    contact.
+    NF[i] gets the sum of the normal forces [N] on robot i (shell on shell and fin on shell).
+    Robots are tested by their centres' distance first (within R + reach); the shells'
+    angular velocities and rotations are computed only for robots that may touch.
     """
     n = Y.shape[0]
     for i in range(n):
@@ -92,7 +174,7 @@ def contact_wrenches(Y, p, cp, U, NF, J, kin, WS, pw):
         WS[i, 0] = math.nan
         for k in range(6):
             U[i, U_EXT + k] = 0.0
-    reach = 2.0 * cp[CP_R]
+    reach = cp[CP_R] + cp[CP_REACH]
     for i in range(n):
         for j in range(i + 1, n):
             dx = Y[j, 0] - Y[i, 0]
@@ -100,22 +182,21 @@ def contact_wrenches(Y, p, cp, U, NF, J, kin, WS, pw):
             dz = Y[j, 2] - Y[i, 2]
             if dx * dx + dy * dy + dz * dz >= reach * reach:
                 continue
-            for r in (i, j):
-                if math.isnan(WS[r, 0]):
-                    kinematics(Y[r], p[4], J, kin)
-                    WS[r, 0] = kin[K_WS]
-                    WS[r, 1] = kin[K_WS + 1]
-                    WS[r, 2] = kin[K_WS + 2]
+            _robot_kinematics(Y, i, p, J, kin, WS, ROT)
+            _robot_kinematics(Y, j, p, J, kin, WS, ROT)
             normal = pair_wrench(Y[i], Y[j], WS[i], WS[j], cp, pw)
+            for k in range(6):
+                fi[k] = pw[k]
+                fj[k] = -pw[k] if k < 3 else pw[k]
+            normal += fin_shell_wrench(Y[i], Y[j], WS[i], WS[j], ROT[i], pts, cp, fi, fj)
+            normal += fin_shell_wrench(Y[j], Y[i], WS[j], WS[i], ROT[j], pts, cp, fj, fi)
             if normal == 0.0:
                 continue
             NF[i] += normal
             NF[j] += normal
-            for k in range(3):
-                U[i, U_EXT + k] += pw[k]
-                U[j, U_EXT + k] -= pw[k]
-                U[i, U_EXT + 3 + k] += pw[3 + k]
-                U[j, U_EXT + 3 + k] += pw[3 + k]
+            for k in range(6):
+                U[i, U_EXT + k] += fi[k]
+                U[j, U_EXT + k] += fj[k]
 
 
 @njit(cache=True)
@@ -133,37 +214,40 @@ def rk4_advance_many(Y, t, h, n, p, fins, pts, U, wf, hf, AUX, cp, NF):
     K4 = np.zeros((nr, m))
     YT = np.zeros((nr, m))
     WS = np.zeros((nr, 3))
+    ROT = np.zeros((nr, 9))
     pw = np.zeros(6)
+    fi = np.zeros(6)
+    fj = np.zeros(6)
     J, W, V, kin, ft = workspace()
     for s in range(n):
         ts = t + s * h
-        contact_wrenches(Y, p, cp, U, NF, J, kin, WS, pw)
+        contact_wrenches(Y, p, pts, cp, U, NF, J, kin, WS, ROT, pw, fi, fj)
         for r in range(nr):
             rhs_ws(Y[r], ts, p, fins, pts, U[r], wf, hf, K1[r], AUX[r], J, W, V, kin, ft)
         for r in range(nr):
             for i in range(m):
                 YT[r, i] = Y[r, i] + 0.5 * h * K1[r, i]
-        contact_wrenches(YT, p, cp, U, NF, J, kin, WS, pw)
+        contact_wrenches(YT, p, pts, cp, U, NF, J, kin, WS, ROT, pw, fi, fj)
         for r in range(nr):
             rhs_ws(YT[r], ts + 0.5 * h, p, fins, pts, U[r], wf, hf, K2[r], AUX[r], J, W, V,
                    kin, ft)
         for r in range(nr):
             for i in range(m):
                 YT[r, i] = Y[r, i] + 0.5 * h * K2[r, i]
-        contact_wrenches(YT, p, cp, U, NF, J, kin, WS, pw)
+        contact_wrenches(YT, p, pts, cp, U, NF, J, kin, WS, ROT, pw, fi, fj)
         for r in range(nr):
             rhs_ws(YT[r], ts + 0.5 * h, p, fins, pts, U[r], wf, hf, K3[r], AUX[r], J, W, V,
                    kin, ft)
         for r in range(nr):
             for i in range(m):
                 YT[r, i] = Y[r, i] + h * K3[r, i]
-        contact_wrenches(YT, p, cp, U, NF, J, kin, WS, pw)
+        contact_wrenches(YT, p, pts, cp, U, NF, J, kin, WS, ROT, pw, fi, fj)
         for r in range(nr):
             rhs_ws(YT[r], ts + h, p, fins, pts, U[r], wf, hf, K4[r], AUX[r], J, W, V, kin, ft)
         for r in range(nr):
             for i in range(m):
                 Y[r, i] += h / 6.0 * (K1[r, i] + 2.0 * K2[r, i] + 2.0 * K3[r, i] + K4[r, i])
-    contact_wrenches(Y, p, cp, U, NF, J, kin, WS, pw)
+    contact_wrenches(Y, p, pts, cp, U, NF, J, kin, WS, ROT, pw, fi, fj)
     for r in range(nr):
         rhs_ws(Y[r], t + n * h, p, fins, pts, U[r], wf, hf, K1[r], AUX[r], J, W, V, kin, ft)
 
