@@ -191,6 +191,34 @@ def checks(fitted: ModelParams, hold: dict, loo: bool, starts: int, max_nfev: in
     return out
 
 
+def _best_of_starts(fitted: ModelParams, m: dict, cost: float, out: dict) -> tuple:
+    """Return (params, measured, objective) of the lowest objective: the fit or a start.
+
+    The fixed start's fit can be a local minimum (docs/model.md Section 7): when a seeded
+    start's refit (``out['multistart']``) ends lower, that one is the result (and what
+    ``--write`` stores); ``out['shipped_from']`` says which.
+    """
+    rows = out.get('multistart') or []
+    best = min(rows, key=lambda row: row['cost'], default=None)
+    out['shipped_from'] = 'fixed start'
+    if best is None or not best['cost'] < cost:
+        return fitted, m, cost
+    cand = fitted.with_overrides(dict(zip(out['free'], best['x'])))
+    m_c = measure(cand)
+    r = residuals(m_c)
+    cost_c = 0.5 * float(r @ r)
+    if not cost_c < cost:
+        return fitted, m, cost
+    out['shipped_from'] = 'start %s' % ', '.join('%.4g' % v for v in best['start'])
+    print('lower objective from a seeded start: %.6g (fixed start %.6g); result:' % (cost_c,
+                                                                                  cost))
+    for name in FITTED:
+        print('  %-12s = %.6g' % (name, getattr(cand, name)))
+    print('measured: v_land = %.4f m/s, v_water(16 fins) = %.4f m/s, v_water(bare) = %.4f m/s'
+          % (m_c['v_land'], m_c['v_water_fins'], m_c['v_water_bare']))
+    return cand, m_c, cost_c
+
+
 def _print_checks(out: dict) -> None:
     unc = out['uncertainty']
     print('standard errors (Jacobian at the fit, %d residual dof):' % unc['dof'])
@@ -248,7 +276,8 @@ def main(argv=None, prog: str = 'ampsphere calibrate') -> int:
     parser.add_argument('--loo', action='store_true',
                         help='leave each target out: refit without it, predict it')
     parser.add_argument('--starts', type=int, default=0, metavar='N',
-                        help='refit from N seeded starts in the bounds (default 0)')
+                        help='refit from N seeded starts in the bounds (default 0); the '
+                             'lowest objective is the result (--write stores it)')
     parser.add_argument('--no-fit', action='store_true',
                         help='take the shipped defaults (with --hold) as the fit: checks only')
     parser.add_argument('--json', metavar='FILE',
@@ -291,6 +320,9 @@ def main(argv=None, prog: str = 'ampsphere calibrate') -> int:
         out['measured'] = {k: (v if not isinstance(v, float) or math.isfinite(v) else None)
                            for k, v in m.items()}
         _print_checks(out)
+        if not args.no_fit:
+            fitted, m, cost = _best_of_starts(fitted, m, cost, out)
+            out['objective'] = cost
         if args.json:
             Path(args.json).write_text(json.dumps(out, indent=2) + '\n', encoding='utf-8')
             print('wrote %s' % args.json)

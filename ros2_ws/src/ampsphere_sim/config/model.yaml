@@ -48,11 +48,15 @@ model:
   roll_r_w: 8.0  # [ohm] roll motor winding resistance
   roll_i_max: 0.46  # [A] roll ESC current limit (sets the torque limit)
   roll_eff: 0.49  # [-] roll gear train efficiency
+  roll_j_m: 3.0e-06  # [kg m^2] roll motor rotor inertia (motor side; J_m N^2 on alpha_s); >= 0
+  roll_i_0: 0.1  # [A] roll motor no-load current at 24 V (speed-proportional loss); >= 0
   spin_k_t: 0.02  # [N m/A] spin motor torque / back-EMF constant (motor side)
   spin_gear: 20.0  # [-] spin gearbox ratio
   spin_r_w: 6.0  # [ohm] spin motor winding resistance
   spin_i_max: 1.5  # [A] spin ESC current limit
   spin_eff: 0.8  # [-] spin gearbox efficiency
+  spin_j_m: 3.0e-06  # [kg m^2] spin motor rotor inertia (motor side; J_m N^2 on alpha_r); >= 0
+  spin_i_0: 0.1  # [A] spin motor no-load current at 24 V (speed-proportional loss); >= 0
   battery_v_full: 25.2  # [V] open-circuit voltage when full (6 x 4.20 V)
   battery_v_empty: 21.0  # [V] open-circuit voltage when empty (6 x 3.50 V)
   battery_capacity: 0.4  # [A h] usable capacity (full to empty)

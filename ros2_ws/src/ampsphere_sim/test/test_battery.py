@@ -68,7 +68,7 @@ def test_model_battery_voltage_follows_the_curve(soc, backend):
     expected = battery.ocv(soc, p.battery_v_full, p.battery_v_empty) - p.battery_r_int * i_batt
     assert aux[AUX_NAMES.index('battery_voltage')] == pytest.approx(expected, abs=1e-12)
     assert i_batt > p.base_current  # the stalled motor draws from the pack
-    ocv = kernel_forces.motors_battery(sim.state, sim._p, sim._u)[6]
+    ocv = kernel_forces.motors_battery(sim.state, sim._p, sim._u)[-1]
     assert ocv == pytest.approx(battery.ocv(soc, p.battery_v_full, p.battery_v_empty),
                                 abs=1e-12)
 

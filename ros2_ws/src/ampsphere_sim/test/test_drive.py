@@ -17,15 +17,21 @@ def test_roll_motor_constants_are_consistent():
     p = default_params()
     m = MotorConstants.from_params(p, 'roll')
     w0 = m.no_load_speed(V_FULL)
-    assert w0 == pytest.approx(V_FULL / (m.k_t * m.gear), rel=1e-12)
-    assert motor_torque(V_FULL, w0, m) == pytest.approx(0.0, abs=1e-12)
+    # The no-load loss slows the free motor by R_w I_0 / V_0 (it draws I_0 there at 24 V).
+    assert w0 == pytest.approx(V_FULL * (1.0 - m.r_w * m.i_0 / 24.0) / (m.k_t * m.gear),
+                               rel=1e-12)
+    # (abs 1e-10: the ESC's smooth limit takes (i / i_max)^16 / 16 ~ 1e-12 of it there)
+    assert motor_torque(V_FULL, w0, m) == pytest.approx(0.0, abs=1e-10)
+    assert motor_current(24.0, m.no_load_speed(24.0), m) == pytest.approx(m.i_0, rel=1e-9)
     unlimited = m.eff * m.gear * m.k_t * V_FULL / m.r_w
     assert m.stall_torque(V_FULL) == pytest.approx(min(unlimited, m.torque_limit), rel=1e-12)
     assert m.stall_current(V_FULL) > m.i_max  # the ESC's limit, not the winding, sets it
     assert m.stall_torque(V_FULL) == pytest.approx(m.torque_limit, rel=1e-12)
-    # Below the limit the law is the winding's: at 90 % of no-load the current is V/10/R
-    # (70 % of the limit, where the ESC's smooth limit takes 0.02 %).
-    assert motor_current(V_FULL, 0.9 * w0, m) == pytest.approx(0.1 * V_FULL / m.r_w, rel=5e-4)
+    # Below the limit the law is the winding's: at 90 % of the ideal no-load speed the
+    # current is V/10/R (70 % of the limit, where the ESC's smooth limit takes 0.02 %).
+    w_ideal = V_FULL / (m.k_t * m.gear)
+    assert motor_current(V_FULL, 0.9 * w_ideal, m) == pytest.approx(0.1 * V_FULL / m.r_w,
+                                                                    rel=5e-4)
     assert motor_current(V_FULL, 0.5 * w0, m) == pytest.approx(m.i_max, rel=1e-6)
 
 
@@ -47,10 +53,11 @@ def test_compiled_motor_equals_the_motor_law():
     p = default_params()
     m = MotorConstants.from_params(p, 'roll')
     for volts, omega in ((24.0, 0.0), (24.0, 2.0), (24.0, 3.4), (12.0, 3.4), (-24.0, 1.0)):
-        tau, i, _ = kernel_forces.motor(1.0, volts, omega, 1.0, V_FULL, m.k_t, m.gear, m.r_w,
-                                  m.i_max, m.eff)
+        tau, i, _, loss = kernel_forces.motor(1.0, volts, omega, 1.0, V_FULL, m.k_t, m.gear,
+                                              m.r_w, m.i_max, m.eff, m.i_0)
         assert tau == pytest.approx(motor_torque(volts, omega, m), abs=1e-12)
         assert i == pytest.approx(motor_current(volts, omega, m), abs=1e-12)
+        assert loss == pytest.approx(m.loss_coefficient * omega ** 2, abs=1e-12)
 
 
 def test_torque_limit_holds_6_deg_but_cannot_flip_the_pendulum():
@@ -122,3 +129,76 @@ def test_ramps_world_climbs_2_and_5_deg_and_stops_on_8():
         out = sim.step(0.01)
     assert 20.0 < out['x'] < 22.0  # past the 5 deg ramp (10..15 m), held on the 8 deg one
     assert abs(out['x_dot']) < 0.05
+
+
+def test_rotor_inertia_enters_the_mass_matrix_on_each_drive():
+    """If the rotors turn at N times their drive's rate, then M gains J_m N^2 on each drive."""
+    from ampsphere_sim.model import dynamics
+    from ampsphere_sim.model.layout import derive
+    p = default_params()
+    bare = p.with_overrides({'roll_j_m': 0.0, 'spin_j_m': 0.0})
+    world = load_world('flat_land')
+    q = np.array([0.1, -0.2, 0.17, 0.1, -0.4, 0.3, 2.0, -1.0])
+    extra = (dynamics.mass_matrix(q, p, derive(p), world)
+             - dynamics.mass_matrix(q, bare, derive(bare), world))
+    want = np.zeros((8, 8))
+    want[6, 6] = p.roll_j_m * p.roll_gear ** 2
+    want[7, 7] = p.spin_j_m * p.spin_gear ** 2
+    np.testing.assert_allclose(extra, want, atol=1e-15)
+    # The roll rotor outweighs the shell on alpha_s (docs/model.md Section 5).
+    assert want[6, 6] > 5.0 * p.i_s
+    # Its kinetic energy is in the book: 1/2 J_m (N alpha_s_dot)^2 at a pure relative spin.
+    y = np.zeros(16)
+    y[8 + 6] = 3.0
+    e = (dynamics.mechanical_energy(y, p, derive(p), world)
+         - dynamics.mechanical_energy(y, bare, derive(bare), world))
+    assert e == pytest.approx(0.5 * p.roll_j_m * (p.roll_gear * 3.0) ** 2, rel=1e-12)
+
+
+@pytest.mark.parametrize('prefix', ['roll', 'spin'])
+def test_no_load_current_is_drawn_and_booked(prefix):
+    """If a motor turns, then its no-load loss b w takes torque, power and battery current."""
+    from ampsphere_sim.model import dynamics
+    from ampsphere_sim.model.layout import N_STATE
+    p = default_params()
+    m = MotorConstants.from_params(p, prefix)
+    w = m.no_load_speed(24.0)
+    y = np.zeros(N_STATE)
+    y[14 if prefix == 'roll' else 15] = w
+    k = 0 if prefix == 'roll' else 1
+    u = np.zeros(12)
+    u[4] = 1.0
+    u[2 * k], u[2 * k + 1] = 1.0, 24.0  # voltage mode, 24 V: the motor runs free
+    tau, i, _, loss = dynamics.motors_battery(y, u, p)[0][k]
+    assert tau == pytest.approx(0.0, abs=1e-9)
+    assert i == pytest.approx(m.i_0, rel=1e-9)  # the class's no-load current at 24 V
+    assert loss == pytest.approx(m.eff * m.gear * m.k_t * m.i_0 * w, rel=1e-9)
+    # Torque mode: the winding carries the commanded torque's current and the loss's.
+    u[2 * k] = 0.0
+    u[2 * k + 1] = 0.2
+    tau, i, _, loss = dynamics.motors_battery(y, u, p)[0][k]
+    assert tau == pytest.approx(0.2, rel=1e-12)
+    assert i == pytest.approx((0.2 + m.loss_coefficient * w) / (m.eff * m.gear * m.k_t),
+                              rel=1e-12)
+    u[4] = 0.0  # power off: no current, the loss brakes the drive
+    tau, i, _, loss = dynamics.motors_battery(y, u, p)[0][k]
+    assert i == 0.0 and tau == pytest.approx(-m.loss_coefficient * w, rel=1e-12)
+    assert loss > 0.0
+
+
+def test_no_load_loss_closes_the_energy_book_and_costs_battery_current():
+    """If the drive runs with its no-load loss, then the book closes and the pack pays for it."""
+    runs = {}
+    for i_0 in (0.0, 0.1):
+        p = default_params().with_overrides({'roll_i_0': i_0, 'spin_i_0': i_0})
+        sim = Simulator(p, medium='land')
+        sim.set_roll_voltage(20.0)
+        sim.set_spin_voltage(6.0)
+        for _ in range(100):
+            out = sim.step(0.01)
+        runs[i_0] = (sim.energy_balance(), out)
+    bal, out = runs[0.1]
+    assert bal['diss_motor_no_load'] < -0.01 * bal['work_roll_motor']
+    assert abs(bal['residual']) < 1e-6 * bal['work_roll_motor']
+    assert runs[0.0][0]['diss_motor_no_load'] == 0.0
+    assert out['battery_current'] > runs[0.0][1]['battery_current']

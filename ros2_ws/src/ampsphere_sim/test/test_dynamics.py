@@ -45,7 +45,11 @@ def test_compiled_kernel_matches_reference(medium, seed, mode):
 
 
 def test_planar_mass_matrix_is_corrected_eq41():
-    """If phi = psi = 0, then M restricted to (x, theta, alpha_s) is eq. 41 without the g."""
+    """If phi = psi = 0, then M restricted to (x, theta, alpha_s) is eq. 41 without the g.
+
+    Plus the roll motor's rotor on alpha_s, J_m N^2 (docs/model.md Section 5), which the
+    paper's eq. 41 does not have.
+    """
     p = ModelParams()
     d = derive(p)
     for theta in (0.0, 0.4, -1.1):
@@ -55,7 +59,7 @@ def test_planar_mass_matrix_is_corrected_eq41():
         i_tot = p.i_p_yy + p.i_r_yy + p.i_s + p.m_r * p.l_oa ** 2
         expected = np.array([[p.total_mass, -p.m_r * p.l_oa * math.cos(theta), 0.0],
                              [-p.m_r * p.l_oa * math.cos(theta), i_tot, p.i_s],
-                             [0.0, p.i_s, p.i_s]])
+                             [0.0, p.i_s, p.i_s + p.roll_j_m * p.roll_gear ** 2]])
         np.testing.assert_allclose(m, expected, rtol=1e-12, atol=1e-14)
 
 

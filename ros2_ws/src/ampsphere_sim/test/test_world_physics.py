@@ -82,8 +82,13 @@ def test_static_balance_on_a_slope(along_y):
             sim.step(3.0)
         moved[factor] = _uphill(sim, along_y) - start
     assert abs(moved[1.0]) < 1.5 * deflection
-    assert moved[1.5] > 0.3
-    assert moved[0.5] < -0.3
+    # Half the holding torque to spare accelerates the robot, the shell and the roll rotor
+    # (J_m N^2): rigidly, x = 1/2 (0.5 tau / R) / (M + (I_s + J_m N^2) / R^2) t^2 in 3 s. The
+    # torque first swings the pendulum, so less is travelled (measured 0.41 of it, both ways).
+    j_roll = P.i_s + P.roll_j_m * P.roll_gear ** 2
+    rigid = 0.5 * (0.5 * tau / R) / (M + j_roll / R ** 2) * 3.0 ** 2
+    assert moved[1.5] > 0.25 * rigid
+    assert moved[0.5] < -0.25 * rigid
 
 
 @pytest.mark.parametrize('margin, sticks', [(1.1, True), (0.9, False)])

@@ -122,8 +122,22 @@ def added_mass(z, params, derived, world):
     return derived.m_add_h * f, derived.m_add_v * f
 
 
+def rotor_inertia(params):
+    """Return the motors' rotor inertias reflected onto (alpha_s, alpha_r) [kg m^2].
+
+    A rotor turns at N times its drive's relative rate (N alpha_s_dot, N alpha_r_dot), so
+    its kinetic energy 1/2 J_m (N q_dot)^2 adds J_m N^2 to that coordinate's diagonal. The
+    rotor's share of the IDU's own rotation (J_m N q_dot omega_D, 1/N of it) is neglected.
+    """
+    p = params
+    return p.roll_j_m * p.roll_gear ** 2, p.spin_j_m * p.spin_gear ** 2
+
+
 def mass_matrix(q, params, derived, world):
-    """Generalised mass matrix M(q) from the kinetic energies of eq. 32, 34, 36 (+ added mass)."""
+    """Generalised mass matrix M(q) from the kinetic energies of eq. 32, 34, 36.
+
+    Plus the added mass of the water and the motors' rotors (:func:`rotor_inertia`).
+    """
     jd, js, jr, ja = jacobians(q, params.l_oa)
     rd, _, _ = orientations(q)
     ip = rd @ np.diag([derived.i_p_xx, params.i_p_yy, derived.i_p_xx]) @ rd.T
@@ -136,6 +150,9 @@ def mass_matrix(q, params, derived, world):
     m[0, 0] += m_h
     m[1, 1] += m_h
     m[2, 2] += m_v
+    j_l, j_r = rotor_inertia(params)
+    m[6, 6] += j_l
+    m[7, 7] += j_r
     return m
 
 
@@ -184,7 +201,13 @@ def gravity(q, params):
 
 
 def motors_battery(y, u, params):
-    """Motors on the battery: ([(tau, i, i_supply) roll, spin], open-circuit voltage)."""
+    """Motors on the battery: ([(tau, i, i_supply, loss) roll, spin], open-circuit voltage).
+
+    tau is the net torque on the drive's coordinate, loss = b omega^2 >= 0 the power [W] of
+    the motor's no-load loss b omega (motors.no_load_coefficient). Voltage mode: tau =
+    eff N k_t i - b omega. Torque mode: tau is commanded (net), the winding carries
+    (tau + b omega) / (eff N k_t); with the power off i = 0 and tau = -b omega.
+    """
     charge = params.battery_capacity * 3600.0
     soc = min(max(1.0 - y[S_CHARGE] / charge, 0.0), 1.0)
     ocv = battery_ocv(soc, params.battery_v_full, params.battery_v_empty)
@@ -192,15 +215,18 @@ def motors_battery(y, u, params):
     out = []
     for prefix, mode, value, omega in (('roll', u[0], u[1], y[14]), ('spin', u[2], u[3], y[15])):
         m = MotorConstants.from_params(params, prefix)
+        b_loss = m.loss_coefficient
+        power = u[4]
         if mode == 0.0:
-            tau = value * u[4]
-            i = tau / (m.eff * m.gear * m.k_t)
+            gross = (value + b_loss * omega) * power
+            tau = gross - b_loss * omega
+            i = gross / (m.eff * m.gear * m.k_t)
             v_term = i * m.r_w + m.k_t * m.gear * omega
         else:
-            v_term = float(np.clip(value, -v_sup, v_sup)) * u[4]
+            v_term = float(np.clip(value, -v_sup, v_sup)) * power
             i = motor_current(v_term, omega, m)
-            tau = m.eff * m.gear * m.k_t * i
-        out.append((tau, i, v_term * i / v_sup))
+            tau = m.eff * m.gear * m.k_t * i - b_loss * omega
+        out.append((tau, i, v_term * i / v_sup, b_loss * omega * omega))
     return out, ocv
 
 
@@ -506,14 +532,16 @@ def reference_rhs(y, t, params, derived, u, world):
     _, js, _, _ = jacobians(q, p.l_oa)
     w_s = js @ qd
     v_o = qd[0:3]
-    ((tau_l, i_l, is_l), (tau_r, i_r, is_r)), ocv = motors_battery(y, u, p)
+    ((tau_l, i_l, is_l, loss_l), (tau_r, i_r, is_r, loss_r)), ocv = motors_battery(y, u, p)
     b = -bias(q, qd, p, derived, world) + gravity(q, p)
     b[6] += tau_l - p.zeta * qd[6]
     b[7] += tau_r - p.zeta_r * qd[7]
     loads = Loads()
     e = loads.e
-    e['work_roll_motor'] = tau_l * qd[6]
-    e['work_spin_motor'] = tau_r * qd[7]
+    # The motors' gross work (the winding's torque) and their no-load loss: net tau q_dot.
+    e['work_roll_motor'] = tau_l * qd[6] + loss_l
+    e['work_spin_motor'] = tau_r * qd[7] + loss_r
+    e['diss_motor_no_load'] = -loss_l - loss_r
     e['diss_internal'] = -p.zeta * qd[6] ** 2 - p.zeta_r * qd[7] ** 2
     eta = float(water_elevation(world, q[0], q[1], t)) if world.water is not None else -math.inf
     h_still = still_immersion(q[2], p, world)

@@ -37,7 +37,7 @@ from ampsphere_sim.model.kernel_forces import (
     skin_forces,
 )
 from ampsphere_sim.model.kernel_ground import fin_contact, ground_contact
-from ampsphere_sim.model.kernel_util import HAVE_NUMBA, njit
+from ampsphere_sim.model.kernel_util import flush_stale_caches, HAVE_NUMBA, njit
 from ampsphere_sim.model.layout import A_INDEX, E_INDEX, S_ENERGY, U_EXT
 from ampsphere_sim.world.compiled import (
     fluid_velocity_at,
@@ -52,6 +52,7 @@ import numpy as np
 
 A_IMM = A_INDEX['immersion']
 E_ROBOTS = E_INDEX['work_robots']
+E_NO_LOAD = E_INDEX['diss_motor_no_load']
 DT_FLUID = 1e-4  # [s] half-interval of the water acceleration's central difference
 
 __all__ = ['fin_table', 'HAVE_NUMBA', 'morsi_alexander', 'rhs', 'rhs_ws', 'rk4_advance',
@@ -115,7 +116,7 @@ def rhs_ws(y, t, p, fins, pts, u, wf, hf, dy, aux, J, W, V, kin, ft):
     bias_terms(y, p, J, kin, b)
     added_mass_bias(y, dm_h, dm_v, b)
     gravity(p, J, b)
-    tau_l, i_l, isup_l, tau_r, i_r, isup_r, ocv = motors_battery(y, p, u)
+    tau_l, i_l, isup_l, loss_l, tau_r, i_r, isup_r, loss_r, ocv = motors_battery(y, p, u)
     b[6] += tau_l - p[10] * y[14]
     b[7] += tau_r - p[11] * y[15]
 
@@ -167,8 +168,9 @@ def rhs_ws(y, t, p, fins, pts, u, wf, hf, dy, aux, J, W, V, kin, ft):
         dy[8 + i] = qdd[i]
     i_batt = p[47] + isup_l + isup_r + u[5]
     dy[16] = i_batt
-    e[0] = tau_l * y[14]
-    e[1] = tau_r * y[15]
+    e[0] = tau_l * y[14] + loss_l   # the motors' gross work; net = gross + no-load loss
+    e[1] = tau_r * y[15] + loss_r
+    e[E_NO_LOAD] = -loss_l - loss_r
     e[2] = -p[10] * y[14] * y[14] - p[11] * y[15] * y[15]
     aux[0] = tau_l
     aux[1] = tau_r
@@ -211,14 +213,9 @@ def rk4_advance(y, t, h, n, p, fins, pts, u, wf, hf, aux):
 def _flush_stale_caches() -> None:
     """Flush every kernel function's numba cache when any kernel source file changed.
 
-    numba keys a cached function on its own file only: a caller in kernel.py would keep a
-    stale copy of a callee edited in kernel_forces.py or world/compiled.py. One digest of all
-    the kernel's sources, stored beside the cache, detects that.
+    A caller in kernel.py would keep a stale copy of a callee edited in kernel_forces.py or
+    world/compiled.py (``kernel_util.flush_stale_caches``).
     """
-    if not HAVE_NUMBA:
-        return
-    import hashlib
-    import os
     import sys
 
     from ampsphere_sim.model import (
@@ -232,28 +229,8 @@ def _flush_stale_caches() -> None:
     from ampsphere_sim.world import compiled
     modules = (kernel_util, kernel_bodies, kernel_forces, kernel_ground, compiled, battery,
                motors, sys.modules[__name__])
-    digest = hashlib.sha256()
-    for mod in modules:
-        with open(mod.__file__, 'rb') as f:
-            digest.update(f.read())
-    value = digest.hexdigest()
-    try:
-        stamp = os.path.join(rhs_ws._cache._cache_path, 'kernel_sources.sha256')
-        with open(stamp, encoding='ascii') as f:
-            if f.read().strip() == value:
-                return
-    except (AttributeError, OSError):
-        pass
-    for mod in modules:
-        for obj in vars(mod).values():
-            cache = getattr(obj, '_cache', None)
-            if cache is not None and hasattr(cache, 'flush'):
-                cache.flush()
-    try:
-        with open(stamp, 'w', encoding='ascii') as f:
-            f.write(value + '\n')
-    except (NameError, OSError):
-        pass
+    functions = [obj for mod in modules for obj in vars(mod).values()]
+    flush_stale_caches(modules, functions, rhs_ws, 'kernel_sources.sha256')
 
 
 _flush_stale_caches()

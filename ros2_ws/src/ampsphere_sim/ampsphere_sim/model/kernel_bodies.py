@@ -9,6 +9,7 @@ same axes and angular velocities.
 import math
 
 from ampsphere_sim.model.kernel_util import cross, njit
+from ampsphere_sim.model.layout import PI
 
 # Offsets of the 3-vectors and scalars in ``kin`` (world frame).
 K_AF = 0    # IDU x axis a_phi (rolling direction at phi = 0)
@@ -19,6 +20,8 @@ K_WS = 12   # angular velocity of the shell
 K_WR = 15   # angular velocity of the rotator
 K_CP = 18   # cos(psi), sin(psi), cos(phi), sin(phi)
 N_KIN = 22
+P_ROLL_JM = PI['roll_j_m']
+P_SPIN_JM = PI['spin_j_m']
 
 
 @njit(cache=True, inline='always')
@@ -93,7 +96,9 @@ def mass_matrix(p, J, kin, m_add_h, m_add_v, M, pa, ra):
     """Write the generalised mass matrix M(q) (eq. 32-38 by Kane's partial velocities).
 
     ``m_add_h``, ``m_add_v`` [kg] are the added masses of the water on the shell's
-    translation; ``pa``, ``ra`` are work vectors (8,).
+    translation; ``pa``, ``ra`` are work vectors (8,). The motors' rotors add J_m N^2 on
+    the relative coordinate of their drive (alpha_s, alpha_r): the rotor turns at N times
+    its rate (``dynamics.rotor_inertia``).
     """
     ms, mp, mr = p[1], p[2], p[3]
     i_s, ipxx, ipyy, irxx, irzz = p[5], p[6], p[7], p[8], p[9]
@@ -127,6 +132,8 @@ def mass_matrix(p, J, kin, m_add_h, m_add_v, M, pa, ra):
             M[i, j] += s
             if j != i:
                 M[j, i] += s
+    M[6, 6] += p[P_ROLL_JM] * p[34] * p[34]
+    M[7, 7] += p[P_SPIN_JM] * p[39] * p[39]
 
 
 @njit(cache=True, inline='always')

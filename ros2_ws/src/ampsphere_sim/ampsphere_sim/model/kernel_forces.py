@@ -13,8 +13,9 @@ from ampsphere_sim.model import hydro
 from ampsphere_sim.model.battery import ocv_compiled
 from ampsphere_sim.model.kernel_bodies import K_AT, K_CP, K_WS
 from ampsphere_sim.model.kernel_util import cross, njit
-from ampsphere_sim.model.layout import A_INDEX, E_INDEX
+from ampsphere_sim.model.layout import A_INDEX, E_INDEX, PI
 from ampsphere_sim.model.motors import CURRENT_LIMIT_SHARPNESS as LIMIT_N
+from ampsphere_sim.model.motors import NO_LOAD_VOLTAGE as NO_LOAD_V
 from ampsphere_sim.world.compiled import (
     fluid_velocity_at,
     WF_AMPLITUDE,
@@ -33,42 +34,54 @@ A_FIN_FX = A_INDEX['fin_force_x']
 A_FIN_TY = A_INDEX['fin_torque_y']
 A_FIN_WET = A_INDEX['fin_wet_area']
 A_DRAG = A_INDEX['pressure_drag']
+P_ROLL_I0 = PI['roll_i_0']
+P_SPIN_I0 = PI['spin_i_0']
 
 
 @njit(cache=True, inline='always')
-def motor(mode, value, omega, power, v_sup, k_t, gear, r_w, i_max, eff):
-    """Return (torque, winding current, supply current) of one motor channel."""
+def motor(mode, value, omega, power, v_sup, k_t, gear, r_w, i_max, eff, i_0):
+    """Return (net torque, winding current, supply current, loss power) of one motor channel.
+
+    The no-load loss b omega (motors.no_load_coefficient,
+    b = eff N^2 k_t^2 I_0 / (V_0 - R_w I_0)) is
+    taken off the winding's torque in voltage mode; in torque mode the commanded torque is
+    the net torque and the winding carries the loss's current too (0 with the power off).
+    """
+    b_loss = eff * gear * gear * k_t * k_t * i_0 / (NO_LOAD_V - r_w * i_0)
     if mode == 0.0:
         tau = value * power
-        i = tau / (eff * gear * k_t)
+        i = (tau + power * b_loss * omega) / (eff * gear * k_t)
+        tau -= (1.0 - power) * b_loss * omega
         v_term = i * r_w + k_t * gear * omega
     else:
         v_term = min(max(value, -v_sup), v_sup) * power
         i = (v_term - k_t * gear * omega) / r_w
         i = i / (1.0 + (abs(i) / i_max) ** LIMIT_N) ** (1.0 / LIMIT_N)  # motors.limit_current
-        tau = eff * gear * k_t * i
+        tau = eff * gear * k_t * i - b_loss * omega
     i_sup = v_term * i / v_sup if v_sup > 0.0 else 0.0
-    return tau, i, i_sup
+    return tau, i, i_sup, b_loss * omega * omega
 
 
 @njit(cache=True, inline='always')
 def motors_battery(y, p, u):
-    """Motors and battery: (tau_l, i_l, isup_l, tau_r, i_r, isup_r, ocv).
+    """Motors and battery: torque, currents and loss of each motor, and the OCV.
 
+    Returns (tau_l, i_l, isup_l, loss_l, tau_r, i_r, isup_r, loss_r, ocv).
     The battery's open-circuit voltage from the charge drawn (y[16]); each motor on the
-    supply behind the internal resistance at the base load (``motor``). The one place to
-    change the drive: its signature is what ``rhs_ws`` calls.
+    supply behind the internal resistance at the base load (``motor``); loss_* >= 0 is the
+    power [W] of each motor's no-load loss. The one place to change the drive: its
+    signature is what ``rhs_ws`` calls.
     """
     soc = 1.0 - y[16] / p[45]
     soc = min(max(soc, 0.0), 1.0)
     ocv = ocv_compiled(soc, p[43], p[44])  # the lithium curve of model/battery.py
     v_sup = ocv - p[46] * p[47]
     power = u[4]
-    tau_l, i_l, isup_l = motor(u[0], u[1], y[14], power, v_sup, p[33], p[34], p[35], p[36],
-                               p[37])
-    tau_r, i_r, isup_r = motor(u[2], u[3], y[15], power, v_sup, p[38], p[39], p[40], p[41],
-                               p[42])
-    return tau_l, i_l, isup_l, tau_r, i_r, isup_r, ocv
+    tau_l, i_l, isup_l, loss_l = motor(u[0], u[1], y[14], power, v_sup, p[33], p[34], p[35],
+                                       p[36], p[37], p[P_ROLL_I0])
+    tau_r, i_r, isup_r, loss_r = motor(u[2], u[3], y[15], power, v_sup, p[38], p[39], p[40],
+                                       p[41], p[42], p[P_SPIN_I0])
+    return tau_l, i_l, isup_l, loss_l, tau_r, i_r, isup_r, loss_r, ocv
 
 
 # Morsi-Alexander sphere C_D: hydro's closed form (one definition), compiled for the kernel.

@@ -24,7 +24,7 @@ import math
 
 from ampsphere_sim.model.kernel import rhs_ws, workspace
 from ampsphere_sim.model.kernel_bodies import K_WS, kinematics
-from ampsphere_sim.model.kernel_util import njit
+from ampsphere_sim.model.kernel_util import flush_stale_caches, njit
 from ampsphere_sim.model.layout import U_EXT
 import numpy as np
 
@@ -170,8 +170,6 @@ def rk4_advance_many(Y, t, h, n, p, fins, pts, U, wf, hf, AUX, cp, NF):
 
 def _flush_stale_caches() -> None:
     """Flush this module's numba caches when any kernel source changed (see kernel.py)."""
-    import hashlib
-    import os
     import sys
 
     from ampsphere_sim.model import (
@@ -184,30 +182,10 @@ def _flush_stale_caches() -> None:
         motors,
     )
     from ampsphere_sim.world import compiled
-    if not kernel.HAVE_NUMBA:
-        return
-    digest = hashlib.sha256()
-    for mod in (kernel_util, kernel_bodies, kernel_forces, kernel_ground, compiled, battery,
-                motors, kernel, sys.modules[__name__]):
-        with open(mod.__file__, 'rb') as f:
-            digest.update(f.read())
-    value = digest.hexdigest()
-    try:
-        stamp = os.path.join(rk4_advance_many._cache._cache_path, 'kernel_multi.sha256')
-        with open(stamp, encoding='ascii') as f:
-            if f.read().strip() == value:
-                return
-    except (AttributeError, OSError):
-        pass
-    for obj in (pair_wrench, contact_wrenches, rk4_advance_many):
-        cache = getattr(obj, '_cache', None)
-        if cache is not None and hasattr(cache, 'flush'):
-            cache.flush()
-    try:
-        with open(stamp, 'w', encoding='ascii') as f:
-            f.write(value + '\n')
-    except (NameError, OSError):
-        pass
+    flush_stale_caches((kernel_util, kernel_bodies, kernel_forces, kernel_ground, compiled,
+                        battery, motors, kernel, sys.modules[__name__]),
+                       (pair_wrench, contact_wrenches, rk4_advance_many), rk4_advance_many,
+                       'kernel_multi.sha256')
 
 
 _flush_stale_caches()

@@ -1,11 +1,52 @@
 """Helpers shared by the compiled kernel's modules.
 
-numba's ``njit`` (or a stand-in; :mod:`ampsphere_sim.jit`) and the scalar cross product.
+numba's ``njit`` (or a stand-in; :mod:`ampsphere_sim.jit`), the scalar cross product and
+the flush of stale numba caches.
 """
+
+import hashlib
+import os
 
 from ampsphere_sim.jit import HAVE_NUMBA, njit
 
-__all__ = ['cross', 'HAVE_NUMBA', 'njit']
+__all__ = ['cross', 'flush_stale_caches', 'HAVE_NUMBA', 'njit']
+
+
+def flush_stale_caches(sources, functions, anchor, stamp_name: str) -> None:
+    """Flush the numba caches of ``functions`` when any module of ``sources`` changed.
+
+    numba keys a cached function on its own file only: a caller would keep a stale copy of
+    a callee edited in another file. One SHA-256 digest of all the ``sources`` modules'
+    files, stored as ``stamp_name`` in ``anchor``'s cache directory, detects that; when it
+    differs every function's cache is flushed and the new digest written. Without numba,
+    or without a cache directory, nothing happens.
+    """
+    if not HAVE_NUMBA:
+        return
+    digest = hashlib.sha256()
+    for mod in sources:
+        with open(mod.__file__, 'rb') as f:
+            digest.update(f.read())
+    value = digest.hexdigest()
+    try:
+        stamp = os.path.join(anchor._cache._cache_path, stamp_name)
+    except AttributeError:
+        return
+    try:
+        with open(stamp, encoding='ascii') as f:
+            if f.read().strip() == value:
+                return
+    except OSError:
+        pass
+    for obj in functions:
+        cache = getattr(obj, '_cache', None)
+        if cache is not None and hasattr(cache, 'flush'):
+            cache.flush()
+    try:
+        with open(stamp, 'w', encoding='ascii') as f:
+            f.write(value + '\n')
+    except OSError:
+        pass
 
 
 @njit(cache=True)

@@ -23,7 +23,8 @@ S_STICK = 17
 ENERGY_TERMS = ('work_roll_motor', 'work_spin_motor', 'diss_internal', 'diss_pressure',
                 'diss_friction', 'diss_traction', 'diss_fins', 'diss_heave', 'diss_yaw_water',
                 'diss_ground_slip', 'diss_rolling', 'diss_pivot', 'work_fluid',
-                'work_contact_spring', 'diss_contact', 'work_stick_spring', 'work_robots')
+                'work_contact_spring', 'diss_contact', 'work_stick_spring', 'work_robots',
+                'diss_motor_no_load')
 S_ENERGY = 20
 N_STATE = S_ENERGY + len(ENERGY_TERMS)
 E_INDEX = {name: i for i, name in enumerate(ENERGY_TERMS)}
@@ -60,7 +61,8 @@ PACKED = ('radius', 'm_s', 'm_p', 'm_r', 'l_oa', 'i_s', 'i_p_xx', 'i_p_yy', 'i_r
           'spin_k_t', 'spin_gear', 'spin_r_w', 'spin_i_max', 'spin_eff',
           'battery_v_full', 'battery_v_empty', 'battery_charge', 'battery_r_int',
           'base_current', 'pivot_creep', 'contact_stiffness', 'contact_damping',
-          'fin_reach', 'stick_stiffness', 'stick_damping')
+          'fin_reach', 'stick_stiffness', 'stick_damping',
+          'roll_j_m', 'roll_i_0', 'spin_j_m', 'spin_i_0')
 PI = {name: i for i, name in enumerate(PACKED)}
 
 

@@ -101,6 +101,10 @@ class ModelParams:
     roll_r_w: float = _p(8.0, 'ohm', 'roll motor winding resistance')
     roll_i_max: float = _p(0.46, 'A', 'roll ESC current limit (sets the torque limit)')
     roll_eff: float = _p(0.49, '-', 'roll gear train efficiency')
+    roll_j_m: float = _p(3.0e-6, 'kg m^2',
+                         'roll motor rotor inertia (motor side; J_m N^2 on alpha_s); >= 0')
+    roll_i_0: float = _p(0.10, 'A',
+                         'roll motor no-load current at 24 V (speed-proportional loss); >= 0')
     # Spinning motor: a separate, faster motor driving the rotator as a reaction wheel
     # (no-load 60 rad/s at 24 V, 0.48 N m at the current limit; docs/model.md Section 5).
     spin_k_t: float = _p(0.0200, 'N m/A', 'spin motor torque / back-EMF constant (motor side)')
@@ -108,6 +112,10 @@ class ModelParams:
     spin_r_w: float = _p(6.0, 'ohm', 'spin motor winding resistance')
     spin_i_max: float = _p(1.5, 'A', 'spin ESC current limit')
     spin_eff: float = _p(0.8, '-', 'spin gearbox efficiency')
+    spin_j_m: float = _p(3.0e-6, 'kg m^2',
+                         'spin motor rotor inertia (motor side; J_m N^2 on alpha_r); >= 0')
+    spin_i_0: float = _p(0.10, 'A',
+                         'spin motor no-load current at 24 V (speed-proportional loss); >= 0')
     # Battery (6S lithium, OCV from the chemistry's curve, model/battery.py) and electronics.
     battery_v_full: float = _p(25.2, 'V', 'open-circuit voltage when full (6 x 4.20 V)')
     battery_v_empty: float = _p(21.0, 'V', 'open-circuit voltage when empty (6 x 3.50 V)')
@@ -149,7 +157,7 @@ _NON_NEGATIVE = ('l_oa', 'zeta', 'zeta_r', 'added_mass_h', 'added_mass_v', 'heav
                  'yaw_damping_water', 'r_f_scale', 'r_f_paper', 'c_traction', 'c_d_scale',
                  'fin_height', 'c_lmax', 'c_dmax', 'mu_ground', 'c_rr', 'pivot_radius',
                  'battery_r_int', 'base_current', 'servo_current', 'fin_stagger',
-                 'contact_damping')
+                 'contact_damping', 'roll_j_m', 'roll_i_0', 'spin_j_m', 'spin_i_0')
 
 
 def parameter_names() -> tuple:
@@ -258,6 +266,10 @@ def _validate(p: ModelParams) -> None:
         raise ParameterError('fin_base: fin would cross the axis or the equator, got %r'
                              % p.fin_base)
     for prefix in ('roll', 'spin'):
+        i_0, r_w = getattr(p, prefix + '_i_0'), getattr(p, prefix + '_r_w')
+        if i_0 * r_w >= 0.5 * 24.0:  # motors.NO_LOAD_VOLTAGE (not imported: no cycle)
+            raise ParameterError('%s_i_0: must be < half the stall current at 24 V (%.4g A), '
+                                 'got %r' % (prefix, 12.0 / r_w, i_0))
         eff = getattr(p, prefix + '_eff')
         if not 0.0 < eff <= 1.0:
             raise ParameterError('%s_eff: must lie in (0, 1], got %r' % (prefix, eff))
