@@ -25,14 +25,16 @@ def _run(*args):
 
 def test_csv_to_stdout_only():
     """If no --out is given, then stdout holds exactly the CSV: header plus one row a sample."""
-    res = _run('--medium', 'water', '--roll-voltage', '24', '--duration', '0.5', '--rate', '20',
+    # 2 s: in the first 0.5 s the pendulum swings forward and the shell, slowed by its roll
+    # rotor (J_m N^2), is pushed back; then it rolls on (x > 0).
+    res = _run('--medium', 'water', '--roll-voltage', '24', '--duration', '2.0', '--rate', '5',
                '--set', 'm_r=2.0')
     assert res.returncode == 0, res.stderr
     rows = list(csv.DictReader(io.StringIO(res.stdout)))
     assert len(rows) == 11
     assert all(c in rows[0] for c in REQUIRED)
     assert rows[0]['medium'] == 'water' and rows[-1]['fins_touch_ground'] in ('0', '1')
-    assert float(rows[-1]['t']) == pytest.approx(0.5)
+    assert float(rows[-1]['t']) == pytest.approx(2.0)
     assert float(rows[-1]['x']) > 0.0
 
 

@@ -119,7 +119,7 @@ class ModelParams:
     # Battery (6S lithium, OCV from the chemistry's curve, model/battery.py) and electronics.
     battery_v_full: float = _p(25.2, 'V', 'open-circuit voltage when full (6 x 4.20 V)')
     battery_v_empty: float = _p(21.0, 'V', 'open-circuit voltage when empty (6 x 3.50 V)')
-    battery_capacity: float = _p(0.40, 'A h', 'usable capacity (full to empty)')
+    battery_capacity: float = _p(0.45, 'A h', 'usable capacity (full to empty)')
     battery_r_int: float = _p(0.15, 'ohm', 'internal resistance of the pack and its wiring')
     base_current: float = _p(0.35, 'A', 'receiver, camera, video link and BEC draw')
     # Camera pan servo.
