@@ -9,6 +9,7 @@ from ampsphere_sim.world import (
     load_world,
     parse_world,
     solve_dispersion,
+    water_acceleration,
     water_elevation,
     water_velocity,
     wave_number,
@@ -16,6 +17,8 @@ from ampsphere_sim.world import (
     world_names,
 )
 from ampsphere_sim.world.compiled import (
+    fluid_acceleration_at,
+    fluid_kinematics_at,
     fluid_velocity_at,
     friction_at,
     ground_at,
@@ -211,6 +214,68 @@ def test_orbital_flow_is_divergence_free():
         assert abs(du + dv + dw) / (2 * eps) < 1e-6 * gradient
 
 
+def test_local_acceleration_closed_form():
+    """du/dt = a omega^2 C(d) sin(theta) e, dw/dt = -a omega^2 S(d) cos(theta) by hand.
+
+    Under a crest (theta = 0) at the still level the horizontal acceleration is 0 and the
+    vertical one -a omega^2 (S(0) = 1); a quarter period earlier (theta = pi / 2) du/dt =
+    a omega^2 coth(k h) along the direction of travel and dw/dt = 0. At the bottom dw/dt = 0
+    (no flow through it).
+    """
+    h, height, period, beta = 2.0, 0.1, 2.0, 30.0
+    world = _world({'profile': [[0.0, -h]]},
+                   {'waves': {'height': height, 'period': period, 'direction_deg': beta}})
+    a, omega, k = height / 2, 2 * math.pi / period, wave_number(world)
+    e = (math.cos(math.radians(beta)), math.sin(math.radians(beta)))
+    ax, ay, az = water_acceleration(world, 0.0, 0.0, 0.0, 0.0)
+    assert abs(ax) < 1e-15 and abs(ay) < 1e-15
+    assert az == pytest.approx(-a * omega ** 2, rel=1e-12)
+    ax, ay, az = water_acceleration(world, 0.0, 0.0, 0.0, -period / 4)
+    horizontal = a * omega ** 2 / math.tanh(k * h)
+    assert (ax, ay) == pytest.approx((horizontal * e[0], horizontal * e[1]), rel=1e-12)
+    assert abs(az) < 1e-15
+    depth = 0.7
+    ax, _, _ = water_acceleration(world, 0.0, 0.0, -depth, -period / 4)
+    assert ax == pytest.approx(a * omega ** 2 * math.cosh(k * (h - depth)) / math.sinh(k * h)
+                               * e[0], rel=1e-12)
+    _, _, az = water_acceleration(world, 1.0, 2.0, -h, 0.3)
+    assert abs(az) < 1e-15
+    # A uniform current is steady: it accelerates nothing.
+    river = load_world('river')
+    np.testing.assert_array_equal(water_acceleration(river, 3.0, 1.0, -0.2, 5.0), (0, 0, 0))
+    dry = load_world('flat_land')
+    np.testing.assert_array_equal(water_acceleration(dry, 3.0, 1.0, -0.2, 5.0), (0, 0, 0))
+
+
+@pytest.mark.parametrize('depth', [1.5, 100.0])
+def test_local_acceleration_is_the_velocitys_time_derivative(depth):
+    """The analytic du/dt equals the central difference of the velocity to O(dt^2).
+
+    Inside the water (clamp inactive) and below the depth h (clamp fixed) the central
+    difference (u(t + dt) - u(t - dt)) / 2 dt has the error dt^2 / 6 d^3u/dt^3 = dt^2 omega^2
+    / 6 |du/dt|: the error bound is that, and it falls by 4 when dt halves.
+    """
+    world = _world({'profile': [[0.0, -depth]]},
+                   {'current': [0.1, -0.2],
+                    'waves': {'height': 0.1, 'period': 2.0, 'direction_deg': 70.0}})
+    omega = 2 * math.pi / 2.0
+    peak = 0.05 * omega ** 2 * 2.0   # a omega^2 C(0) bound (C(0) = coth(k h) <= 2 here)
+    rng = np.random.default_rng(5)
+    x, y, t = rng.uniform(-5, 5, 50), rng.uniform(-5, 5, 50), rng.uniform(0, 10, 50)
+    z = np.concatenate([rng.uniform(-min(depth, 3.0), -0.06, 40),
+                        np.full(10, -depth - 1.0)])   # below the bottom: the bottom's value
+    exact = np.array(water_acceleration(world, x, y, z, t))
+    assert np.max(np.abs(exact)) > 0.1 * peak         # the field is not trivially still
+    errors = []
+    for dt in (1e-2, 5e-3):
+        plus = np.array(water_velocity(world, x, y, z, t + dt))
+        minus = np.array(water_velocity(world, x, y, z, t - dt))
+        error = np.max(np.abs((plus - minus) / (2 * dt) - exact))
+        assert error <= dt ** 2 * omega ** 2 / 6 * peak * 1.01
+        errors.append(error)
+    assert errors[1] == pytest.approx(errors[0] / 4, rel=0.02)
+
+
 def test_current_adds_everywhere():
     """The river flows at 0.2 m/s east, with no waves, at every depth."""
     river = load_world('river')
@@ -284,6 +349,7 @@ def test_compiled_twins_equal_the_numpy_fields():
         n_ref = np.array(ground_normal(world, xs, ys))
         eta_ref = water_elevation(world, xs, ys, ts)
         vel_ref = np.array(water_velocity(world, xs, ys, zs, ts))
+        acc_ref = np.array(water_acceleration(world, xs, ys, zs, ts))
         for i in range(xs.shape[0]):
             z, nx, ny, nz = ground_at(wf, hf, xs[i], ys[i])
             assert abs(z - z_ref[i]) <= 1e-12
@@ -292,5 +358,9 @@ def test_compiled_twins_equal_the_numpy_fields():
             assert eta == eta_ref[i] or abs(eta - eta_ref[i]) <= 1e-12
             vel = fluid_velocity_at(wf, xs[i], ys[i], zs[i], ts[i])
             np.testing.assert_allclose(vel, vel_ref[:, i], rtol=0, atol=1e-12)
+            acc = fluid_acceleration_at(wf, xs[i], ys[i], zs[i], ts[i])
+            np.testing.assert_allclose(acc, acc_ref[:, i], rtol=0, atol=1e-12)
+            both = fluid_kinematics_at(wf, xs[i], ys[i], zs[i], ts[i])
+            np.testing.assert_allclose(both, np.concatenate([vel, acc]), rtol=0, atol=1e-15)
         for wet in (0.0, 0.3, 1.0):
             assert abs(friction_at(wf, wet) - float(ground_friction(world, wet))) <= 1e-12

@@ -23,6 +23,7 @@ WF_K               wave number k (dispersion relation)                         r
 WF_DIR_X/WF_DIR_Y  unit direction of travel (cos beta, sin beta)               -
 WF_DEPTH           depth h of the dispersion relation                          m
 WF_ORBITAL         a omega / (1 - exp(-2 k h)), the orbital velocities' scale  m/s
+                   (times omega: the local accelerations' scale, m/s^2)
 WF_EXP_2KH         exp(-2 k h) (the far term is exp(-2 k h) / exp(-k d))       -
 =================  ==========================================================  ========
 
@@ -179,24 +180,19 @@ def surface_at(wf, x, y, t):
 
 
 @njit(cache=True)
-def fluid_velocity_at(wf, x, y, z, t):
-    """Water velocity (u, v, w) [m/s] at (x, y, z) [m], t [s]: current + Airy orbital velocity.
+def _orbital_at(wf, x, y, z, t):
+    """(cos theta, sin theta, s (near + far), s (near - far)) at the clamped point.
 
-    z is clamped to [level - h, eta]; zeros in a dry world, the current alone without waves.
-    The far term e^{-k (2h - d)} is dropped where it is below 4e-18 of the near one
-    (:data:`FAR_TERM_CUTOFF`): deep water costs one exponential.
+    s = WF_ORBITAL = a omega / (1 - e^{-2kh}), so the last two are a omega C(d), a omega S(d).
+    z is clamped to [level - h, eta]. The far term e^{-k (2h - d)} is dropped where it is
+    below 4e-18 of the near one (:data:`FAR_TERM_CUTOFF`): deep water costs one exponential.
     """
-    if wf[WF_HAS_WATER] == 0.0:
-        return 0.0, 0.0, 0.0
-    a = wf[WF_AMPLITUDE]
-    if a == 0.0:
-        return wf[WF_CURRENT_X], wf[WF_CURRENT_Y], 0.0
     level = wf[WF_LEVEL]
     k = wf[WF_K]
     h = wf[WF_DEPTH]
     theta = _phase_at(wf, x, y, t)
     cos_theta = math.cos(theta)
-    eta = level + a * cos_theta
+    eta = level + wf[WF_AMPLITUDE] * cos_theta
     zc = z                # np.clip order: the lower bound first, then the upper
     if zc < level - h:
         zc = level - h
@@ -210,10 +206,58 @@ def fluid_velocity_at(wf, x, y, z, t):
         # underflows only for k d > 700, and then e^{-2kh} (k h >= k d) does too.
         far = wf[WF_EXP_2KH] / near if near > 1e-300 else math.exp(-k * (2.0 * h - d))
     scale = wf[WF_ORBITAL]
-    horizontal = scale * (near + far) * cos_theta
-    w = scale * (near - far) * math.sin(theta)
+    return cos_theta, math.sin(theta), scale * (near + far), scale * (near - far)
+
+
+@njit(cache=True)
+def fluid_velocity_at(wf, x, y, z, t):
+    """Water velocity (u, v, w) [m/s] at (x, y, z) [m], t [s]: current + Airy orbital velocity.
+
+    z is clamped to [level - h, eta]; zeros in a dry world, the current alone without waves.
+    """
+    if wf[WF_HAS_WATER] == 0.0:
+        return 0.0, 0.0, 0.0
+    if wf[WF_AMPLITUDE] == 0.0:
+        return wf[WF_CURRENT_X], wf[WF_CURRENT_Y], 0.0
+    cos_theta, sin_theta, c, s = _orbital_at(wf, x, y, z, t)
+    horizontal = c * cos_theta
     return (wf[WF_CURRENT_X] + horizontal * wf[WF_DIR_X],
-            wf[WF_CURRENT_Y] + horizontal * wf[WF_DIR_Y], w)
+            wf[WF_CURRENT_Y] + horizontal * wf[WF_DIR_Y], s * sin_theta)
+
+
+@njit(cache=True)
+def fluid_acceleration_at(wf, x, y, z, t):
+    """Local water acceleration (du/dt, dv/dt, dw/dt) [m/s^2] at (x, y, z) [m], t [s].
+
+    a omega^2 C(d) sin(theta) e and -a omega^2 S(d) cos(theta), z clamped (and held) as in
+    :func:`fluid_velocity_at`; zeros in a dry world or without waves.
+    """
+    if wf[WF_HAS_WATER] == 0.0 or wf[WF_AMPLITUDE] == 0.0:
+        return 0.0, 0.0, 0.0
+    cos_theta, sin_theta, c, s = _orbital_at(wf, x, y, z, t)
+    omega = wf[WF_OMEGA]
+    horizontal = omega * c * sin_theta
+    return horizontal * wf[WF_DIR_X], horizontal * wf[WF_DIR_Y], -omega * s * cos_theta
+
+
+@njit(cache=True)
+def fluid_kinematics_at(wf, x, y, z, t):
+    """Velocity and local acceleration at once, (u, v, w, du/dt, dv/dt, dw/dt) [m/s, m/s^2].
+
+    The values of :func:`fluid_velocity_at` and :func:`fluid_acceleration_at` from one phase
+    and one exponential (the kernel's wetted-zone centre in waves).
+    """
+    if wf[WF_HAS_WATER] == 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    if wf[WF_AMPLITUDE] == 0.0:
+        return wf[WF_CURRENT_X], wf[WF_CURRENT_Y], 0.0, 0.0, 0.0, 0.0
+    cos_theta, sin_theta, c, s = _orbital_at(wf, x, y, z, t)
+    horizontal = c * cos_theta
+    omega = wf[WF_OMEGA]
+    acc = omega * c * sin_theta
+    return (wf[WF_CURRENT_X] + horizontal * wf[WF_DIR_X],
+            wf[WF_CURRENT_Y] + horizontal * wf[WF_DIR_Y], s * sin_theta,
+            acc * wf[WF_DIR_X], acc * wf[WF_DIR_Y], -omega * s * cos_theta)
 
 
 @njit(cache=True)

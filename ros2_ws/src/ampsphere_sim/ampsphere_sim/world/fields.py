@@ -45,6 +45,18 @@ h sees the bottom's. C and S are evaluated in the overflow-free form
 
 which holds for any depth (h is capped at :data:`DEEP_WATER_CAP`, where every wave that fits
 a pond is a deep-water wave). The current U (uniform, horizontal) adds to u_h everywhere.
+
+Water acceleration: the local (Eulerian) derivative d/dt at a fixed point of the same field,
+
+    du_h/dt = a omega^2 C(d) sin(theta) e,   dw/dt = -a omega^2 S(d) cos(theta)
+
+(theta_t = -omega: the velocity's phase advanced by 90 deg, scaled by omega; the steady,
+uniform current adds nothing). It is extrapolated above the surface as the velocity is: the
+point is clamped to [level - h, eta] first and the clamp is held fixed, so the derivative of
+the clamp itself (d eta / dt dC/dz, second order in a) is not in it. Linear theory's
+pressure gradient is -grad p / rho = du/dt + g e_z with this local derivative; the convective
+part (u . grad) u of the material derivative is of order k a against it and is dropped with
+the rest of the second-order terms (docs/model.md, accelerating water).
 """
 
 import math
@@ -211,3 +223,31 @@ def water_velocity(world, x, y, z, t):
     v = water.current[1] + horizontal * math.sin(beta)
     w = a * waves.omega * s * np.sin(theta)
     return u, v, w
+
+
+def water_acceleration(world, x, y, z, t):
+    """Local water acceleration (du/dt, dv/dt, dw/dt) [m/s^2] at ENU (x, y, z) [m], t [s].
+
+    The partial time derivative of :func:`water_velocity` at the point (z clamped to
+    [level - h, eta(x, y, t)] as there, the clamp held): a omega^2 C(d) sin(theta) e
+    horizontally, -a omega^2 S(d) cos(theta) vertically. Zeros in a dry world and without
+    waves (a uniform current is steady).
+    """
+    x, y, z, t = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, z, t)))
+    if world.water is None:
+        zero = np.zeros(x.shape)
+        return zero, zero.copy(), zero.copy()
+    water = world.water
+    waves = water.waves
+    k = wave_number(world)
+    theta = _phase(world, k, x, y, t)
+    a = waves.amplitude
+    eta = water.level + a * np.cos(theta)
+    h = water.depth
+    d = water.level - np.clip(z, water.level - h, eta)
+    c, s = _depth_factors(k, h, d)
+    beta = math.radians(waves.direction_deg)
+    scale = a * waves.omega ** 2
+    horizontal = scale * c * np.sin(theta)
+    return (horizontal * math.cos(beta), horizontal * math.sin(beta),
+            -scale * s * np.cos(theta))
