@@ -39,5 +39,6 @@ from ampsphere_sim.world.robots import (
 __all__ = ['DEFAULT_ROBOT_NAME', 'DEFAULT_TRANSMITTER_ID', 'Ground', 'ground_friction',
            'ground_height', 'ground_normal', 'Heightfield', 'load_world', 'MEDIUM_WORLDS',
            'parse_world', 'resolve_world_path', 'Robot', 'solve_dispersion', 'Start', 'Water',
-           'water_acceleration', 'water_elevation', 'water_velocity', 'Waves', 'valid_robot_name', 'wave_number',
-           'wavelength', 'World', 'world_argument', 'world_names', 'WorldError', 'WORLDS_DIR']
+           'water_acceleration', 'water_elevation', 'water_velocity', 'Waves', 'valid_robot_name',
+           'wave_number', 'wavelength', 'World', 'world_argument', 'world_names', 'WorldError',
+           'WORLDS_DIR']
