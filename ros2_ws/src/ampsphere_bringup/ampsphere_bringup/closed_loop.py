@@ -6,8 +6,8 @@ Every tick, in the order the nodes would see it::
     Transmitter (pilot: sticks neutral, mode switch MANUAL, then AUTO at ``engage_time``)
       -> Receiver core (frames at the transmitter's 70 Hz; overrides from the loops)
       -> SpeedLoop / HeadingLoop, each stepped at its own ``rate_hz`` on the last measured
-         state (speed; yaw, yaw rate, rotator rate, battery voltage), publishing CH1 / CH2
-         overrides
+         state (speed and medium, which schedules the speed loop's gains; yaw, yaw rate,
+         rotator rate, battery voltage), publishing CH1 / CH2 overrides
       -> Esc cores (deadband, slew limit, supply = the battery's present voltage)
       -> Simulator roll / spin voltages -> Simulator.step(dt)
 
@@ -49,6 +49,7 @@ from ampsphere_control.loops import HeadingLoop, SpeedLoop
 from ampsphere_control.rc.esc import Esc, EscConfig
 from ampsphere_control.rc.receiver import Receiver, ReceiverConfig
 from ampsphere_control.teleop.transmitter import Transmitter
+from ampsphere_sim.model.layout import MEDIA
 from ampsphere_sim.model.params import default_params, ModelParams
 from ampsphere_sim.model.simulator import Simulator
 import numpy as np
@@ -219,7 +220,7 @@ def run_closed_loop(medium: str = 'water', duration: float = 20.0,
                     result = loop.step(period, engaged=engaged, speed=seen['speed'],
                                        current_output_us=status.outputs_us[CH_ROLL],
                                        speed_setpoint=sp_speed if speed_setpoint is not None
-                                       else None)
+                                       else None, medium=MEDIA[seen['medium']])
                 else:
                     if engaged and sp_heading is not None:
                         loop.setpoint.set(sp_heading)

@@ -50,6 +50,7 @@ from ampsphere_control.channels import (
     require_finite,
     stick_to_pulse,
 )
+from ampsphere_control.gain_schedule import GainSchedule, SCHEDULE_PARAMETERS
 from ampsphere_control.pid import Pid, PID_PARAMETERS, PidConfig, PidStateData
 from ampsphere_ros.paramspec import ParamSpec, resolve_params
 
@@ -71,8 +72,10 @@ def _with_defaults(specs, **defaults):
 # docs/control.md). Roll: full stick gives about 0.43 m/s on water and 0.59 m/s on land, so
 # kff = 2 [stick per m/s] covers most of the steady stick and the PI the rest; a 0 -> 0.3 m/s
 # step on water rises (10-90 %) in 1.4 s, overshoots 3 % and settles within +-0.03 m/s in 2.0 s.
+# On land (and the shore) the loop switches to its land set (ampsphere_control.gain_schedule).
 ROLL_LOOP_PARAMETERS = _with_defaults(
-    LOOP_PARAMETERS, kp=3.0, ki=1.5, kd=0.0, kff=2.0, i_min=-0.6, i_max=0.6, d_filter_tau=0.2)
+    LOOP_PARAMETERS, kp=3.0, ki=1.5, kd=0.0, kff=2.0, i_min=-0.6, i_max=0.6,
+    d_filter_tau=0.2) + SCHEDULE_PARAMETERS
 # Spin: the rotator is a reaction wheel; the robot yaws against the rotator's acceleration
 # (a positive spin voltage turns psi negative, hence output_sign = -1). The rotator hold
 # (RotatorHold) carries the rotator speed a turn stores, so no integrator is needed (ki = 0;
@@ -242,6 +245,7 @@ class LoopOutput:
     override_us: int  # [us] pulse for the loop's RcOverride channel, or OVERRIDE_RELEASE (0)
     state: PidStateData
     held: bool = False  # a non-finite measurement or pulse: released, PID reset (bad input)
+    gain_set: str = ''  # gain set in use ('water' / 'land'; '' for a loop with one set)
 
 
 class HeadingSetpoint:
@@ -340,29 +344,62 @@ class _Loop:
 
 
 class SpeedLoop(_Loop):
-    """Roll loop: speed setpoint [m/s] vs measured speed [m/s] -> CH1 override pulse."""
+    """Roll loop: speed setpoint [m/s] vs measured speed [m/s] -> CH1 override pulse.
+
+    Its gains are scheduled by the medium (:mod:`ampsphere_control.gain_schedule`): ``step``
+    takes ``medium`` (RobotState.MEDIUM_*) and switches set bumplessly before it steps;
+    ``gain_set`` names the set in use, ``switches`` counts the switches.
+    """
+
+    def __init__(self, pid: Pid, config: LoopConfig = LoopConfig(),
+                 schedule: Optional[GainSchedule] = None):
+        super().__init__(pid, config)
+        self.schedule = schedule or GainSchedule(pid.config, pid.config, enabled=False)
+        self.gain_set = 'water'
+        self.switches = 0
+        self.pid.config = self.schedule.config(self.gain_set)
 
     @classmethod
     def from_params(cls, params: Mapping[str, object]) -> 'SpeedLoop':
         """Build from a node's parameter dict (names in ROLL_LOOP_PARAMETERS)."""
         p = resolve_params(ROLL_LOOP_PARAMETERS, params, 'roll loop')
         pid_names = {spec.name for spec in PID_PARAMETERS}
-        return cls(Pid(PidConfig(**{k: v for k, v in p.items() if k in pid_names})),
-                   LoopConfig(output_sign=p['output_sign'], rate_hz=p['rate_hz']))
+        water = PidConfig(**{k: v for k, v in p.items() if k in pid_names})
+        return cls(Pid(water), LoopConfig(output_sign=p['output_sign'], rate_hz=p['rate_hz']),
+                   GainSchedule.from_params(p, water))
+
+    def set_schedule(self, schedule: GainSchedule):
+        """Take new gain sets (run-time parameters); the set in use keeps its integrator."""
+        self.schedule = schedule
+        if not schedule.enabled:
+            self.gain_set = 'water'
+        config = schedule.config(self.gain_set)
+        self.pid.apply_update({f.name: getattr(config, f.name) for f in fields(config)})
+
+    def hold_neutral(self) -> LoopOutput:
+        """Bad input: release and reset (the gain set is kept)."""
+        return replace(super().hold_neutral(), gain_set=self.gain_set)
 
     def step(self, dt: float, *, engaged: bool, speed: float, current_output_us: float,
-             speed_setpoint: Optional[float] = None) -> LoopOutput:
+             speed_setpoint: Optional[float] = None,
+             medium: Optional[int] = None) -> LoopOutput:
         """
         Advance by ``dt`` [s].
 
         ``engaged``: ``status.auto_engaged and not status.failsafe``; ``speed`` [m/s] measured;
         ``current_output_us``: ``status.outputs_us[CH_ROLL]``; ``speed_setpoint`` [m/s] or
-        None for 0.
+        None for 0; ``medium``: ``state.medium`` (None or unknown: the set in use is kept).
         """
+        name = self.schedule.select(medium, self.gain_set)
+        if name != self.gain_set:
+            self.pid.retune(self.schedule.config(name))
+            self.gain_set = name
+            self.switches += 1
         setpoint = 0.0 if speed_setpoint is None else speed_setpoint
         if _finite(setpoint):
             setpoint = clamp_setpoint(setpoint, SPEED_SETPOINT_LIMIT)[0]
-        return self._run(dt, engaged, setpoint, speed, current_output_us)
+        return replace(self._run(dt, engaged, setpoint, speed, current_output_us),
+                       gain_set=self.gain_set)
 
 
 class HeadingLoop(_Loop):

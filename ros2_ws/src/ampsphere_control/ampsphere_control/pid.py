@@ -20,6 +20,8 @@ Per step, with ``e = setpoint - measurement`` (wrapped to [-pi, pi) when ``angle
   the unclamped output is beyond a limit and the error would push it further (conditional
   integration); ``i`` is always clamped to [i_min, i_max]. ``'back_calculation'``: the
   integrator also receives ``kt * (output - unclamped) * dt``, bleeding it off while saturated.
+* Gain scheduling: :meth:`Pid.retune` switches to another gain set keeping the output in
+  use (the integrator re-based; ampsphere_control.gain_schedule).
 * Bumpless transfer: :meth:`Pid.engage` sets ``i`` so that the first output equals the output
   in use (e.g. the pilot's stick), or with ``absorb_error=False`` so that it differs by ``p``
   only (the error acts at once); when that needs an ``i`` beyond [i_min, i_max] the transfer
@@ -200,6 +202,34 @@ class Pid:
         """Apply run-time parameter changes (ValueError if invalid); keeps the integrator."""
         self.config = self.config.updated(changes)
         self._i = min(self.config.i_max, max(self.config.i_min, self._i))
+
+    def retune(self, config: PidConfig):
+        """
+        Switch to another gain set ``config`` bumplessly (gain scheduling).
+
+        While active, the last step's output is kept: with its error e, setpoint r and
+        external feed-forward f_x = ff - kff r, the new terms are p' = kp' e, ff' = kff' r + f_x,
+        d' = d kd' / kd (the filtered rate kept; 0 if kd was 0) and the integrator is re-based
+        to i' = output - p' - d' - ff' (clamped to [i_min', i_max']), so a next step with the
+        same inputs gives the same output and the new gains act only on what changes after
+        the switch. As in :meth:`engage`, a set with ki' = 0 has no integrator to re-base and
+        is bumpless only as far as p' + ff' allows. Inactive, it only takes the new config.
+        """
+        old = self.config
+        self.config = config
+        if not self.active:
+            return
+        s = self._state
+        p = _bounded(config.kp * s.error, TERM_LIMIT)
+        ff = _bounded(config.kff * s.setpoint + (s.ff - old.kff * s.setpoint), TERM_LIMIT)
+        self._d = self._d * config.kd / old.kd if old.kd > 0.0 else 0.0
+        d = self._d
+        self._i = (min(config.i_max, max(config.i_min, s.output - p - d - ff))
+                   if config.ki > 0.0 else 0.0)
+        unclamped = p + self._i + d + ff
+        output = min(config.u_max, max(config.u_min, unclamped))
+        self._state = PidStateData(True, s.setpoint, s.measurement, s.error, p, self._i, d, ff,
+                                   output, output != unclamped)
 
     def reset(self):
         """Clear integrator, derivative history and output (e.g. on failsafe or disengage)."""

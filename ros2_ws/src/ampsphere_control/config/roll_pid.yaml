@@ -2,7 +2,8 @@
 # Output u is a normalised stick in [-1, 1]; pulse = 1500 + 500 * output_sign * u.
 # Gains tuned on the physics (ampsphere_bringup.closed_loop, docs/control.md): kff = 2 covers
 # most of the steady stick, the PI the rest; 0 -> 0.3 m/s on water: rise 1.4 s, overshoot 3 %,
-# settled within +-0.03 m/s in 2.0 s.
+# settled within +-0.03 m/s in 2.0 s. These are the water set; on land (and the shore) the loop
+# switches to the land_* set below, bumplessly (gain scheduling by state.medium).
 /**:
   ros__parameters:
     kp: 3.0  # [output/unit] proportional gain (output per unit of error)
@@ -20,3 +21,15 @@
     # [-] +1 or -1: sign from the PID output to the stick (pulse = 1500 + 500 * sign * u)
     output_sign: 1
     rate_hz: 20.0  # [Hz] rate at which the node steps the loop
+    # Land set (gain scheduling by state.medium, docs/control.md Section 3b): integral only,
+    # ki 0.5 under the land plant's rocking mode (roll_pid_land.yaml's tuning).
+    land_kp: 0.0  # [output/unit] land set: proportional gain (output per unit of error)
+    land_ki: 0.5  # [output/(unit s)] land set: integral gain
+    land_kd: 0.0  # [output s/unit] land set: derivative gain, on the measurement
+    land_kff: 0.0  # [output/unit] land set: feed-forward gain: output += kff * setpoint
+    land_i_min: -1.0  # [output] land set: lower limit of the integral term
+    land_i_max: 1.0  # [output] land set: upper limit of the integral term
+    # [-] choose the gain set by state.medium each tick (false: the water set always)
+    gain_schedule: true
+    # [-] 'land' or 'water': the set on the shore (wet and touching the ground)
+    shore_gains: 'land'

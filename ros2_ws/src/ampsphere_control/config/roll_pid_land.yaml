@@ -1,5 +1,6 @@
-# Roll loop (PID1) tuned for LAND: pass it to roll_pid for a run on land
-# (--params-file .../roll_pid_land.yaml); roll_pid.yaml stays the water-and-default set.
+# Roll loop (PID1) with the LAND set everywhere: roll_pid.yaml already switches to its land_*
+# set by state.medium (gain scheduling); this file also puts the land gains in the water slot,
+# so that the land set runs whatever the medium (--params-file .../roll_pid_land.yaml).
 # Method (docs/control.md Section 3a): the land plant from stick to speed, identified from an
 # open-loop step of 0.5 stick, is a lightly damped second order (gain K = 0.60 m/s per stick,
 # period 2.0 s, omega_n = 3.16 rad/s, damping ratio 0.10: the pendulum rocks). A feed-forward
@@ -24,3 +25,15 @@
     # [-] +1 or -1: sign from the PID output to the stick (pulse = 1500 + 500 * sign * u)
     output_sign: 1
     rate_hz: 20.0  # [Hz] rate at which the node steps the loop
+    # Land set (gain scheduling by state.medium, docs/control.md Section 3b): integral only,
+    # ki 0.5 under the land plant's rocking mode (roll_pid_land.yaml's tuning).
+    land_kp: 0.0  # [output/unit] land set: proportional gain (output per unit of error)
+    land_ki: 0.5  # [output/(unit s)] land set: integral gain
+    land_kd: 0.0  # [output s/unit] land set: derivative gain, on the measurement
+    land_kff: 0.0  # [output/unit] land set: feed-forward gain: output += kff * setpoint
+    land_i_min: -1.0  # [output] land set: lower limit of the integral term
+    land_i_max: 1.0  # [output] land set: upper limit of the integral term
+    # [-] choose the gain set by state.medium each tick (false: the water set always)
+    gain_schedule: true
+    # [-] 'land' or 'water': the set on the shore (wet and touching the ground)
+    shore_gains: 'land'
