@@ -17,7 +17,7 @@ from ampsphere_bringup.closed_loop import (
     step_metrics,
 )
 from ampsphere_control.angles import wrap_to_pi
-from ampsphere_control.loops import HeadingLoop
+from ampsphere_control.loops import HeadingLoop, SpeedLoop
 from ampsphere_sim.model.simulator import Simulator
 import numpy as np
 import pytest
@@ -62,13 +62,19 @@ def test_land_speed_step_with_the_land_set_does_not_ring():
     gain margin zeta omega_n / K = 0.53 of the identified land plant, so the loop is first
     order with tau = 1 / (K ki) = 3.3 s. A first-order loop does not overshoot (bound 5 %, for
     the rest of the rocking mode; the shared water set overshoots 196 %) and enters the 10 %
-    band after ln(10) tau = 7.7 s (bound 12 s). Measured: 1.1 %, 9.3 s.
+    band after ln(10) tau = 7.7 s (bound 12 s). Measured: 1.1 %, 9.3 s. It runs with the
+    shipped defaults: the loop's gain scheduling (Section 3b) takes the land set from the
+    medium; roll_pid_land.yaml holds the same set in both slots.
     """
     rp = _land_roll_params()
+    land = {name: rp['land_' + name] for name in ('kp', 'ki', 'kd', 'kff', 'i_min', 'i_max')}
+    assert land == {name: rp[name] for name in land}   # the file's set, in both slots
+    loop = SpeedLoop.from_params({})
+    assert {name: getattr(loop.schedule.land, name) for name in land} == land
     k, zeta, omega_n = 0.60, 0.10, 3.16
-    assert rp['kp'] == rp['kff'] == 0.0 and rp['ki'] <= zeta * omega_n / k
-    tau = 1.0 / (k * rp['ki'])
-    r = run_closed_loop('land', 12.0, speed_setpoint=0.3, roll_params=rp, record_rate=50.0)
+    assert land['kp'] == land['kff'] == 0.0 and land['ki'] <= zeta * omega_n / k
+    tau = 1.0 / (k * land['ki'])
+    r = run_closed_loop('land', 12.0, speed_setpoint=0.3, roll_params={}, record_rate=50.0)
     m = step_metrics(r['t'], r['speed'], 0.3, STEP, band=0.03)
     assert m['overshoot'] <= 0.05
     assert math.log(10.0) * tau <= m['settling_time'] <= 12.0 - STEP
