@@ -36,7 +36,7 @@ model:
   mu_ground: 0.8  # [-] unused by the model: the world file sets the friction
   c_rr: 0.03  # [-] rolling-resistance coefficient (lever c_rr * R)
   pivot_radius: 0.001  # [m] effective pivot-friction radius r_p (torque mu N r_p)
-  v_creep: 0.05  # [m/s] creep speed regularising the fins' ground friction
+  v_creep: 0.05  # [m/s] unused: the fins stick (their bristle); kept for old files
   omega_creep: 0.05  # [rad/s] creep rate regularising rolling resistance
   pivot_creep: 0.005  # [rad/s] creep yaw rate regularising pivot friction (static-like below it)
   contact_stiffness: 100000.0  # [N/m] penalty stiffness of a shell or fin contact (sinkage N/k); > 0, RK4 at 1 ms stable to about 3e6

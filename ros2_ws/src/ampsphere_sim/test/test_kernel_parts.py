@@ -13,6 +13,7 @@ from ampsphere_sim.model.layout import (
     N_AUX,
     N_STATE,
     pack,
+    S_FIN_STICK,
     S_STICK,
 )
 from ampsphere_sim.model.params import ModelParams
@@ -143,6 +144,8 @@ def test_ground_and_fin_contact(seed):
     y[2] = sim_z - 0.003 * seed
     # A bristle deflection up to 1 mm: sticking (seed 0, small) or slipping (the others).
     y[S_STICK:S_STICK + 3] = np.random.default_rng(seed).normal(scale=3e-4 * seed + 1e-6, size=3)
+    y[S_FIN_STICK:S_FIN_STICK + 3] = np.random.default_rng(seed + 10).normal(
+        scale=3e-4 * seed + 1e-6, size=3)   # the fins' bristle likewise
     q, qd = y[0:8], y[8:16]
     J, W, V, kin, ft = _kin(y)
     w_s = J[1] @ qd
@@ -153,13 +156,17 @@ def test_ground_and_fin_contact(seed):
     ft[:] = 0.0
     dy = np.zeros(N_STATE)
     d, nx, ny, nz = ground_contact(y, eta, kin, PK, wf, hf, ft, e, aux, dy)
-    fin_contact(y, eta, kin, D.fin_points, d, nx, ny, nz, PK, wf, hf, ft, e, aux)
+    fin_contact(y, eta, kin, D.fin_points, d, nx, ny, nz, PK, wf, hf, ft, e, aux, dy)
     loads = dynamics.Loads()
     d_ref, n_ref = dynamics.ground_contact(q, qd, w_s, eta, P, SLOPE, loads,
                                            y[S_STICK:S_STICK + 3])
     np.testing.assert_allclose(dy[S_STICK:S_STICK + 3], loads.stick_rate, rtol=1e-10,
                                atol=1e-12)
-    dynamics.fin_contact(q, qd, w_s, eta, d_ref, n_ref, P, D, SLOPE, loads)
+    dynamics.fin_contact(q, qd, w_s, eta, d_ref, n_ref, P, D, SLOPE, loads,
+                         y[S_FIN_STICK:S_FIN_STICK + 3])
+    np.testing.assert_allclose(dy[S_FIN_STICK:S_FIN_STICK + 3], loads.fin_stick_rate,
+                               rtol=1e-10, atol=1e-12)
+    assert np.any(loads.fin_stick_rate != 0.0)
     assert d == pytest.approx(d_ref, abs=1e-12)
     np.testing.assert_allclose((nx, ny, nz), n_ref, atol=1e-12)
     _check_loads(ft, e, aux, loads, ['diss_ground_slip', 'diss_rolling', 'diss_pivot',
@@ -200,7 +207,8 @@ def _stick(z, v, limit, n=(0.0, 0.0, 1.0)):
     y[S_STICK:S_STICK + 3] = z
     e = np.zeros(len(ENERGY_TERMS))
     dy = np.zeros(N_STATE)
-    f = np.array(stick_friction(y, v[0], v[1], v[2], n[0], n[1], n[2], limit, PK, e, dy))
+    f = np.array(stick_friction(y, S_STICK, v[0], v[1], v[2], n[0], n[1], n[2], limit, PK, e,
+                                dy))
     return f, dy[S_STICK:S_STICK + 3], e
 
 

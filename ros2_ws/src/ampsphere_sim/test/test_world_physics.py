@@ -9,7 +9,7 @@ import math
 
 from ampsphere_sim.model import default_params, simulate, Simulator
 from ampsphere_sim.model.dynamics import gravity, mass_matrix
-from ampsphere_sim.model.layout import S_STICK
+from ampsphere_sim.model.layout import A_INDEX, COORDINATES, S_FIN_STICK, S_STICK
 from ampsphere_sim.world import load_world, parse_world, water_elevation
 import numpy as np
 import pytest
@@ -112,6 +112,48 @@ def test_the_shell_sticks_below_mu_n_and_slips_at_it(margin, sticks):
     else:
         coulomb = 0.5 * G * math.cos(SLOPE) * (math.tan(SLOPE) - mu) * 2.0 ** 2
         assert moved < -0.5 * coulomb
+
+
+def test_a_robot_leaning_on_its_fins_on_a_slope_holds_still():
+    """If the shell alone cannot hold a robot leaning on its fins, then the fins' stick does.
+
+    With its main axis pointing down a 5 deg slope and no roll torque, the robot rolls
+    sideways until its fins touch and prop it (phi about -24 deg); the fins then carry N_f of
+    the normal load (about 1.5 N of 56.7 N). With mu = T / (N_s + N_f / 2) (T = M g
+    sin(alpha)) the shell alone holds mu N_s < T, shell and fins together mu (N_s + N_f) > T:
+    the fins' friction must carry T - mu N_s. A sticking fin does (the centre moves only while
+    the bristles load, then not at all: bound 0.1 x the deflection scale T / k_t from 1 s to
+    3 s, i.e. 2.5 um/s); the creep-regularised fin friction it replaced carried it only
+    while sliding at v_creep r / sqrt(1 - r^2), r = (T - mu N_s) / (mu N_f) = 0.5, i.e.
+    about 3 cm/s (measured: 31 mm from 1 s to 3 s).
+    """
+    t = math.tan(SLOPE)
+
+    def world(mu):
+        return parse_world({'ground': {'profile': [[-50.0, -50.0 * t], [50.0, 50.0 * t]],
+                                        'friction': mu}})
+    sim = Simulator(P, world=world(0.8))
+    sim.reset({'psi': math.pi / 2})
+    sim.set_roll_torque(0.0)
+    sim.set_spin_torque(0.0)
+    sim.step(2.5)
+    assert sim.fins_touch_ground and sim.q[3] < -sim.derived.touch_lean
+    aux = sim.derivative()[1]
+    n_fins, n_shell = aux[A_INDEX['fin_contact_force']], aux[A_INDEX['normal_force']]
+    pull = M * G * math.sin(SLOPE)
+    mu = pull / (n_shell + 0.5 * n_fins)
+    assert mu * n_shell < pull < mu * (n_shell + n_fins)
+    held = Simulator(P, world=world(mu))
+    held.reset(dict(zip(COORDINATES, sim.q)))   # at rest in the leaning pose
+    held.set_roll_torque(0.0)
+    held.set_spin_torque(0.0)
+    held.step(1.0)
+    assert held.fins_touch_ground
+    start = held.state[0:3]
+    held.step(2.0)
+    deflection = pull / P.stick_stiffness
+    assert np.linalg.norm(held.state[0:3] - start) < 0.1 * deflection
+    assert abs(held.energy_balance()['residual']) < 1e-6
 
 
 def test_power_off_roll_down_matches_the_rolling_lagrangian():
@@ -256,8 +298,9 @@ def test_energy_is_continuous_through_the_waterline_and_the_shore():
     assert max(abs(v) for v in residuals) < 1e-4 * work
     assert all(v <= 1e-9 for k, v in bal.items() if k.startswith('diss_'))
     assert bal['work_contact_spring'] != 0.0 and bal['diss_contact'] < 0.0
-    # The stiction bristle's work is minus its stored energy k_t |z|^2 / 2 (z = 0 at reset).
-    z = sim.state[S_STICK:S_STICK + 3]
+    # The stiction bristles' work is minus their stored energy k_t (|z|^2 + |z_f|^2) / 2
+    # (shell and fins; z = 0 at reset).
+    z = sim.state[S_STICK:S_FIN_STICK + 3]
     stored = 0.5 * P.stick_stiffness * float(z @ z)
     assert stored > 0.0
     assert bal['work_stick_spring'] == pytest.approx(-stored, rel=1e-3, abs=1e-4 * work)

@@ -31,6 +31,7 @@ from ampsphere_sim.model.layout import (
     N_STATE,
     S_CHARGE,
     S_ENERGY,
+    S_FIN_STICK,
     S_STICK,
     U_EXT,
 )
@@ -39,6 +40,7 @@ from ampsphere_sim.world import (
     ground_friction,
     ground_height,
     ground_normal,
+    water_acceleration,
     water_elevation,
     water_velocity,
 )
@@ -216,7 +218,8 @@ class Loads:
         self.torque = np.zeros(3)
         self.e = dict.fromkeys(ENERGY_TERMS, 0.0)
         self.aux = dict.fromkeys(AUX_NAMES, 0.0)
-        self.stick_rate = np.zeros(3)
+        self.stick_rate = np.zeros(3)      # the shell's bristle z'
+        self.fin_stick_rate = np.zeros(3)  # the fins' bristle z_f'
 
 
 def buoyancy(hh, h_still, vz, wz, params, loads):
@@ -249,13 +252,11 @@ def p_h0(params):
 _H0 = {}
 
 
-DT_FLUID = 1e-4  # [s] half-interval of the water acceleration's central difference
-
-
 def fluid_inertia(hh, m_h, a_f, v_o, params, loads):
     """Horizontal force of the accelerating water (Froude-Krylov + added mass).
 
-    F = (rho V(hh) + m_h) a_water (x, y); its power on the body is fluid work.
+    F = (rho V(hh) + m_h) a_water (x, y), a_water the local du/dt [m/s^2]
+    (``world.water_acceleration``); its power on the body is fluid work.
     """
     k = params.rho_w * geometry.cap_volume(hh, params.radius) + m_h
     f = np.array([k * a_f[0], k * a_f[1], 0.0])
@@ -362,29 +363,19 @@ def _normal_force(delta, vn, params, loads):
     return normal
 
 
-def _point_contact(delta, v, n, mu, params, loads):
-    """Penalty normal force and creep-regularised Coulomb friction at one fin point."""
-    p = params
-    vn = float(v @ n)
-    normal = _normal_force(delta, vn, p, loads)
-    vt = v - vn * n
-    f = -mu * normal * vt / math.sqrt(vt @ vt + p.v_creep ** 2)
-    loads.e['diss_ground_slip'] += float(f @ vt)
-    return normal * n + f, normal
-
-
 def _ground(world, x, y):
     z = float(ground_height(world, x, y))
     return z, np.array([float(c) for c in ground_normal(world, x, y)])
 
 
-def stick_friction(z, v, n, limit, params, loads):
+def stick_friction(z, v, n, limit, params, loads, rate_name='stick_rate'):
     """Kelvin-Voigt stiction bristle of deflection z [m]: return its friction force [N].
 
     F* = -k_t z_t - c_t v_t in the plane normal to n; F = F* while |F*| <= limit (= mu N;
     stick, z_t' = v_t), else F = limit F* / |F*| (slip, z_t' = -(F + k_t z_t) / c_t). The
-    part of z along n relaxes at k_t / c_t. Sets loads.stick_rate = z'; the bristle's power
-    -k_t z . z' is ``work_stick_spring``, the rest of F . v_t ``diss_ground_slip``.
+    part of z along n relaxes at k_t / c_t. Sets loads.<rate_name> = z' (``stick_rate``: the
+    shell's bristle, ``fin_stick_rate``: the fins'); the bristle's power -k_t z . z' is
+    ``work_stick_spring``, the rest of F . v_t ``diss_ground_slip``.
     """
     k, c = params.stick_stiffness, params.stick_damping
     z = np.asarray(z, float)
@@ -399,7 +390,7 @@ def stick_friction(z, v, n, limit, params, loads):
         f = limit / mag * f
         rate = -(f + k * z_t) / c
     rate = rate - k / c * zn * n
-    loads.stick_rate = rate
+    setattr(loads, rate_name, rate)
     stored = k * float(z @ rate)
     loads.e['work_stick_spring'] -= stored
     loads.e['diss_ground_slip'] += float(f @ v_t) + stored
@@ -437,30 +428,43 @@ def ground_contact(q, qd, w_s, eta, params, world, loads, z=(0.0, 0.0, 0.0)):
     return d, n
 
 
-def fin_contact(q, qd, w_s, eta, d, n, params, derived, world, loads):
+def fin_contact(q, qd, w_s, eta, d, n, params, derived, world, loads, z=(0.0, 0.0, 0.0)):
     """Penalty contact at each fin outline point below the ground (fins are rigid).
 
     Points less than d - 5 cm deep along -n below the centre are skipped (as the kernel).
+    Each point in contact carries its normal force N_i g_i; the friction is the fins'
+    stiction bristle z [m] at the normal-force centroid r_c = sum N_i r_i / sum N_i, in the
+    plane of sum N_i g_i, limited by sum mu_i N_i (its rate: loads.fin_stick_rate).
     """
     pts = derived.fin_points
-    if not pts.size or d > derived.fin_reach + 0.05:
-        return
-    _, rs, _ = orientations(q)
-    total = 0.0
-    for r in pts @ rs.T:
-        if -(r @ n) < d - 0.05:
-            continue
-        zg, g = _ground(world, q[0] + r[0], q[1] + r[1])
-        delta = g[2] * (zg - q[2] - r[2])
-        if delta <= 0.0:
-            continue
-        v = qd[0:3] + np.cross(w_s, r)
-        mu = float(ground_friction(world, _wet(eta, q[2] + r[2])))
-        f, normal = _point_contact(delta, v, g, mu, params, loads)
-        loads.force += f
-        loads.torque += np.cross(r, f)
-        total += normal
+    total, limit = 0.0, 0.0
+    moment, push = np.zeros(3), np.zeros(3)   # sum N_i r_i, sum N_i g_i
+    if pts.size and d <= derived.fin_reach + 0.05:
+        _, rs, _ = orientations(q)
+        for r in pts @ rs.T:
+            if -(r @ n) < d - 0.05:
+                continue
+            zg, g = _ground(world, q[0] + r[0], q[1] + r[1])
+            delta = g[2] * (zg - q[2] - r[2])
+            if delta <= 0.0:
+                continue
+            v = qd[0:3] + np.cross(w_s, r)
+            normal = _normal_force(delta, float(v @ g), params, loads)
+            loads.force += normal * g
+            loads.torque += np.cross(r, normal * g)
+            total += normal
+            limit += float(ground_friction(world, _wet(eta, q[2] + r[2]))) * normal
+            moment += normal * r
+            push += normal * g
     loads.aux['fin_contact_force'] = total
+    if total <= 0.0:
+        stick_friction(z, np.zeros(3), n, 0.0, params, loads, 'fin_stick_rate')
+        return
+    r_c = moment / total
+    f = stick_friction(z, qd[0:3] + np.cross(w_s, r_c), push / np.linalg.norm(push), limit,
+                       params, loads, 'fin_stick_rate')
+    loads.force += f
+    loads.torque += np.cross(r_c, f)
 
 
 def derived_medium(aux) -> int:
@@ -527,16 +531,15 @@ def reference_rhs(y, t, params, derived, u, world):
         skin_forces(hh, v_o - u_f, u_f, w_s, p, loads)
         if world.water.waves.height > 0.0:
             zc = q[2] - R + 0.5 * hh
-            ua, ub = (np.array([float(c) for c in water_velocity(world, q[0], q[1], zc, tt)])
-                      for tt in (t + DT_FLUID, t - DT_FLUID))
-            fluid_inertia(hh, added_mass(q[2], p, derived, world)[0],
-                          (ua - ub) / (2.0 * DT_FLUID), v_o, p, loads)
+            a_f = np.array([float(c) for c in water_acceleration(world, q[0], q[1], zc, t)])
+            fluid_inertia(hh, added_mass(q[2], p, derived, world)[0], a_f, v_o, p, loads)
     elif h_still > 0.0:
         buoyancy(0.0, h_still, qd[2], 0.0, p, loads)
     if eta - q[2] > -derived.fin_reach:
         fin_forces(q, v_o, w_s, eta - q[2], t, p, derived, world, loads)
     d, n = ground_contact(q, qd, w_s, eta, p, world, loads, y[S_STICK:S_STICK + 3])
-    fin_contact(q, qd, w_s, eta, d, n, p, derived, world, loads)
+    fin_contact(q, qd, w_s, eta, d, n, p, derived, world, loads,
+                y[S_FIN_STICK:S_FIN_STICK + 3])
     external = np.asarray(u[U_EXT:U_EXT + 6], float)   # other robots' shells (model/fleet.py)
     loads.force += external[0:3]
     loads.torque += external[3:6]
@@ -549,6 +552,7 @@ def reference_rhs(y, t, params, derived, u, world):
     i_batt = p.base_current + is_l + is_r + u[5]
     dy[S_CHARGE] = i_batt
     dy[S_STICK:S_STICK + 3] = loads.stick_rate
+    dy[S_FIN_STICK:S_FIN_STICK + 3] = loads.fin_stick_rate
     dy[S_ENERGY:] = [e[k] for k in ENERGY_TERMS]
     aux = loads.aux
     aux.update(roll_torque=tau_l, spin_torque=tau_r, roll_motor_current=i_l,

@@ -40,7 +40,7 @@ from ampsphere_sim.model.kernel_ground import fin_contact, ground_contact
 from ampsphere_sim.model.kernel_util import HAVE_NUMBA, njit
 from ampsphere_sim.model.layout import A_INDEX, E_INDEX, S_ENERGY, U_EXT
 from ampsphere_sim.world.compiled import (
-    fluid_velocity_at,
+    fluid_kinematics_at,
     surface_at,
     WF_AMPLITUDE,
     WF_CURRENT_X,
@@ -52,7 +52,6 @@ import numpy as np
 
 A_IMM = A_INDEX['immersion']
 E_ROBOTS = E_INDEX['work_robots']
-DT_FLUID = 1e-4  # [s] half-interval of the water acceleration's central difference
 
 __all__ = ['fin_table', 'HAVE_NUMBA', 'morsi_alexander', 'rhs', 'rhs_ws', 'rk4_advance',
            'workspace']
@@ -132,11 +131,8 @@ def rhs_ws(y, t, p, fins, pts, u, wf, hf, dy, aux, J, W, V, kin, ft):
             uf0, uf1, uf2 = wf[WF_CURRENT_X], wf[WF_CURRENT_Y], 0.0
         else:
             zc = y[2] - R + 0.5 * imm
-            uf0, uf1, uf2 = fluid_velocity_at(wf, y[0], y[1], zc, t)
-            ua0, ua1, _ = fluid_velocity_at(wf, y[0], y[1], zc, t + DT_FLUID)
-            ub0, ub1, _ = fluid_velocity_at(wf, y[0], y[1], zc, t - DT_FLUID)
-            fluid_inertia(imm, m_h, (ua0 - ub0) / (2.0 * DT_FLUID),
-                          (ua1 - ub1) / (2.0 * DT_FLUID), y[8], y[9], p, ft, e)
+            uf0, uf1, uf2, ax, ay, _ = fluid_kinematics_at(wf, y[0], y[1], zc, t)
+            fluid_inertia(imm, m_h, ax, ay, y[8], y[9], p, ft, e)
         buoyancy(imm, h_still, y[10], uf2, p, ft, e)
         pressure_drag(imm, y[8] - uf0, y[9] - uf1, uf0, uf1, p, ft, e, aux)
         skin_forces(imm, y[8] - uf0, y[9] - uf1, uf0, uf1, kin, p, ft, e)
@@ -145,7 +141,7 @@ def rhs_ws(y, t, p, fins, pts, u, wf, hf, dy, aux, J, W, V, kin, ft):
     if eta - y[2] > -p[51]:
         fin_forces(y, t, eta - y[2], kin, fins, p, wf, ft, e, aux)
     d, nx, ny, nz = ground_contact(y, eta, kin, p, wf, hf, ft, e, aux, dy)
-    fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux)
+    fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux, dy)
     # The external wrench (other robots' shells) and its power on this robot.
     ws = K_WS
     e[E_ROBOTS] = (u[U_EXT] * y[8] + u[U_EXT + 1] * y[9] + u[U_EXT + 2] * y[10]

@@ -5,13 +5,16 @@ The twins of ``dynamics.ground_contact`` and ``dynamics.fin_contact``.
 A penalty spring-damper along the local ground normal n, N = max(0, k delta - c v_n). In the
 contact plane the shell sticks: a Kelvin-Voigt bristle of deflection z (state, world frame)
 gives F = -k_t z_t - c_t z_t' with |F| <= mu N, z_t' = v_t while sticking (|F| < mu N)
-and z_t' = -(F + k_t z_t) / c_t while slipping (F = mu N along the trial force); the fins
-keep creep-regularised Coulomb friction. mu comes from the world (blended to its wet value
-below the water); the shell also has rolling resistance and pivot friction. Power: the
-springs' k delta v_n is tallied as ``work_contact_spring``, the rest of the normal force's
-power as ``diss_contact`` (never positive); the bristle's -k_t z . z' as
-``work_stick_spring`` (minus its stored energy k_t |z|^2 / 2), the rest of the friction's
-power as ``diss_ground_slip`` (never positive), see docs/model.md.
+and z_t' = -(F + k_t z_t) / c_t while slipping (F = mu N along the trial force). The fins
+stick the same way, with a bristle of their own (z_f, state): the fin points in contact carry
+their normal forces N_i each, and one friction force at their normal-force centroid
+r_c = sum N_i r_i / sum N_i, in the plane of the mean normal, limited by sum mu_i N_i. mu
+comes from the world (blended to its wet value below the water); the shell also has rolling
+resistance and pivot friction. Power: the springs' k delta v_n is tallied as
+``work_contact_spring``, the rest of the normal force's power as ``diss_contact`` (never
+positive); each bristle's -k_t z . z' as ``work_stick_spring`` (minus the stored energy
+k_t (|z|^2 + |z_f|^2) / 2), the rest of the friction's power as ``diss_ground_slip`` (never
+positive), see docs/model.md.
 """
 
 import math
@@ -19,7 +22,7 @@ import math
 from ampsphere_sim.model.kernel_bodies import K_WS
 from ampsphere_sim.model.kernel_forces import shell_rotation
 from ampsphere_sim.model.kernel_util import cross, njit
-from ampsphere_sim.model.layout import A_INDEX, E_INDEX, PI, S_STICK
+from ampsphere_sim.model.layout import A_INDEX, E_INDEX, PI, S_FIN_STICK, S_STICK
 from ampsphere_sim.world.compiled import friction_at, ground_at
 
 E_SLIP = E_INDEX['diss_ground_slip']
@@ -59,21 +62,10 @@ def _normal_force(delta, vn, p, e):
 
 
 @njit(cache=True, inline='always')
-def _point_contact(delta, vx, vy, vz, nx, ny, nz, mu, p, e):
-    """Return the normal + creep-friction force (fx, fy, fz, N) at a fin point moving at v."""
-    vn = vx * nx + vy * ny + vz * nz
-    normal = _normal_force(delta, vn, p, e)
-    tx = vx - vn * nx
-    ty = vy - vn * ny
-    tz = vz - vn * nz
-    s = -mu * normal / math.sqrt(tx * tx + ty * ty + tz * tz + p[31] * p[31])
-    e[E_SLIP] += s * (tx * tx + ty * ty + tz * tz)
-    return normal * nx + s * tx, normal * ny + s * ty, normal * nz + s * tz, normal
+def stick_friction(y, s, vx, vy, vz, nx, ny, nz, limit, p, e, dy):
+    """Return the friction (fx, fy, fz) [N] of the bristle at y[s:s+3]; write z' to dy[s:s+3].
 
-
-@njit(cache=True, inline='always')
-def stick_friction(y, vx, vy, vz, nx, ny, nz, limit, p, e, dy):
-    """Return the bristle's friction (fx, fy, fz) [N]; write z' into dy[S_STICK:S_STICK+3].
+    s is S_STICK (the shell's) or S_FIN_STICK (the fins').
 
     Trial F* = -k_t z_t - c_t v_t (z_t, v_t: z and the contact velocity in the plane normal
     to n); F = F* while |F*| <= limit = mu N (stick: z_t' = v_t), else F = limit F* / |F*|
@@ -82,7 +74,7 @@ def stick_friction(y, vx, vy, vz, nx, ny, nz, limit, p, e, dy):
     """
     k = p[P_KT]
     c = p[P_CT]
-    z0, z1, z2 = y[S_STICK], y[S_STICK + 1], y[S_STICK + 2]
+    z0, z1, z2 = y[s], y[s + 1], y[s + 2]
     zn = z0 * nx + z1 * ny + z2 * nz
     zt0, zt1, zt2 = z0 - zn * nx, z1 - zn * ny, z2 - zn * nz
     vn = vx * nx + vy * ny + vz * nz
@@ -92,14 +84,14 @@ def stick_friction(y, vx, vy, vz, nx, ny, nz, limit, p, e, dy):
     if mag <= limit:
         d0, d1, d2 = vt0, vt1, vt2
     else:
-        s = limit / mag
-        f0, f1, f2 = s * f0, s * f1, s * f2
+        q = limit / mag
+        f0, f1, f2 = q * f0, q * f1, q * f2
         d0, d1, d2 = -(f0 + k * zt0) / c, -(f1 + k * zt1) / c, -(f2 + k * zt2) / c
     r = k / c * zn
     d0, d1, d2 = d0 - r * nx, d1 - r * ny, d2 - r * nz
-    dy[S_STICK] = d0
-    dy[S_STICK + 1] = d1
-    dy[S_STICK + 2] = d2
+    dy[s] = d0
+    dy[s + 1] = d1
+    dy[s + 2] = d2
     stored = k * (z0 * d0 + z1 * d1 + z2 * d2)
     e[E_STICK] -= stored
     e[E_SLIP] += f0 * vt0 + f1 * vt1 + f2 * vt2 + stored
@@ -118,7 +110,7 @@ def ground_contact(y, eta, kin, p, wf, hf, ft, e, aux, dy):
     d = nz * (y[2] - zg)
     delta = R - d
     if delta <= 0.0:
-        stick_friction(y, 0.0, 0.0, 0.0, nx, ny, nz, 0.0, p, e, dy)
+        stick_friction(y, S_STICK, 0.0, 0.0, 0.0, nx, ny, nz, 0.0, p, e, dy)
         return d, nx, ny, nz
     ws0, ws1, ws2 = kin[K_WS], kin[K_WS + 1], kin[K_WS + 2]
     rx, ry, rz = -R * nx, -R * ny, -R * nz
@@ -126,7 +118,7 @@ def ground_contact(y, eta, kin, p, wf, hf, ft, e, aux, dy):
     mu = friction_at(wf, _wet(eta, y[2] + rz))
     vx, vy, vz = y[8] + c0, y[9] + c1, y[10] + c2
     normal = _normal_force(delta, vx * nx + vy * ny + vz * nz, p, e)
-    fx, fy, fz = stick_friction(y, vx, vy, vz, nx, ny, nz, mu * normal, p, e, dy)
+    fx, fy, fz = stick_friction(y, S_STICK, vx, vy, vz, nx, ny, nz, mu * normal, p, e, dy)
     fx, fy, fz = fx + normal * nx, fy + normal * ny, fz + normal * nz
     ft[0] += fx
     ft[1] += fy
@@ -149,19 +141,27 @@ def ground_contact(y, eta, kin, p, wf, hf, ft, e, aux, dy):
 
 
 @njit(cache=True, inline='always')
-def fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux):
+def fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux, dy):
     """Penalty contact at every fin outline point below the ground (fins are rigid).
 
     Points whose depth along -n below the centre is less than d - 5 cm cannot reach the
     ground near the centre and are skipped; the others meet the ground at their own
-    (x, y): delta = n_z (z_g - z), normal and friction as the shell's.
+    (x, y): delta = n_z (z_g - z), the normal force as the shell's. Their friction is one
+    stiction bristle (state S_FIN_STICK) at the normal-force centroid r_c of the points in
+    contact, in the plane of their mean normal, limited by sum mu_i N_i; its rate goes to dy
+    (with no point in contact the bristle relaxes, as the shell's off the ground).
     """
     npts = pts.shape[0]
     if npts == 0 or d > p[51] + 0.05:
+        stick_friction(y, S_FIN_STICK, 0.0, 0.0, 0.0, nx, ny, nz, 0.0, p, e, dy)
+        aux[A_FIN_N] = 0.0
         return
     ws0, ws1, ws2 = kin[K_WS], kin[K_WS + 1], kin[K_WS + 2]
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = shell_rotation(y, kin)
     total = 0.0
+    limit = 0.0
+    cx, cy, cz = 0.0, 0.0, 0.0   # sum N_i r_i
+    sx, sy, sz = 0.0, 0.0, 0.0   # sum N_i n_i
     for k in range(npts):
         bx = pts[k, 0]
         by = pts[k, 1]
@@ -176,9 +176,9 @@ def fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux):
         if delta <= 0.0:
             continue
         c0, c1, c2 = cross(ws0, ws1, ws2, rx, ry, rz)
-        mu = friction_at(wf, _wet(eta, y[2] + rz))
-        fx, fy, fz, normal = _point_contact(delta, y[8] + c0, y[9] + c1, y[10] + c2, gx, gy,
-                                            gz, mu, p, e)
+        vn = (y[8] + c0) * gx + (y[9] + c1) * gy + (y[10] + c2) * gz
+        normal = _normal_force(delta, vn, p, e)
+        fx, fy, fz = normal * gx, normal * gy, normal * gz
         ft[0] += fx
         ft[1] += fy
         ft[2] += fz
@@ -187,4 +187,26 @@ def fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux):
         ft[4] += t1
         ft[5] += t2
         total += normal
+        limit += friction_at(wf, _wet(eta, y[2] + rz)) * normal
+        cx += normal * rx
+        cy += normal * ry
+        cz += normal * rz
+        sx += fx
+        sy += fy
+        sz += fz
     aux[A_FIN_N] = total
+    if total <= 0.0:
+        stick_friction(y, S_FIN_STICK, 0.0, 0.0, 0.0, nx, ny, nz, 0.0, p, e, dy)
+        return
+    rx, ry, rz = cx / total, cy / total, cz / total
+    norm = math.sqrt(sx * sx + sy * sy + sz * sz)
+    c0, c1, c2 = cross(ws0, ws1, ws2, rx, ry, rz)
+    fx, fy, fz = stick_friction(y, S_FIN_STICK, y[8] + c0, y[9] + c1, y[10] + c2, sx / norm,
+                                sy / norm, sz / norm, limit, p, e, dy)
+    ft[0] += fx
+    ft[1] += fy
+    ft[2] += fz
+    t0, t1, t2 = cross(rx, ry, rz, fx, fy, fz)
+    ft[3] += t0
+    ft[4] += t1
+    ft[5] += t2

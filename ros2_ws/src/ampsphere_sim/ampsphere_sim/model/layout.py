@@ -16,15 +16,17 @@ import numpy as np
 COORDINATES = ('x', 'y', 'z', 'phi', 'theta', 'psi', 'alpha_s', 'alpha_r')
 N_Q = 8
 # State vector: q (8), q_dot (8), charge drawn from the battery, the shell-ground stiction
-# bristle's deflection z (world frame, 3; docs/model.md Section 3, friction), energy
-# accumulators.
+# bristle's deflection z (world frame, 3; docs/model.md Section 3, friction), the fins' one
+# (z_f, world frame, 3: one bristle for the fin points in contact, anchored at their
+# normal-force centroid), energy accumulators.
 S_CHARGE = 16
 S_STICK = 17
+S_FIN_STICK = 20
 ENERGY_TERMS = ('work_roll_motor', 'work_spin_motor', 'diss_internal', 'diss_pressure',
                 'diss_friction', 'diss_traction', 'diss_fins', 'diss_heave', 'diss_yaw_water',
                 'diss_ground_slip', 'diss_rolling', 'diss_pivot', 'work_fluid',
                 'work_contact_spring', 'diss_contact', 'work_stick_spring', 'work_robots')
-S_ENERGY = 20
+S_ENERGY = 23
 N_STATE = S_ENERGY + len(ENERGY_TERMS)
 E_INDEX = {name: i for i, name in enumerate(ENERGY_TERMS)}
 

@@ -77,7 +77,7 @@ class ModelParams:
     mu_ground: float = _p(0.8, '-', 'unused by the model: the world file sets the friction')
     c_rr: float = _p(0.03, '-', 'rolling-resistance coefficient (lever c_rr * R)')
     pivot_radius: float = _p(0.001, 'm', 'effective pivot-friction radius r_p (torque mu N r_p)')
-    v_creep: float = _p(0.05, 'm/s', "creep speed regularising the fins' ground friction")
+    v_creep: float = _p(0.05, 'm/s', 'unused: the fins stick (their bristle); kept for old files')
     omega_creep: float = _p(0.05, 'rad/s', 'creep rate regularising rolling resistance')
     pivot_creep: float = _p(0.005, 'rad/s',
                             'creep yaw rate regularising pivot friction (static-like below it)')

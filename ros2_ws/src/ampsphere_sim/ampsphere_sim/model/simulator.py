@@ -33,6 +33,7 @@ from ampsphere_sim.model.layout import (
     pack,
     S_CHARGE,
     S_ENERGY,
+    S_FIN_STICK,
     S_STICK,
     U_MODE_L,
     U_MODE_R,
@@ -202,7 +203,7 @@ class Simulator:
         self._set_world(world)
         self._y[2] = self.rest_height(self._y[0], self._y[1])
         self._y[10] = 0.0
-        self._y[S_STICK:S_STICK + 3] = 0.0  # the bristle sticks anew where it lands
+        self._y[S_STICK:S_FIN_STICK + 3] = 0.0  # the bristles (shell, fins) stick anew
         LOG.info('world changed to %s', world.name)
         self._energy0 = self.mechanical_energy() - self._energy_terms_sum()
         self._refresh_aux()
@@ -220,7 +221,7 @@ class Simulator:
             checked[names.index(name)] = _finite(name, value)
         for index, value in checked.items():
             self._y[index] = value
-        self._y[S_STICK:S_STICK + 3] = 0.0  # the bristle sticks anew where it lands
+        self._y[S_STICK:S_FIN_STICK + 3] = 0.0  # the bristles (shell, fins) stick anew
         self._energy0 = self.mechanical_energy() - self._energy_terms_sum()
         self._refresh_aux()
 
