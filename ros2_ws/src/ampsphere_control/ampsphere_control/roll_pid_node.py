@@ -2,6 +2,9 @@
 
 Speed setpoint (``setpoint/speed`` [m/s], or ``cmd_vel`` linear.x) against the measured
 forward speed (``state.speed``) -> CH1 override, only while the pilot has AUTO engaged.
+Its gains follow ``state.medium`` each tick (water set, or the ``land_*`` set on land and, by
+``shore_gains``, on the shore; ampsphere_control.gain_schedule), switched bumplessly; the set
+in use is PidState's ``gain_set`` and the diagnostics' ``gain_set``.
 """
 
 from ampsphere_control.channels import CH_ROLL
@@ -31,10 +34,15 @@ class RollPidNode(PidLoopNode):
     def on_cmd_vel(self, msg):
         self.speed_setpoint = float(msg.linear.x)
 
+    def apply_parameters(self, p):
+        super().apply_parameters(p)  # validates everything (the land set too) and applies
+        self.loop.set_schedule(SpeedLoop.from_params(p).schedule)
+
     def step_loop(self, dt, engaged, now):
         return self.loop.step(dt, engaged=engaged, speed=float(self.state.speed),
                               current_output_us=float(self.status.outputs_us[CH_ROLL]),
-                              speed_setpoint=self.speed_setpoint)
+                              speed_setpoint=self.speed_setpoint,
+                              medium=int(self.state.medium))
 
 
 def main(args=None):

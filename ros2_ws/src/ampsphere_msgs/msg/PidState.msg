@@ -12,6 +12,7 @@ float64 d            # derivative term (on measurement, low-pass filtered), in o
 float64 ff           # feed-forward term, in output units
 float64 output       # output after limits, normalised stick position in [-1, 1]
 bool saturated       # the output hit a limit
+string gain_set      # gain set in use: 'water' or 'land' (roll loop, scheduled by RobotState.medium); '' for a loop with one set
 
 # Bad input, by reason (issue 16), counted since start; the node goes on with what it had.
 bool held                              # the newest robot state is bad: override released, PID reset

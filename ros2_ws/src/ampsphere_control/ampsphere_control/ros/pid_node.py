@@ -195,6 +195,7 @@ class PidLoopNode(Node):
             value = getattr(data, name)
             setattr(msg, name, bool(value) if isinstance(value, bool) else float(value))
         msg.held = bool(out.held)
+        msg.gain_set = out.gain_set
         for name, value in self.counts.items():
             setattr(msg, name, min(int(value), 2 ** 32 - 1))
         self.state_pub.publish(msg)
@@ -210,5 +211,9 @@ class PidLoopNode(Node):
         status.values = [KeyValue(key='held', value=str(bad))] + [
             KeyValue(key=k, value=str(v)) for k, v in self.counts.items()] + [
             KeyValue(key='clock_rejected', value=str(self.clock.rejected))]
+        gain_set = getattr(self.loop, 'gain_set', None)
+        if gain_set is not None:  # a scheduled loop: the set in use and how often it switched
+            status.values += [KeyValue(key='gain_set', value=gain_set),
+                              KeyValue(key='gain_switches', value=str(self.loop.switches))]
         arr.status.append(status)
         self.diag_pub.publish(arr)
