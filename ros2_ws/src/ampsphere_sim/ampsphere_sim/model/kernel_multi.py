@@ -268,7 +268,8 @@ def _flush_stale_caches() -> None:
     from ampsphere_sim.world import compiled
     flush_stale_caches((kernel_util, kernel_bodies, kernel_forces, kernel_ground, compiled,
                         battery, motors, kernel, sys.modules[__name__]),
-                       (pair_wrench, contact_wrenches, rk4_advance_many), rk4_advance_many,
+                       (pair_wrench, fin_shell_wrench, _robot_kinematics, contact_wrenches,
+                        rk4_advance_many), rk4_advance_many,
                        'kernel_multi.sha256')
 
 
