@@ -14,14 +14,14 @@ import textwrap
 
 from graphtools import alive, ROOT, wait_for
 
-STAND_IN = textwrap.dedent('''
+STAND_IN = textwrap.dedent("""
     import sys
     sys.path.insert(0, sys.argv[1])
     from graphtools import Processes
     child = Processes().start([sys.argv[2], 'exec', 'sleep', '120'])
     print(child.pid, flush=True)
     sys.stdin.read()  # until the test kills us
-''')
+""")
 
 
 def test_a_killed_test_process_takes_its_children_with_it():
