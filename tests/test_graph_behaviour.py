@@ -552,7 +552,10 @@ def _double(name, value):
 
 
 def test_runtime_pid_gain_validation(processes):
-    """If a PID gain is set at run time, then an invalid one is refused with its reason."""
+    """If a PID gain is set at run time, then an invalid one is refused with its reason.
+
+    The roll loop's land set and shore choice too (gain scheduling, docs/control.md 3b).
+    """
     with GraphProbe(sim_time=False, record=()) as probe:
         Graph(processes)
         refused = probe.call(SetParameters, '/ampsphere/roll_pid/set_parameters',
@@ -563,6 +566,14 @@ def test_runtime_pid_gain_validation(processes):
                             GetParameters.Request(names=['kp', 'ki'])).values
         cross = probe.call(SetParameters, '/ampsphere/roll_pid/set_parameters',
                            SetParameters.Request(parameters=[_double('u_min', 2.0)]))
+        land = probe.call(SetParameters, '/ampsphere/roll_pid/set_parameters',
+                          SetParameters.Request(parameters=[_double('land_ki', 0.4)]))
+        mud = Parameter(name='shore_gains', value=ParameterValue(
+            type=ParameterType.PARAMETER_STRING, string_value='mud'))
+        shore = probe.call(SetParameters, '/ampsphere/roll_pid/set_parameters',
+                           SetParameters.Request(parameters=[mud]))
+    assert land.results[0].successful, land.results[0].reason   # the land set, live
+    assert not shore.results[0].successful and 'shore_gains' in shore.results[0].reason
     assert not refused.results[0].successful
     assert 'kp' in refused.results[0].reason and '-1' in refused.results[0].reason
     assert accepted.results[0].successful, accepted.results[0].reason
