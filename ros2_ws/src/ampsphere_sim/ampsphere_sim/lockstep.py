@@ -10,6 +10,11 @@ others (the transmitter's frames, the autopilot's overrides; a grid participant 
 is not a whole number of ticks) are caught up when at most one period and one tick behind.
 One that stays silent for ``timeout`` seconds of wall time is taken as gone (a mission
 ended, a node stopped) and no longer waited for, until it publishes again.
+
+Several robots stepped as one (a fleet) each keep their own :class:`Lockstep` (their own
+receiver, pilot and autopilot); a :class:`LockstepGroup` holds them, and a tick waits until
+every robot's participants have caught up. A silent participant is dropped by itself, so a
+robot whose inputs stop holds the others up for one ``timeout``, then no more.
 """
 
 from collections import deque
@@ -110,3 +115,52 @@ class Lockstep:
             p.gone = True
             names.append(p.name)
         return names
+
+
+class LockstepGroup:
+    """The locksteps of several robots stepped together: a tick needs every one's inputs.
+
+    ``members`` maps an opaque key (a robot, a node) to its :class:`Lockstep`; all share one
+    tick. Lagging participants are returned as (key, participant) pairs, so that each is
+    looked up, charged and dropped with its own robot.
+
+    >>> red, blue = Lockstep(10), Lockstep(10)
+    >>> for ls in (red, blue):
+    ...     _ = ls.add('esc/roll', grid=True)
+    >>> group = LockstepGroup({'red': red, 'blue': blue})
+    >>> for s in (0, 20, 40):
+    ...     red.seen('esc/roll', s)
+    >>> for s in (0, 20):
+    ...     blue.seen('esc/roll', s)
+    >>> group.ready(40), [(key, p.name) for key, p in group.lagging(40)]
+    (False, [('blue', 'esc/roll')])
+    >>> group.drop_lagging(40), group.ready(40), red.ready(60)
+    ([('blue', 'esc/roll')], True, False)
+    """
+
+    def __init__(self, members):
+        self.members = dict(members)
+
+    def ready(self, t_ns):
+        return all(ls.ready(t_ns) for ls in self.members.values())
+
+    def lagging(self, t_ns):
+        return [(key, p) for key, ls in self.members.items() for p in ls.lagging(t_ns)]
+
+    def active(self):
+        """Return True if any member has a live participant (a receiver has answered)."""
+        return any(ls.active() for ls in self.members.values())
+
+    def silent(self):
+        """Return the keys of the members none of whose participants has published yet."""
+        return [key for key, ls in self.members.items() if not ls.active()]
+
+    def charge(self, lagging, seconds):
+        """Add ``seconds`` of waiting to each (key, participant) of ``lagging``, per member."""
+        for key, p in lagging:
+            self.members[key].charge([p.name], seconds)
+
+    def drop_lagging(self, t_ns):
+        """Mark every participant still behind at ``t_ns`` gone; return (key, name) pairs."""
+        return [(key, name) for key, ls in self.members.items()
+                for name in ls.drop_lagging(t_ns)]

@@ -1,6 +1,6 @@
 """The lockstep's rules: who the fast simulation waits for, tick by tick (pure, no ROS)."""
 
-from ampsphere_sim.lockstep import Lockstep, Participant
+from ampsphere_sim.lockstep import Lockstep, LockstepGroup, Participant
 
 MS = 1_000_000  # [ns]
 TICK = 10 * MS
@@ -69,3 +69,52 @@ def test_lockstep_ready_needs_every_participant_and_names_the_laggards():
     ls.seen('esc/spin', 60 * MS)
     assert [p.name for p in ls.lagging(60 * MS)] == ['rc/frame']
     assert ls.drop_lagging(60 * MS) == ['rc/frame'] and ls.ready(60 * MS)
+
+
+def robot_lockstep():
+    ls = Lockstep(TICK)
+    for name in ('esc/roll', 'esc/spin'):
+        ls.add(name, grid=True)
+    ls.add('rc/frame')
+    return ls
+
+
+def test_fleet_tick_waits_for_every_robots_receiver():
+    """If red's ESC states are there and blue's are not, then the fleet's tick waits for blue."""
+    red, blue = robot_lockstep(), robot_lockstep()
+    group = LockstepGroup({'red': red, 'blue': blue})
+    assert group.silent() == ['red', 'blue'] and not group.active()
+    for t in (0, 20, 40):
+        for name in ('esc/roll', 'esc/spin'):
+            red.seen(name, t * MS)
+    assert group.silent() == ['blue'] and group.active()
+    assert group.ready(40 * MS)   # blue's receiver has not answered yet: nothing to wait for
+    for t in (0, 20):
+        for name in ('esc/roll', 'esc/spin'):
+            blue.seen(name, t * MS)
+    assert red.ready(40 * MS) and not group.ready(40 * MS)
+    assert [(key, p.name) for key, p in group.lagging(40 * MS)] == [
+        ('blue', 'esc/roll'), ('blue', 'esc/spin')]
+    group.charge(group.lagging(40 * MS), 0.5)
+    assert blue.waited == {'esc/roll': 0.5, 'esc/spin': 0.5} and red.waited == {}
+
+
+def test_a_silent_robot_is_dropped_alone_and_waited_for_again_when_it_publishes():
+    """If blue's receiver stops, then only blue's ESCs are dropped; red is still waited for."""
+    red, blue = robot_lockstep(), robot_lockstep()
+    group = LockstepGroup({'red': red, 'blue': blue})
+    for ls in (red, blue):
+        for t in (0, 20, 40):
+            for name in ('esc/roll', 'esc/spin'):
+                ls.seen(name, t * MS)
+    for name in ('esc/roll', 'esc/spin'):
+        red.seen(name, 60 * MS)
+    assert group.drop_lagging(60 * MS) == [('blue', 'esc/roll'), ('blue', 'esc/spin')]
+    assert group.ready(70 * MS)
+    assert not group.ready(80 * MS)   # red's update of 80 ms is still due
+    assert [key for key, _ in group.lagging(80 * MS)] == ['red', 'red']
+    blue.seen('esc/roll', 80 * MS)    # blue's receiver is back: waited for again
+    for name in ('esc/roll', 'esc/spin'):
+        red.seen(name, 80 * MS)
+    assert [(key, p.name) for key, p in group.lagging(100 * MS)] == [
+        ('red', 'esc/roll'), ('red', 'esc/spin'), ('blue', 'esc/roll')]

@@ -9,6 +9,13 @@ and the autopilot's overrides (``rc/override``) have caught up (:mod:`ampsphere_
 so neither the electronics nor the pilot fall behind the physics -- a transmitter that lagged
 a simulated second would put the receiver in failsafe. ``speed`` > 0 paces simulated time at
 ``speed`` x wall time instead.
+
+A node that steps several robots (``fleet_node``) waits for every robot's participants: each
+robot's node keeps its own :class:`~ampsphere_sim.lockstep.Lockstep` (its own ESC states,
+frames and overrides, read in its namespace), joined in the stepping node's
+``lockstep_group`` (:meth:`FastLoop.join_lockstep`). The rules are the single robot's, per
+participant: one silent for ``lockstep_timeout`` is dropped (and counted in its own robot's
+``lockstep_fallbacks``) while the others are waited for as before.
 """
 
 import gc
@@ -20,7 +27,7 @@ from ampsphere_msgs.msg import RcFrame, RcOverride
 from ampsphere_ros.latest import header_stamp_ns, LatestMessage
 from ampsphere_sim.dynamics_params import fast_slots
 from ampsphere_sim.input_checks import check_participant_stamp, FUTURE_TOLERANCE_NS
-from ampsphere_sim.lockstep import Lockstep
+from ampsphere_sim.lockstep import Lockstep, LockstepGroup
 import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
@@ -47,6 +54,8 @@ class FastLoop:
         self.lockstep.add('rc/frame')     # the pilot's transmitter, at its own rate
         self.lockstep.add('rc/override')  # the autopilot, at its loop rate
         self.lockstep_fallbacks = 0
+        # Every lockstep a tick waits for: this node's, and a fleet's other robots'.
+        self.lockstep_group = LockstepGroup({self: self.lockstep})
         self._fifo = False  # the simulation thread is on SCHED_FIFO (fast lockstep)
         # Fast mode: the lockstep participants besides the ESCs, of which only the stamps
         # count: read raw, on demand, while the lockstep waits (no callback, no conversion).
@@ -56,6 +65,20 @@ class FastLoop:
                                                      raw=True)
                                  for name, msg_type in (('rc/frame', RcFrame),
                                                         ('rc/override', RcOverride))}
+
+    def join_lockstep(self, node):
+        """Wait for ``node``'s participants too (a robot this node steps; same tick)."""
+        self.lockstep_group.members[node] = node.lockstep
+
+    def _lockstep_label(self, node, name):
+        """Name a participant in the log: its topic, with the robot's namespace in a fleet."""
+        if len(self.lockstep_group.members) == 1:
+            return name
+        return f"{node.get_namespace().rstrip('/')}/{name}"
+
+    def _poll_all_participants(self):
+        for node in self.lockstep_group.members:
+            node.poll_participants()
 
     def _destroy_participants(self):
         for reader in self.participants.values():
@@ -109,17 +132,12 @@ class FastLoop:
             else:
                 needed = max(0, self.sim_time_ns - lag_ns)
                 if not self.wait_lockstep(executor, needed):
-                    self.lockstep_fallbacks += 1
-                    gone = self.lockstep.drop_lagging(needed)
-                    self.get_logger().info(
-                        f'lockstep: {", ".join(gone)} silent for {self.p["lockstep_timeout"]:g} '
-                        's; going on without it until it publishes again')
-                    self._lockstep_priority()
+                    self._drop_silent(needed)
             if tick % SERVE_EVERY == 0:
                 # Services and parameters even while the ESC states were all there already
                 # (an idle spin_once costs as much as a callback: not on every tick).
                 executor.spin_once(timeout_sec=0.0)
-                if fifo and self._fifo != bool(self.lockstep.active()):
+                if fifo and self._fifo != self.lockstep_group.active():
                     self._lockstep_priority()
             while self.paused and rclpy.ok():
                 executor.spin_once(timeout_sec=0.05)
@@ -136,6 +154,21 @@ class FastLoop:
             tick += 1
         gc.unfreeze()
 
+    def _drop_silent(self, needed):
+        """After a lockstep timeout: go on without the participants still behind ``needed``.
+
+        Each is counted in its own robot's ``lockstep_fallbacks`` (once per robot and
+        timeout); the other participants, of this robot or another, are still waited for.
+        """
+        gone = self.lockstep_group.drop_lagging(needed)
+        for node in {node for node, _ in gone}:
+            node.lockstep_fallbacks += 1
+        names = ', '.join(self._lockstep_label(node, name) for node, name in gone)
+        self.get_logger().info(
+            f'lockstep: {names} silent for {self.p["lockstep_timeout"]:g} '
+            's; going on without it until it publishes again')
+        self._lockstep_priority()
+
     def _lockstep_priority(self):
         """With ``lockstep_fifo``: SCHED_FIFO for this thread while the lockstep has participants.
 
@@ -146,7 +179,7 @@ class FastLoop:
         flat out: then it is an ordinary one, so that it cannot take a core from everything
         else. Off by default: ordinary processes beside the graph get less CPU.
         """
-        want = (bool(self.p['lockstep_fifo']) and bool(self.lockstep.active())
+        want = (bool(self.p['lockstep_fifo']) and self.lockstep_group.active()
                 and int(self.p['realtime_priority']) > 0)
         if want == self._fifo:
             return
@@ -168,63 +201,75 @@ class FastLoop:
     def wait_lockstep(self, executor, needed):
         """Serve callbacks until every participant has caught up with ``needed`` [ns].
 
-        Return False after ``lockstep_timeout`` of wall time. Every LOCKSTEP_NUDGE of waiting
-        the current tick is published again (the nodes' clocks take a repeated tick as a
-        no-op) and a lagging participant without publishers is dropped at once.
+        Every participant of every robot this node steps (``lockstep_group``). Return False
+        after ``lockstep_timeout`` of wall time. Every LOCKSTEP_NUDGE of waiting the current
+        tick is published again (the nodes' clocks take a repeated tick as a no-op) and a
+        lagging participant without publishers is dropped at once.
         """
-        lockstep = self.lockstep
-        self.poll_participants()
-        if lockstep.ready(needed):
+        group = self.lockstep_group
+        self._poll_all_participants()
+        if group.ready(needed):
             return True
         start = time.monotonic()
-        lagging = lockstep.lagging(needed)
-        waiting_for = [p.name for p in lagging]
+        lagging = group.lagging(needed)
+        waiting_for = lagging
         deadline = start + self.p['lockstep_timeout']
         nudge = start + LOCKSTEP_NUDGE
         while rclpy.ok():
             timeout = min(deadline, nudge) - time.monotonic()
-            if all(p.name in self.participants for p in lagging):
+            if all(p.name in node.participants for node, p in lagging):
                 # Only the read-on-demand ones lag, and nothing will call back: look again
                 # shortly, serving callbacks meanwhile (with --one-process the loops' own).
                 timeout = min(timeout, PARTICIPANT_POLL)
             executor.spin_once(timeout_sec=max(0.0, timeout))
-            self.poll_participants()
-            lagging = lockstep.lagging(needed)
+            self._poll_all_participants()
+            lagging = group.lagging(needed)
             if not lagging:  # the wait is charged to the last ones it waited for
-                lockstep.charge(waiting_for, time.monotonic() - start)
+                group.charge(waiting_for, time.monotonic() - start)
                 return True
-            waiting_for = [p.name for p in lagging]
+            waiting_for = lagging
             now = time.monotonic()
             if now >= deadline:
-                lockstep.charge(waiting_for, now - start)
+                group.charge(waiting_for, now - start)
                 return False
             if now >= nudge:
                 nudge = now + LOCKSTEP_NUDGE
                 self.clock_pub.publish(self.clock_msg(self.sim_time_ns))
-                for participant in lockstep.lagging(needed):
-                    if self.count_publishers(participant.name) == 0:
-                        participant.gone = True
-                        self.get_logger().info(f'lockstep: {participant.name} has no publisher '
-                                               'left; going on without it until one publishes')
+                self._drop_unpublished(needed)
         return False
+
+    def _drop_unpublished(self, needed):
+        """Stop waiting for each lagging participant whose publishers have all left."""
+        for node, participant in self.lockstep_group.lagging(needed):
+            if node.count_publishers(participant.name) == 0:
+                participant.gone = True
+                self.get_logger().info(
+                    f'lockstep: {self._lockstep_label(node, participant.name)} has no '
+                    'publisher left; going on without it until one publishes')
 
     def _await_receiver(self, executor):
         """Lockstep start: hold simulated time for the receiver to answer a /clock tick.
 
         Without it the physics would free-run while the graph is still discovering itself,
-        and a mission started meanwhile would play out before the electronics exist. Gives up
-        (free-running, with a warning) after ``startup_timeout`` seconds of wall time.
+        and a mission started meanwhile would play out before the electronics exist. In a
+        fleet it holds until every robot's receiver has answered. Gives up (going on with the
+        receivers there, with a warning naming the others) after ``startup_timeout`` seconds
+        of wall time.
         """
         deadline = time.monotonic() + self.p['startup_timeout']
         warned = False
-        while rclpy.ok() and not self.lockstep.active():
+        group = self.lockstep_group
+        while rclpy.ok() and group.silent():
             if time.monotonic() > deadline:
+                missing = ('' if len(group.members) == 1 else ' for ' + ', '.join(
+                    node.get_namespace() for node in group.silent()))
                 self.get_logger().warning(
-                    f"no receiver answered /clock within {self.p['startup_timeout']:g} s: "
-                    'running without lockstep until one does')
+                    f"no receiver answered /clock{missing} within "
+                    f"{self.p['startup_timeout']:g} s: running without lockstep until one does")
                 return
             if not warned:
-                self.get_logger().info('lockstep: holding simulated time for the receiver')
+                self.get_logger().info('lockstep: holding simulated time for the receiver'
+                                       + ('' if len(group.members) == 1 else 's'))
                 warned = True
             self.publish_outputs(self.last_output)
             self.clock_pub.publish(self.clock_msg(self.sim_time_ns))
