@@ -122,9 +122,8 @@ def main(argv=None):
         sys.stderr.write('usage: python3 -m ampsphere_bringup.host JSON\n')
         return 2
     nodes = json.loads(argv[0])
+    from ampsphere_ros.clock import run_nodes
     import rclpy
-    from rclpy.exceptions import ParameterException
-    from rclpy.executors import ExternalShutdownException
     logger = rclpy.logging.get_logger('host')
     try:
         classes = [(name, node_class(package, exe)) for name, package, exe, _ in nodes]
@@ -133,15 +132,11 @@ def main(argv=None):
         return 2
     handle, params_path = tempfile.mkstemp(prefix='ampsphere-host-', suffix='.yaml')
     os.close(handle)
-    built = []
-    try:
-        rclpy.init(args=host_arguments(nodes, params_path))
+
+    def build(built):
+        nonlocal params_path
         for name, cls in classes:
-            try:
-                node = cls()
-            except (ValueError, ParameterException) as exc:
-                rclpy.logging.get_logger(name).fatal(str(exc).splitlines()[0])
-                return 2
+            node = cls()
             if node.get_name() != name:
                 node.destroy_node()
                 raise HostError(f'node {name}: its class names itself {node.get_name()}')
@@ -150,36 +145,16 @@ def main(argv=None):
         # (SIGKILL, as the fault tests do) leaves nothing behind in the temp directory.
         os.unlink(params_path)
         params_path = None
-        if os.environ.get('AMPSPHERE_EXECUTOR', 'events') == 'single':
-            from rclpy.executors import SingleThreadedExecutor as Executor
-        else:
-            from rclpy.experimental.events_executor import EventsExecutor as Executor
-        executor = Executor()
-        for node in built:
-            executor.add_node(node)
         logger.info(f'{len(built)} nodes in one process: ' + ', '.join(n.get_name()
                                                                        for n in built))
-        drivers = [n for n in built if callable(getattr(n, 'run', None))]
-        if drivers:
-            drivers[0].run(executor)
-        else:
-            while rclpy.ok():
-                executor.spin_once(timeout_sec=0.5)
-    except HostError as exc:
+    try:
+        return run_nodes(build, 'host', host_arguments(nodes, params_path), errors=(HostError,))
+    except HostError as exc:   # host_arguments: a node's arguments it cannot host
         logger.fatal(str(exc))
         return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:  # noqa: B902 - a callback racing the SIGINT shutdown: not an error
-        if rclpy.ok():
-            raise
     finally:
-        for node in reversed(built):
-            node.destroy_node()
-        rclpy.try_shutdown()
         if params_path is not None:
             os.unlink(params_path)
-    return 0
 
 
 if __name__ == '__main__':

@@ -20,7 +20,8 @@ about one fast-mode start in five never fired.) Where rclpy's subscription is no
 :func:`make_executor` picks the executor: rclpy's EventsExecutor (experimental in Jazzy)
 serves a callback in about 0.03 ms against 0.3 ms for the SingleThreadedExecutor, which sets
 both the fast graph's speed and the real-time teleop latency; :func:`run_node` runs a node on
-it.
+it, :func:`run_nodes` one or several nodes of which the first with a ``run`` method (the
+dynamics node's physics loop) drives the executor.
 """
 
 import gc
@@ -253,6 +254,48 @@ def run_node(node_class, args=None):
         for sig, handler in previous.items():
             signal.signal(sig, handler)
         if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def run_nodes(build, logger_name, args=None, errors=()):
+    """Build nodes, serve them on one executor until shutdown; return the exit status.
+
+    ``build(nodes)`` appends each node it makes to ``nodes`` (so that a failure part way
+    still destroys those made before). The first node with a ``run(executor)`` method (the
+    dynamics node's physics loop, which serves every node's callbacks between its steps)
+    drives the executor; without one, the executor spins. A user's mistake -- ValueError or
+    ParameterException (a bad parameter, world or argument), or one of ``errors`` -- raised
+    while building is one fatal line under ``logger_name`` and exit status 2. Ctrl-C and an
+    external shutdown end it with 0; an exception after the shutdown has begun is a callback
+    racing SIGINT (not an error), one while rclpy is still up is a crash (raised). The nodes
+    are destroyed in reverse order and rclpy shut down in every case.
+    """
+    rclpy.init(args=args)
+    nodes = []
+    try:
+        try:
+            build(nodes)
+        except (ValueError, ParameterException, *errors) as exc:
+            rclpy.logging.get_logger(logger_name).fatal(str(exc).splitlines()[0])
+            return 2
+        executor = make_executor()
+        for node in nodes:
+            executor.add_node(node)
+        drivers = [node for node in nodes if callable(getattr(node, 'run', None))]
+        if drivers:
+            drivers[0].run(executor)
+        else:
+            while rclpy.ok():
+                executor.spin_once(timeout_sec=0.5)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception:  # noqa: B902 - a callback racing the SIGINT shutdown: not an error
+        if rclpy.ok():
+            raise
+    finally:
+        for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

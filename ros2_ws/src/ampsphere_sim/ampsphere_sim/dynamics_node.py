@@ -32,7 +32,7 @@ module of their own.
 
 import time
 
-from ampsphere_ros.clock import make_executor
+from ampsphere_ros.clock import run_nodes
 from ampsphere_ros.params import declare_specs, on_set_validator, values, where
 from ampsphere_ros.qos import OUTPUT as OUTPUT_QOS  # reliable, 1000 deep (ampsphere_ros.qos)
 from ampsphere_sim.dynamics_params import (
@@ -55,9 +55,6 @@ from ampsphere_sim.ros.sim_interfaces import SimulationInterfaces
 from ampsphere_sim.ros.tf import TfFrames
 from ampsphere_sim.world import load_world, WorldError
 from rcl_interfaces.msg import ParameterDescriptor
-import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 
@@ -193,24 +190,4 @@ class DynamicsNode(Inputs, Outputs, TfFrames, Services, SimulationInterfaces, Re
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    logger = rclpy.logging.get_logger('dynamics')
-    try:
-        node = DynamicsNode()
-        executor = make_executor()
-        executor.add_node(node)
-        node.run(executor)
-    except (ValueError, ParameterException) as exc:
-        logger.fatal(str(exc).splitlines()[0])
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:  # noqa: B902 - a callback racing the SIGINT shutdown: not an error
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_nodes(lambda nodes: nodes.append(DynamicsNode()), 'dynamics', args)

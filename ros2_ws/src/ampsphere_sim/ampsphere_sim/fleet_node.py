@@ -12,8 +12,15 @@ the physics loop (real time or fast) and steps the fleet; every node publishes i
 Per robot: ``reset_simulation`` (and ``simulation/reset_simulation``) puts only that robot
 back at its start. World-wide (one clock for all): ``pause_simulation``,
 ``resume_simulation``, ``step_simulation`` pause, resume and step the whole world from any
-robot's namespace. Fast lockstep (``speed`` 0) waits for the first robot's receiver, pilot
-and autopilot only; the others' inputs are taken as they arrive.
+robot's namespace. Fast lockstep (``speed`` 0) waits, on every tick, for every robot's
+receiver (its ESC states due by the tick), pilot and autopilot, each read in its own
+namespace (:mod:`ampsphere_sim.ros.fast`), so a run with several pilots repeats like a
+single robot's. A robot whose inputs stop holds the others up as a single robot's would
+hold itself: a participant with no publisher left (a mission that ended) is dropped at the
+next nudge (20 ms), a silent one after ``lockstep_timeout`` (counted in that robot's
+``lockstep_fallbacks``); the rest of the fleet is waited for as before, and a dropped
+participant is waited for again once it publishes. At the start simulated time is held
+until every robot's receiver has answered (at most ``startup_timeout``).
 
 Started by ``ampsphere up --world W`` for a world with robots; the parameters are the dynamics
 node's (one set for all robots; ``frame_prefix`` and ``initial_*`` are the robots' own).
@@ -21,13 +28,10 @@ node's (one set for all robots; ``frame_prefix`` and ``initial_*`` are the robot
 
 import sys
 
-from ampsphere_ros.clock import make_executor
+from ampsphere_ros.clock import run_nodes
 from ampsphere_sim.dynamics_node import DynamicsNode
 from ampsphere_sim.model.fleet import Fleet
 from ampsphere_sim.world import load_world, WorldError
-import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
 WORLD_FRAME = 'world'
@@ -136,38 +140,21 @@ def make_fleet_nodes(world):
         node.timing = leader.timing   # one physics loop: every robot reports its timing
         nodes.append(node)
         leader.followers.append(node)
+        leader.join_lockstep(node)    # fast lockstep: every tick waits for its inputs too
     return nodes
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    logger = rclpy.logging.get_logger('fleet')
     argv = remove_ros_args(sys.argv if args is None else args)[1:]
-    nodes = []
-    try:
+
+    def build(nodes):
         if len(argv) != 1:
             raise ValueError('usage: fleet WORLD [--ros-args ...]: one world (name or file)')
         try:
             world = load_world(argv[0])
         except WorldError as exc:
             raise ValueError(f'fleet: world: {exc}') from None
-        nodes = make_fleet_nodes(world)
-        executor = make_executor()
-        for node in nodes:
-            executor.add_node(node)
+        nodes.extend(make_fleet_nodes(world))
         nodes[0].get_logger().info(f'fleet of {len(nodes)} robots: '
                                    + ', '.join(world.robot_names))
-        nodes[0].run(executor)
-    except (ValueError, ParameterException) as exc:
-        logger.fatal(str(exc).splitlines()[0])
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:  # noqa: B902 - a callback racing the SIGINT shutdown: not an error
-        if rclpy.ok():
-            raise
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_nodes(build, 'fleet', args)
