@@ -8,20 +8,23 @@ two pilots' transmitters: red full forward, blue full reverse. Checks: they move
 directions; each receiver accepts its own pilot's frames and refuses the other's; each
 robot's messages carry its own frames (``red/odom``); every publisher of a robot's ESC and
 override topics lives in that robot's namespace; the view's scene shows both, each with its
-name; resetting red puts red alone back at its start.
+name; ``bag record -a`` records both robots and ``bag analyze --all-robots`` reports each
+with the figures of its own states; resetting red puts red alone back at its start.
 """
 
+import json
 import math
 import re
 import subprocess
 import threading
 
-from graphtools import AMPSPHERE, Processes, wait_for
+from graphtools import AMPSPHERE, Processes, run_cli, wait_for
 from helpers.foxglove_client import FoxgloveClient
 from helpers.graph_probe import channels, GraphProbe
 from nav_msgs.msg import Odometry
 import pytest
 from std_srvs.srv import Trigger
+from test_bag_graph import read_rosbags, stop
 
 pytestmark = pytest.mark.graph
 
@@ -124,11 +127,79 @@ def test_one_pilots_frames_never_reach_the_other_robot(fleet):
     assert blue.latest(blue.statuses).rejected_foreign_transmitter == 0
 
 
-@pytest.mark.xfail(strict=False, reason='open (issue 14): in a fresh clone on two test workers '
-                   "red's newest state 20 states after reset_simulation was still at x 1.19 m, "
-                   '0.42 m/s (passed in two other runs): the fleet applies a reset on its next '
-                   'step, and whether that step comes is not yet established')
+BAG_SECONDS = 2.0   # [s] simulated: how long the recorder runs once it has both robots
+
+
+def path_length(states):
+    return sum(math.hypot(b.x - a.x, b.y - a.y) for a, b in zip(states, states[1:]))
+
+
+def test_bag_record_all_and_analyze_all_robots(fleet, tmp_path):
+    """If ``bag record -a`` records both robots, then ``analyze --all-robots`` reports each.
+
+    Each robot's summary is checked against that robot's states as the probe received them
+    live over the recorded span (the bag's first to last state stamp): the same path length,
+    top speed and mean signed speed (``--steady-fraction 1``), whose sign is its pilot's (red
+    forward, blue reverse), so two robots' figures cannot be swapped or mixed.
+    """
+    red, blue, _ = fleet
+    bag, out = tmp_path / 'duel', tmp_path / 'analysis'
+    processes = Processes()
+    try:
+        recorder = processes.start([AMPSPHERE, 'bag', 'record', '-a', '-o', str(bag)])
+        wait_for(lambda: (bag / 'metadata.yaml').exists() or recorder.poll() is not None,
+                 RUN_TIMEOUT, message='the recorder to start')
+        assert recorder.poll() is None, recorder.stderr.read()
+
+        def recording(topic):
+            return any(info.node_name == 'ampsphere_recorder'
+                       for info in red.node.get_subscriptions_info_by_topic(topic))
+        wait_for(lambda: recording('/red/state') and recording('/blue/state'), RUN_TIMEOUT,
+                 message='the recorder subscribed to both robots')
+        t_end = red.latest(red.states).t + BAG_SECONDS
+        wait_for(lambda: red.latest(red.states).t > t_end, RUN_TIMEOUT,
+                 message=f'{BAG_SECONDS} s of simulated time recorded')
+        stop(recorder, timeout=60)
+    finally:
+        processes.reap()
+    # The steady speed over the whole bag (fraction 1): each robot's mean signed speed.
+    analyze = run_cli('bag', 'analyze', str(bag), '--all-robots', '--out', str(out),
+                      '--steady-fraction', '1')
+    assert analyze.returncode == 0, analyze.stderr
+    assert sorted(p.name for p in out.iterdir()) == ['blue', 'red']
+    recorded = read_rosbags(str(bag))
+    for probe, sign in ((red, 1.0), (blue, -1.0)):
+        ns = probe.node.get_namespace()
+        summary = json.loads((out / ns.strip('/') / 'summary.json').read_text())
+        bagged = [m for _, _, m in recorded[f'{ns}/state']]
+        stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in bagged]
+        assert len(bagged) > 50 and stamps[-1] - stamps[0] >= 1.0, ns
+        live = [s for s in list(probe.states) if stamps[0] - 1e-6 <= s.t <= stamps[-1] + 1e-6]
+        assert len(live) == len(bagged), ns   # reliable both: every state, once
+        assert [s.x for s in live] == pytest.approx([m.x for m in bagged], abs=1e-9), ns
+        assert summary['distance_m'] == pytest.approx(path_length(live), rel=1e-6), ns
+        assert summary['top_speed_mps'] == pytest.approx(max(abs(s.speed) for s in live),
+                                                         rel=1e-6), ns
+        mean_speed = sum(s.speed for s in live) / len(live)
+        assert summary['steady_speed_mps'] == pytest.approx(mean_speed, rel=1e-6), ns
+        assert sign * mean_speed > 0.1, ns
+        assert summary['topics_used']['state'] == f'{ns}/state'
+
+
+def at_start(state):
+    return math.hypot(state.x, state.y) < 0.02   # red starts at (0, 0)
+
+
 def test_resetting_one_robot_leaves_the_other_where_it_is(fleet):
+    """If red is reset, then red's next state is at its start and stays; blue coasts on.
+
+    The probe's record of red's states lags the graph: measured under load, the reset's
+    response arrived while the newest recorded state was 46 states (0.46 s of simulated time)
+    older than the reset, so "20 states after the response" was still the old run (x 1.49 m,
+    moving). The check therefore waits for the recorded state at the start, and asserts that
+    the reset shows in the first state published after it (the one before is the old run, one
+    publication period earlier) and holds for the 20 states after.
+    """
     red, blue, _ = fleet
     red.silence()
     blue.silence()
@@ -136,9 +207,16 @@ def test_resetting_one_robot_leaves_the_other_where_it_is(fleet):
              RUN_TIMEOUT, message='both in failsafe (pilots silent)')
     blue_x = blue.latest(blue.states).x
     assert red.call(Trigger, 'reset_simulation', Trigger.Request()).success
-    count = len(red.states)
-    wait_for(lambda: len(red.states) > count + 20, RUN_TIMEOUT, message='red states after reset')
-    assert math.hypot(red.latest(red.states).x, red.latest(red.states).y) < 0.02
+    wait_for(lambda: at_start(red.latest(red.states)), RUN_TIMEOUT,
+             message="red's recorded state back at its start")
+    states = list(red.states)
+    last_away = max(i for i, s in enumerate(states) if not at_start(s))
+    first = last_away + 1
+    assert states[last_away].x > 0.1      # the old run: driven forward
+    period = states[last_away].t - states[last_away - 1].t
+    assert states[first].t - states[last_away].t == pytest.approx(period, abs=1e-6)
+    wait_for(lambda: len(red.states) > first + 20, RUN_TIMEOUT, message='red states after reset')
+    assert all(at_start(s) for s in list(red.states)[first:])
     # blue coasts on backward (neutral ESCs): never back toward its start at x = 0
     assert blue.latest(blue.states).x <= blue_x + 0.01
     assert blue.latest(blue.states).x < -0.1
