@@ -5,9 +5,10 @@ robot flown by its own scripted pilot (``teleop --robot NAME --mission M --clock
 drives full forward for 3 s, then neutral; blue full reverse, and its mission ends (its pilot
 leaves the graph) while red's still runs. The fleet's lockstep waits on every tick for both
 receivers' ESC states and both pilots' frames, so each robot's trajectory, taken at fixed
-simulated times after its own roll motor starts, is the same in both runs -- to the bounds
-of the single robot's check (tests/test_graph_behaviour.py, test_fast_mission_is_reproducible:
-5 mm while the stick holds still, 5 cm after a stick change; the mission's start phase
+simulated times after its own roll motor starts, is the same in both runs: within 0.5 mm
+while the stick holds still (tighter than the single robot's 5 mm, tests/test_graph_behaviour.py
+test_fast_mission_is_reproducible: tight enough to fail when only the first robot's inputs
+are waited for) and the single robot's 5 cm after a stick change (the mission's start phase
 against the pilot's 70 Hz frame grid differs between runs). Red's mission completing after
 blue's pilot has gone shows that a robot whose inputs stop does not hold up the others: the
 lockstep drops a participant without publishers, per robot, as it does for a single robot.
@@ -37,9 +38,14 @@ MISSIONS = {'red': (1.0, 3.5, 5.5), 'blue': (-1.0, None, 2.5)}
 # [s] after each robot's roll ESC first drives its motor: x is compared there. Red: full
 # forward, then after the step to neutral (t_on + 3 s); blue: full reverse until its pilot
 # leaves (t_on + 2 s).
-SAMPLES = {'red': (0.5, 1.5, 2.9, 3.5, 4.5), 'blue': (0.5, 1.0, 1.9)}
+SAMPLES = {'red': (0.5, 1.5, 2.9, 3.5), 'blue': (0.5, 1.0, 1.9)}
 STICK_CHANGE = {'red': 3.0, 'blue': None}   # [s] after t_on: the stick goes back to neutral
-HOLD_BOUND, CHANGE_BOUND = 0.005, 0.05      # [m] the single robot's bounds
+# [m] While the stick holds: measured 0.001-0.011 mm for both robots (5 runs under load);
+# with only the first robot's inputs waited for (the lockstep before issue 14), blue's
+# spread was 0.09-1.2 mm, so the bound sits between (the single robot's is 5 mm, where its
+# 25 s mission spreads up to 1 mm). After the step to neutral: the single robot's 5 cm
+# (measured here 3.6-7.6 mm 0.5 s after it; 19-38 mm 1.5 s after it, not sampled).
+HOLD_BOUND, CHANGE_BOUND = 0.0005, 0.05
 
 
 def mission_text(name, stick, neutral, end):
@@ -102,8 +108,6 @@ def fly(tmp_path):
                                      stdout=subprocess.DEVNULL)
             pilots[name] = (teleop, drain(teleop))
         node = probes['red'].node
-        for name, probe in probes.items():   # the fleet process is up (its start is slow)
-            wait_for(lambda p=probe: p.states, STARTUP_TIMEOUT, message=f"{name}'s state")
         for name, (teleop, lines) in pilots.items():
             wait_for(lambda t=teleop, x=lines, n=name: (
                 any('waiting for the receiver' in line for line in list(x))
