@@ -9,8 +9,9 @@ Prints one JSON object to stdout.
 Graph level (``ampsphere up --world W --no-camera``, no pilot: the receivers hold failsafe,
 the physics steps every robot all the same): for today's single-robot graph (``flat_land``,
 the baseline) and worlds of 1, 2 and 4 robots (the fleet process), in real time the physics
-deadline misses [%] and the CPU of every graph process [% of a core] over ``RT_SECONDS``; in
-fast lockstep the simulated seconds per wall second over ``FAST_SECONDS``.
+deadline misses [%], what they are made of (the step's cost p50/p99 and the start delay p99
+[us], the misses that started late) and the CPU of every graph process [% of a core] over
+``RT_SECONDS``; in fast lockstep the simulated seconds per wall second over ``FAST_SECONDS``.
 """
 
 import json
@@ -107,16 +108,22 @@ def _graph_phase(world, fast):
     if fast:
         return rate if rate > 0 else None
     if not loops:
-        return None, cpu
+        return None, cpu, {}
     last = max(loops, key=lambda v: int(v['steps']))
-    return 100.0 * int(last.get('deadline_misses', 0)) / int(last['steps']), cpu
+    # What a miss is made of: the step's own cost (physics and every robot's publications)
+    # against a late start (the thread woken late: the machine, the middleware, the GIL).
+    parts = {key: float(last[key]) for key in ('step_cost_p50_us', 'step_cost_p99_us',
+                                                'start_delay_p99_us', 'late_start_misses')
+             if key in last}
+    parts['deadline_misses'] = int(last.get('deadline_misses', 0))
+    return 100.0 * int(last.get('deadline_misses', 0)) / int(last['steps']), cpu, parts
 
 
 _PROBE = None
 
 
 def _graph_figures():
-    """Measure the graph: real time with 1, 2, 4 robots and today's graph; fast 1 and 4."""
+    """Measure the graph: real time and fast lockstep with 1, 2, 4 robots and today's graph."""
     global _PROBE
     from ampsphere_bringup.domain import claim_domain_id
     os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id())
@@ -129,14 +136,17 @@ def _graph_figures():
         worlds = {'single': 'flat_land'}
         worlds.update({f'{n}_robots': _world_file(tmp, n) for n in (1, 2, 4)})
         for label, world in worlds.items():
-            miss, cpu = _graph_phase(world, fast=False)
+            miss, cpu, parts = _graph_phase(world, fast=False)
+            for key, value in parts.items():
+                out[f'fleet_graph_realtime_{key}_{label}'] = _figure(
+                    value, 'us' if key.endswith('_us') else 'steps', 'report')
             why = 'no physics-loop diagnostics arrived'
             out[f'fleet_graph_realtime_miss_pct_{label}'] = (
                 {'value': round(miss, 4), 'unit': '%', 'target': '< 0.1'} if miss is not None
                 else {'value': None, 'unit': '%', 'target': '< 0.1', 'not_measured': why})
             out[f'fleet_graph_realtime_cpu_pct_{label}'] = _figure(cpu, '% of a core',
                                                                    'report')
-        for label in ('single', '1_robots', '4_robots'):
+        for label in ('single', '1_robots', '2_robots', '4_robots'):
             rate = _graph_phase(worlds[label], fast=True)
             out[f'fleet_graph_fast_lockstep_rtf_{label}'] = (
                 _figure(rate, 'x', 'report') if rate is not None else
