@@ -28,14 +28,13 @@ STEP = 0.5  # [s] setpoint step time of the harness
 def test_speed_step_on_water_settles_within_15_s():
     """If the speed setpoint steps 0 -> 0.3 m/s on water, then expect +-0.03 m/s in 15 s.
 
-    Measured on the climbing roll drive (docs/model.md Section 5; 0.3 m/s needs 93 % output,
-    its water top speed is 0.32 m/s): rise 1.4 s, overshoot 0 %, settled within +-0.03 m/s
-    3.7 s after the step, final error 0.003 m/s at 12 s (0.011 at 8 s: the near-saturated
-    approach is slow).
+    Measured on the climbing roll drive (docs/model.md Section 5; its water top speed is now
+    0.303 m/s, so 0.3 m/s needs nearly full output): settled within +-0.03 m/s 4.3 s after
+    the step (3.7 s before the roll rotor's inertia and the no-load loss were modelled).
     """
     r = run_closed_loop('water', 12.0, speed_setpoint=0.3, roll_params={}, record_rate=50.0)
     m = step_metrics(r['t'], r['speed'], 0.3, STEP, band=0.03)
-    assert m['settling_time'] <= 4.0 < 15.0
+    assert m['settling_time'] <= 5.0 < 15.0
     assert m['overshoot'] <= 0.10 < 0.20
     assert 0.5 < m['rise_time'] < 3.0
     assert abs(m['final_error']) < 0.01
@@ -64,10 +63,14 @@ def test_land_speed_step_with_the_land_set_does_not_ring():
     the rest of the rocking mode; the shared water set overshoots 196 %) and enters the 10 %
     band after ln(10) tau = 7.7 s (bound 12 s). Measured: 1.1 %, 9.3 s.
     """
+    from ampsphere_sim.calibrate import final_speed, full_throttle
+    from ampsphere_sim.model import default_params
     rp = _land_roll_params()
     k, zeta, omega_n = 0.60, 0.10, 3.16
     assert rp['kp'] == rp['kff'] == 0.0 and rp['ki'] <= zeta * omega_n / k
-    tau = 1.0 / (k * rp['ki'])
+    # The loop's time constant from the plant's gain now: the full-stick land speed [m/s].
+    land = full_throttle(default_params(), 'land', 15.0)
+    tau = 1.0 / (final_speed(land['t'], land['speed']) * rp['ki'])
     r = run_closed_loop('land', 12.0, speed_setpoint=0.3, roll_params=rp, record_rate=50.0)
     m = step_metrics(r['t'], r['speed'], 0.3, STEP, band=0.03)
     assert m['overshoot'] <= 0.05

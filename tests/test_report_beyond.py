@@ -11,6 +11,7 @@ from ampsphere_bringup.paper.beyond import (
     MEDIUM_SHORE,
     MEDIUM_WATER,
     pendulum_limit_deg,
+    pendulum_over_the_top,
     slope_limit,
     slope_world,
     undulation_metrics,
@@ -56,6 +57,15 @@ def test_pendulum_limit_is_ten_degrees():
 ])
 def test_slope_limit_is_the_first_zero_of_the_steady_speed(speeds, expected):
     assert slope_limit([0.0, 2.0, 4.0, 6.0], speeds) == pytest.approx(expected)
+
+
+def test_a_pendulum_over_the_top_is_told_from_a_swing():
+    """If the pendulum passes 0.9 pi (unwrapped or wrapped near +-pi), it went over the top."""
+    swing = np.radians([0.0, -40.0, -95.0, -60.0])   # a climbing start's largest swing
+    assert not pendulum_over_the_top(swing)
+    assert pendulum_over_the_top(np.radians([0.0, -120.0, -170.0, -250.0]))
+    assert pendulum_over_the_top(np.radians([0.0, -150.0, -175.0, 178.0, 120.0]))
+    assert not pendulum_over_the_top([])
 
 
 def test_slope_world_is_a_plane_of_that_slope():

@@ -75,3 +75,24 @@ def test_calibrate_refuses_a_negative_start_count(capsys):
     with pytest.raises(SystemExit) as err:
         calibrate.main(['--starts', '-1'])
     assert err.value.code == 2 and '--starts: must be >= 0' in capsys.readouterr().err
+
+
+@pytest.mark.parametrize('offset, from_start', [(1e-4, True), (3e-3, False)])
+def test_the_lowest_objective_of_the_starts_is_the_result(monkeypatch, offset, from_start):
+    """If a seeded start ends lower than the fixed start's fit, then it is the result."""
+    from ampsphere_sim.model import default_params
+    target = 0.0217  # a known objective: 0.5 ((roll_k_t - target) 100)^2, no model runs
+    figures = dict.fromkeys(('v_land', 'v_water_fins', 'v_water_bare'), 0.5)
+    monkeypatch.setattr(calibrate, 'measure', lambda params: {'k': params.roll_k_t, **figures})
+    monkeypatch.setattr(calibrate, 'residuals', lambda m: np.array([(m['k'] - target) * 100]))
+    fitted = default_params().with_overrides({'roll_k_t': target + 2e-3})  # objective 0.02
+    x = target + offset
+    out = {'free': ['roll_k_t'],
+           'multistart': [{'start': [0.03], 'x': [x], 'cost': 0.5 * (offset * 100) ** 2}]}
+    params, _, cost = calibrate._best_of_starts(fitted, {'k': fitted.roll_k_t}, 0.02, out)
+    if from_start:  # 5e-5 < 0.02
+        assert params.roll_k_t == pytest.approx(x) and cost == pytest.approx(5e-5)
+        assert out['shipped_from'].startswith('start')
+    else:  # 0.045 > 0.02: the fixed start's fit stays
+        assert params is fitted and cost == 0.02
+        assert out['shipped_from'] == 'fixed start'

@@ -173,12 +173,28 @@ def slope_limit(slopes, speeds) -> float:
     return float(s0 + (s1 - s0) * v0 / (v0 - v1))
 
 
+OVER_THE_TOP = 0.9 * math.pi  # [rad] a pendulum swing beyond this went over the top
+
+
+def pendulum_over_the_top(theta) -> bool:
+    """Return True if the pendulum angle series ``theta`` [rad] passed 0.9 pi (wrapped or not).
+
+    A robot whose pendulum turns over does not climb, whatever its mean speed: the drive
+    turns the pendulum instead of the shell (docs/model.md Section 5, slope limit).
+    """
+    theta = np.asarray(theta, float)
+    return bool(theta.size) and float(np.max(np.abs(theta))) > OVER_THE_TOP
+
+
 def analyse_slope(runs: Dict[str, Run]) -> Section:
-    speeds = []
+    speeds, flipped = [], []
     fig, axes = _figure(1, 2, size=(10.0, 3.8))
     for alpha in SLOPES_DEG:
         s = _state(runs[_slope_name(alpha)])
-        speeds.append(window_mean(s['t'], s['speed'], SLOPE_HOLD_S - 10.0, SLOPE_HOLD_S))
+        over = pendulum_over_the_top(s['theta'])
+        flipped += [alpha] if over else []
+        speeds.append(0.0 if over else window_mean(s['t'], s['speed'], SLOPE_HOLD_S - 10.0,
+                                                   SLOPE_HOLD_S))
         axes[0, 0].plot(s['t'], s['speed'], label=f'{alpha:g} deg', lw=0.9)
     _axes(axes[0, 0], 'time [s]', 'speed [m/s]')
     axes[0, 0].set_title('Full throttle from rest on dry slopes')
@@ -200,12 +216,17 @@ def analyse_slope(runs: Dict[str, Run]) -> Section:
               source='statics: M g R sin(alpha) <= m_r g l_OA'),
     ]
     metrics = {'slope_limit_deg': limit, 'pendulum_limit_deg': pendulum,
+               'pendulum_over_the_top_runs': float(len(flipped)),
                **{f'steady_speed_{a:g}deg': v for a, v in zip(SLOPES_DEG, speeds)}}
     text = ('The headless model on dry planes of 0 to 12 deg (friction 0.8), 16 fins, full ESC '
             f'duty from rest for {SLOPE_HOLD_S:g} s: the steady speed is the mean over the last '
             "10 s. The model's slope limit is where that speed falls to zero (interpolated); "
             "the pendulum's static limit asin(m_r l_OA / (M R)) is the steepest slope on which "
-            'any torque of the drive could hold the robot (the ballast horizontal).')
+            'any torque of the drive could hold the robot (the ballast horizontal). A run whose '
+            'pendulum goes over the top does not climb (speed taken as 0): the start swings '
+            'the pendulum, heavy with the roll rotor reflected through the gear, past the top '
+            'on slopes the drive cannot climb'
+            + (f' (here: {", ".join(f"{a:g}" for a in flipped)} deg).' if flipped else '.'))
     return Section('Slope', 'Slope limit: steady speed against slope at full throttle', text,
                    [('Left: speed over time per slope. Right: steady speed against slope, with '
                      "the model's and the pendulum's limits.", _png(fig))], checks, metrics,
