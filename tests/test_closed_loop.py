@@ -29,14 +29,15 @@ def test_speed_step_on_water_settles_within_15_s():
     """If the speed setpoint steps 0 -> 0.3 m/s on water, then expect +-0.03 m/s in 15 s.
 
     Measured on the climbing roll drive (docs/model.md Section 5; its water top speed is now
-    0.303 m/s, so 0.3 m/s needs nearly full output): settled within +-0.03 m/s 4.3 s after
-    the step (3.7 s before the roll rotor's inertia and the no-load loss were modelled).
+    0.303 m/s, so 0.3 m/s needs nearly full output): rise 3.7 s, settled within +-0.03 m/s
+    4.3 s after the step (1.4 s and 3.7 s before the roll rotor's inertia and the no-load
+    loss were modelled: the rotor's 0.27 kg m^2 slows the spin-up).
     """
     r = run_closed_loop('water', 12.0, speed_setpoint=0.3, roll_params={}, record_rate=50.0)
     m = step_metrics(r['t'], r['speed'], 0.3, STEP, band=0.03)
     assert m['settling_time'] <= 5.0 < 15.0
     assert m['overshoot'] <= 0.10 < 0.20
-    assert 0.5 < m['rise_time'] < 3.0
+    assert 0.5 < m['rise_time'] < 4.5
     assert abs(m['final_error']) < 0.01
     assert np.all(r['auto_engaged'][r['t'] >= STEP] == 1.0)
 
