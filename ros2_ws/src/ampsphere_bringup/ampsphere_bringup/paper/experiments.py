@@ -34,6 +34,12 @@ DRIVE_CAP = ('the drive that climbs 6 deg turns the shell at its land rate in th
              'the bounded coefficients')
 
 
+ROTOR_SPIN_UP = ("the roll motor's rotor reflected through the 300:1 gear (J_m N^2 = 0.27 kg m^2, "
+                 "8.8 x the shell) makes the 0.4 N m run a slow spin-up, steady only after "
+                 "about 30 s: over 15..20 s theta still drifts towards its balance "
+                 "(peak-to-peak), it does not oscillate (docs/model.md, Fig. 7)")
+
+
 # A pass's worth: 'fitted' (ampsphere calibrate fitted the model to it, or it follows from
 # fitted ones), 'configured' (a parameter sets it: ranges, timeouts, battery, PID gains).
 ROLES = {'fitted': 'fitted target', 'configured': 'configured value',
@@ -253,7 +259,7 @@ def analyse_fig7(runs: Dict[str, Run]) -> Section:
                                                    - damped['x'][late].mean()) ** 2))
     checks = [
         Check('Fig. 7', 'zeta 0.02: theta oscillation, last 5 s / first 5 s', 'decays',
-              decay, '-', 0.0, 0.1, '< 0.1'),
+              decay, '-', 0.0, 0.1, '< 0.1', deviation=ROTOR_SPIN_UP),
         Check('Fig. 7', 'zeta 0.02: peak |theta_dot| over 15..20 s', 'decays to zero',
               theta_dot_end, 'rad/s', 0.0, 0.05, '< 0.05 rad/s'),
         Check('Fig. 7', 'zeta 0: x_dot oscillation / zeta 0.02 (0.5..5 s)', 'larger',
