@@ -28,16 +28,16 @@ STEP = 0.5  # [s] setpoint step time of the harness
 def test_speed_step_on_water_settles_within_15_s():
     """If the speed setpoint steps 0 -> 0.3 m/s on water, then expect +-0.03 m/s in 15 s.
 
-    Measured on the climbing roll drive (docs/model.md Section 5; 0.3 m/s needs 93 % output,
-    its water top speed is 0.32 m/s): rise 1.4 s, overshoot 0 %, settled within +-0.03 m/s
-    3.7 s after the step, final error 0.003 m/s at 12 s (0.011 at 8 s: the near-saturated
-    approach is slow).
+    Measured on the climbing roll drive (docs/model.md Section 5; its water top speed is now
+    0.303 m/s, so 0.3 m/s needs nearly full output): rise 3.7 s, settled within +-0.03 m/s
+    4.3 s after the step (1.4 s and 3.7 s before the roll rotor's inertia and the no-load
+    loss were modelled: the rotor's 0.27 kg m^2 slows the spin-up).
     """
     r = run_closed_loop('water', 12.0, speed_setpoint=0.3, roll_params={}, record_rate=50.0)
     m = step_metrics(r['t'], r['speed'], 0.3, STEP, band=0.03)
-    assert m['settling_time'] <= 4.0 < 15.0
+    assert m['settling_time'] <= 5.0 < 15.0
     assert m['overshoot'] <= 0.10 < 0.20
-    assert 0.5 < m['rise_time'] < 3.0
+    assert 0.5 < m['rise_time'] < 4.5
     assert abs(m['final_error']) < 0.01
     assert np.all(r['auto_engaged'][r['t'] >= STEP] == 1.0)
 
@@ -66,6 +66,8 @@ def test_land_speed_step_with_the_land_set_does_not_ring():
     shipped defaults: the loop's gain scheduling (Section 3b) takes the land set from the
     medium; roll_pid_land.yaml holds the same set in both slots.
     """
+    from ampsphere_sim.calibrate import final_speed, full_throttle
+    from ampsphere_sim.model import default_params
     rp = _land_roll_params()
     land = {name: rp['land_' + name] for name in ('kp', 'ki', 'kd', 'kff', 'i_min', 'i_max')}
     assert land == {name: rp[name] for name in land}   # the file's set, in both slots
@@ -73,7 +75,9 @@ def test_land_speed_step_with_the_land_set_does_not_ring():
     assert {name: getattr(loop.schedule.land, name) for name in land} == land
     k, zeta, omega_n = 0.60, 0.10, 3.16
     assert land['kp'] == land['kff'] == 0.0 and land['ki'] <= zeta * omega_n / k
-    tau = 1.0 / (k * land['ki'])
+    # The loop's time constant from the plant's gain now: the full-stick land speed [m/s].
+    plant = full_throttle(default_params(), 'land', 15.0)
+    tau = 1.0 / (final_speed(plant['t'], plant['speed']) * land['ki'])
     r = run_closed_loop('land', 12.0, speed_setpoint=0.3, roll_params={}, record_rate=50.0)
     m = step_metrics(r['t'], r['speed'], 0.3, STEP, band=0.03)
     assert m['overshoot'] <= 0.05
