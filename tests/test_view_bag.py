@@ -148,3 +148,70 @@ def test_bag_play_with_the_view_attached_replays_the_scene(tmp_path, processes):
         wait_for(lambda: len({round(x, 3) for x in xs()}) >= 5, 120,
                  message='transforms of the replayed run')
     assert max(xs()) <= SPEED * DURATION + 1e-9 and max(xs()) > min(xs())
+
+
+FLEET = {'blue': (0.0, 0.2), 'red': (0.3, 0.0)}  # robot -> (vx, vy) [m/s]
+FLEET_S = 4.0
+
+
+def make_fleet_run(path):
+    """Write a fleet's bag: /NAME/state of each robot, frames NAME/odom, 50 Hz, straight."""
+    with BagWriter(str(path)) as writer:
+        for name in FLEET:
+            writer.add_topic(f'/{name}/state', 'ampsphere_msgs/msg/RobotState')
+        for i in range(int(FLEET_S * 50) + 1):
+            t = T0 + i * 20_000_000
+            for k, (name, (vx, vy)) in enumerate(FLEET.items()):
+                writer.write_object(f'/{name}/state', {
+                    'header': {'stamp': {'sec': t // 10**9, 'nanosec': t % 10**9},
+                               'frame_id': f'{name}/odom'},
+                    'x': vx * i * 0.02, 'y': 2.0 * k + vy * i * 0.02, 'z': RADIUS,
+                    'medium': 0}, t + k)
+
+
+def test_bag_viz_draws_every_robot_of_a_fleet(tmp_path):
+    """If a fleet's bag drew one robot, or the robots alike, then this fails."""
+    from ampsphere_view.scene import robot_color
+    from ampsphere_view.viz import write_viz
+
+    bag = tmp_path / 'fleet'
+    make_fleet_run(bag)
+    path, counts = write_viz(str(bag))
+    assert set(counts) == {'/view/scene', '/view/world', '/view/tf'}  # the fleet view's
+    tfs, scenes = [], []
+    with open(path, 'rb') as handle:
+        for schema, channel, message in make_reader(handle).iter_messages():
+            cls = protobuf_class(schema.name, __import__('base64').b64encode(schema.data))
+            decoded = cls.FromString(message.data)
+            if channel.topic == '/view/tf':
+                tfs.append((message.log_time, decoded))
+            elif channel.topic == '/view/scene':
+                scenes.append(decoded)
+    latest = {}  # entity id -> its newest version (each robot's updates come apart)
+    for update in scenes:
+        latest.update({e.id: e for e in update.entities})
+    for rank, name in enumerate(sorted(FLEET)):  # colours by rank of the sorted topics
+        vx, vy = FLEET[name]
+        k = list(FLEET).index(name)  # its rank in the bag: y offset and log-time offset
+        mine = [(t, x) for t, x in tfs if any(f.child_frame_id == f'{name}/base_link'
+                                              for f in x.transforms)]
+        assert len(mine) == pytest.approx(FLEET_S * 20, abs=2)  # each at the view's 20 Hz
+        for t, tf in mine:
+            frames = {f.child_frame_id: f for f in tf.transforms}
+            assert frames[f'{name}/odom'].parent_frame_id == 'world'
+            base = frames[f'{name}/base_link']
+            assert base.parent_frame_id == f'{name}/odom'
+            s = (t - T0 - k) * 1e-9
+            assert base.translation.x == pytest.approx(vx * s, abs=1e-6)
+            assert base.translation.y == pytest.approx(2.0 * k + vy * s, abs=1e-6)
+        shell = latest[f'{name}/shell']
+        assert shell.frame_id == f'{name}/shell'
+        color = shell.spheres[0].color
+        assert (color.r, color.g, color.b) == pytest.approx(robot_color(rank))
+        assert latest[f'{name}/label'].texts[0].text == name
+        trail = latest[f'{name}/trail']
+        assert trail.frame_id == f'{name}/odom'
+        end = trail.lines[0].points[-1]
+        assert (end.x, end.y) == pytest.approx(
+            (vx * FLEET_S, 2.0 * k + vy * FLEET_S), abs=0.02)
+    assert robot_color(0) != robot_color(1)

@@ -289,7 +289,9 @@ def _add_viz(sub):
     viz.add_argument('bag', help='bag directory')
     viz.add_argument('-o', '--output', default=None,
                      help='companion file (default BAG/viz/<name>_scene.mcap)')
-    viz.add_argument('--topic', default=None, help='RobotState topic (default: the only one)')
+    viz.add_argument('--topic', default=None,
+                     help="RobotState topic (default: every one; several, a fleet's "
+                     '/NAME/state, each robot in its colour with its name)')
     viz.add_argument('--rate', type=_pos_float, default=20.0,
                      help='[Hz] of log time, transforms (default 20)')
     viz.add_argument('--entity-rate', type=_pos_float, default=2.0,
