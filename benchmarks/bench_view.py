@@ -1,6 +1,6 @@
 """Benchmark: what the camera and the Foxglove view cost the graph, side by side.
 
-The same phases as ``bench_graph.py`` (same code), each run for three setups, one after the
+The same phases as ``bench_graph.py`` (same code), each run for four setups, one after the
 other, so that the machine's load is shared alike:
 
 * ``bare``: ``ampsphere up --no-camera`` (the graph as before issue 12);
@@ -11,11 +11,17 @@ other, so that the machine's load is shared alike:
 * ``view_camera``: ``ampsphere up --view`` with the client also watching the camera images
   (the camera renders 10 JPEGs a second).
 
-Figures: ``physics_deadline_miss_percent.SETUP`` (real time, 1 kHz loop, target < 0.1 %),
-``graph_cpu_percent.SETUP`` (every process of ``up``, real time), ``graph_rtf_fast.SETUP``
-(fast lockstep flying water_straight) and ``rtf_loss_percent.SETUP`` against ``bare``
-(target <= 10 %). Real time: 10 s each. Fast: one run each (``--runs N``: N, interleaved,
-the median reported). Prints one JSON object.
+Figures (``_figures.figure``): ``physics_deadline_miss_percent.SETUP`` (real time, 1 kHz
+loop, target < 0.1 %), ``graph_cpu_percent.SETUP`` (every process of ``up``, real time),
+``graph_rtf_fast.SETUP`` (fast lockstep flying water_straight: the median of ``--runs N``
+runs, default 3, the setups interleaved so that the load is shared alike) and
+``rtf_loss_percent.SETUP`` against the same run's ``bare`` (target <= 10 %);
+``graph_cpu_ms_per_tick_fast.SETUP`` / ``view_cpu_ms_per_tick_fast.SETUP``: CPU of all the
+graph's processes / of the view process per 10 ms of simulated time (median);
+``view_client_messages_fast.SETUP``: what the client received during the fast runs, by topic
+(a fast run of a view setup starts its mission only once the client has received the
+transforms, the scene and a relayed ``state``); ``load_average_1min`` at start and end.
+Real time: 10 s each. Prints one JSON object.
 """
 
 import json
@@ -25,12 +31,12 @@ import socket
 import statistics
 import sys
 import threading
-import time
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / 'tests'))
 
+from _figures import figure  # noqa: E402
 from ampsphere_bringup.domain import claim_domain_id  # noqa: E402
 from bench_graph import fast_phase, Probe, realtime_phase  # noqa: E402
 
@@ -45,13 +51,19 @@ def free_port():
 
 
 class Watcher:
-    """A Foxglove client that keeps connecting to ``port`` and subscribes to WATCHED."""
+    """A Foxglove client that keeps connecting to ``port`` and subscribes to WATCHED.
+
+    :meth:`watching` is true once the client of the current graph has received the
+    transforms, the scene and a relayed ``state`` (the fast run waits for it);
+    :meth:`counts` says how many messages of each topic it has received so far.
+    """
 
     def __init__(self, port):
         self.port = port
         self.camera = False  # also watch the camera images
         self.stop = threading.Event()
-        self.received = 0
+        self.client = None
+        self.totals = {}  # topic -> messages of the connections before the current one
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
 
@@ -62,20 +74,37 @@ class Watcher:
                 client = FoxgloveClient(f'ws://127.0.0.1:{self.port}', timeout=2.0,
                                         decode=False)
             except Exception:  # noqa: BLE001 - not up yet
-                time.sleep(0.5)
+                self.stop.wait(0.5)
                 continue
             try:
-                client.wait_topics(WATCHED[:3], timeout=60.0)
-                time.sleep(2.0)  # the relay picks the graph's topics up
+                client.wait_topics(WATCHED[:4], timeout=60.0)
                 client.subscribe(*[t for t in WATCHED if t in client.by_topic
                                    and (self.camera or 'camera' not in t)])
+                self.client = client
                 while not self.stop.is_set() and not client.closed:
-                    time.sleep(0.2)
-                    self.received = sum(len(v) for v in client.messages.values())
+                    self.stop.wait(0.2)
             except Exception:  # noqa: BLE001 - graph gone: reconnect to the next one
                 pass
             finally:
+                self.client = None
+                for topic, values in client.messages.items():
+                    self.totals[topic] = self.totals.get(topic, 0) + len(values)
+                client.messages.clear()
                 client.close()
+
+    def counts(self):
+        client = self.client
+        out = dict(self.totals)
+        if client is not None:
+            for topic, values in list(client.messages.items()):
+                out[topic] = out.get(topic, 0) + len(values)
+        return out
+
+    def watching(self):
+        client = self.client
+        return client is not None and not client.closed and all(
+            client.messages.get(t) for t in ('/ampsphere/view/tf', '/ampsphere/view/scene',
+                                             '/ampsphere/state'))
 
     def close(self):
         self.stop.set()
@@ -94,44 +123,81 @@ def miss(d):
     return round(100.0 * int(d.get('deadline_misses', 0)) / steps, 4) if steps else -1.0
 
 
+def fast_runs(probe, watcher, configs, runs):
+    """Fast lockstep, every setup in turn, ``runs`` times: RTFs, CPU per tick, client msgs."""
+    rtf = {name: [] for name in configs}
+    cpu = {name: {} for name in configs}
+    seen = {name: {} for name in configs}
+    for _ in range(runs):
+        for name, args in configs.items():
+            watcher.camera = name == 'view_camera'
+            viewed = '--view' in args
+            before = watcher.counts()
+            value, per_node, _ = fast_phase(probe, *args,
+                                            ready=watcher.watching if viewed else None)
+            after = watcher.counts()
+            rtf[name].append(value)
+            for node, ms in per_node.items():
+                cpu[name].setdefault(node, []).append(ms)
+            for topic, n in after.items():
+                seen[name][topic] = seen[name].get(topic, 0) + n - before.get(topic, 0)
+    return rtf, cpu, seen
+
+
+def median(values):
+    values = [v for v in values if v is not None]
+    return statistics.median(values) if values else None
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
-    runs = 1  # make bench: one fast run per setup (``--runs 3`` for a median of three)
+    runs = 3  # fast runs per setup, interleaved: the median is reported
     if '--runs' in argv:
         runs = int(argv[argv.index('--runs') + 1])
     os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id())
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    load0 = os.getloadavg()[0]
     probe = Probe()
     configs, port = setups()
     watcher = Watcher(port)
-    rt, fast = {}, {name: [] for name in configs}
+    rt = {}
     try:
         for name, args in configs.items():  # real time: misses and CPU
             watcher.camera = name == 'view_camera'
             _, cpu, diag = realtime_phase(probe, *args, latency=False)
             rt[name] = (miss(diag), cpu, int(diag.get('steps', 0)))
-        for _ in range(runs):  # fast lockstep, interleaved
-            for name, args in configs.items():
-                watcher.camera = name == 'view_camera'
-                fast[name].append(fast_phase(probe, *args)[0])
+        fast, cpu, seen = fast_runs(probe, watcher, configs, runs)
     finally:
         watcher.close()
-    rtf = {name: statistics.median(values) for name, values in fast.items()}
     figures = {}
+    bare = median(fast['bare'])
     for name in configs:
-        figures[f'physics_deadline_miss_percent.{name}'] = {
-            'value': rt[name][0], 'unit': '%', 'target': '< 0.1', 'steps': rt[name][2]}
-        figures[f'graph_cpu_percent.{name}'] = {'value': round(rt[name][1], 1),
-                                                'unit': '% of a core', 'target': 'report'}
-        figures[f'graph_rtf_fast.{name}'] = {'value': round(rtf[name], 2), 'unit': 'x',
-                                             'runs': [round(v, 2) for v in fast[name]],
-                                             'target': 'report'}
-        if name != 'bare' and rtf['bare'] > 0:
-            figures[f'rtf_loss_percent.{name}'] = {
-                'value': round(100.0 * (1.0 - rtf[name] / rtf['bare']), 1), 'unit': '%',
-                'target': '<= 10'}
-    figures['view_client_messages'] = {'value': watcher.received, 'unit': 'messages',
-                                       'target': 'report'}
+        figures[f'physics_deadline_miss_percent.{name}'] = figure(
+            rt[name][0] if rt[name][2] else None, '%', '< 0.1', steps=rt[name][2])
+        figures[f'graph_cpu_percent.{name}'] = figure(rt[name][1], '% of a core', 'report',
+                                                      digits=1)
+        rtf = median(fast[name])
+        figures[f'graph_rtf_fast.{name}'] = figure(
+            rtf, 'x', 'report', digits=2, why='a fast run did not log its mission',
+            runs=[None if v is None else round(v, 2) for v in fast[name]])
+        per_node = {node: median(v) for node, v in cpu[name].items()}
+        figures[f'graph_cpu_ms_per_tick_fast.{name}'] = figure(
+            sum(v for v in per_node.values() if v is not None), 'ms per 10 ms simulated',
+            'report', digits=2)
+        if 'view' in per_node:
+            figures[f'view_cpu_ms_per_tick_fast.{name}'] = figure(
+                per_node['view'], 'ms per 10 ms simulated', 'report', digits=3)
+        if name != 'bare':
+            loss = 100.0 * (1.0 - rtf / bare) if rtf and bare else None
+            figures[f'rtf_loss_percent.{name}'] = figure(loss, '%', '<= 10', digits=1,
+                                                         why='no fast figure to compare')
+        if name.startswith('view'):
+            got = {t: n for t, n in seen[name].items() if n}
+            figures[f'view_client_messages_fast.{name}'] = figure(
+                sum(got.values()) if got else None, 'messages', 'report',
+                why='the client received nothing', by_topic=got)
+    figures['load_average_1min'] = figure(round(load0, 2), '-', 'report',
+                                          end=round(os.getloadavg()[0], 2))
     print(json.dumps(figures))
     probe.rclpy.try_shutdown()
     return 0

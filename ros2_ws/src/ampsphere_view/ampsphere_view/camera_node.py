@@ -13,7 +13,6 @@ fast mode it still renders at ``rate_hz`` of wall time (frames stamped with simu
 """
 
 import math
-import os
 import time
 
 from ampsphere_msgs.msg import ReceiverStatus, RobotState
@@ -28,6 +27,7 @@ from sensor_msgs.msg import CameraInfo, CompressedImage
 
 from .camera import CameraModel, encode_jpeg, no_signal_image, Renderer
 from .kinematics import camera_pose
+from .niceness import nice_process
 from .viewparams import camera_config, CAMERA_SPECS
 from .worldview import load_scene_world, WorldViewError
 
@@ -47,11 +47,8 @@ class CameraNode(Node):
             self.world = load_scene_world(cfg['world'], cfg['medium'])
         except WorldViewError as exc:
             raise ValueError(str(exc)) from None
-        if cfg['nice']:
-            try:
-                os.nice(cfg['nice'])
-            except OSError:
-                pass
+        # Every thread, the middleware's too (os.nice alone left them at 0).
+        nice_process(cfg['nice'])
         self.model = CameraModel(cfg['width'], cfg['height'], math.radians(cfg['hfov_deg']))
         self.renderer = Renderer(self.model, self.world, cfg['samples'], cfg['max_distance'])
         self.quality = cfg['jpeg_quality']

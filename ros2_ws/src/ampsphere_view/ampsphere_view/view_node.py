@@ -21,7 +21,7 @@ import threading
 
 from ampsphere_bag.ros.util import import_message
 from ampsphere_msgs.msg import RobotState
-from ampsphere_ros.clock import NodeClock, run_node
+from ampsphere_ros.clock import run_node
 from ampsphere_ros.latest import LatestMessage
 from ampsphere_ros.params import declare_specs, frame_prefix, values, where
 from ampsphere_ros.qos import LATEST
@@ -34,7 +34,9 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 
 from .inputs import check_state, ClientMessageError, InputCounts, stamp_ns, twist_from_json
+from .niceness import nice_process
 from .ros.params_bridge import ParamBridge
+from .ros.polled_clock import PolledClock
 from .ros.relay import Relay
 from .scene import robot_color, SceneBuilder
 from .server import ViewServer, ViewServerError
@@ -84,17 +86,16 @@ class ViewNode(Node):
         declare_specs(self, VIEW_SPECS)
         cfg = view_config(values(self, VIEW_SPECS), where(self))
         self.cfg = cfg
-        # Under use_sim_time, rclpy's own /clock subscription would raise in its callback on a
-        # hostile time (a negative second) and end the node: NodeClock's replaces it, refusing
-        # and counting such a message (clock_rejected). The view's timers run on wall time.
-        self.clock = NodeClock(self)
+        # Under use_sim_time rclpy's own /clock subscription would wake the executor on every
+        # tick (about 1000 a second of wall time in fast lockstep) and raise in its callback
+        # on a hostile time: PolledClock replaces it by a raw reader the scene's timer takes,
+        # refusing and counting a tick that is no time (clock_rejected). The view's timers
+        # run on wall time.
+        self.clock = PolledClock(self)
         self.counts = InputCounts()
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        if cfg['nice']:
-            try:
-                os.nice(cfg['nice'])
-            except OSError:
-                pass
+        # Every thread, the middleware's too (os.nice alone left them at 0).
+        nice_process(cfg['nice'])
         self.prefix = frame_prefix(self)
         ns = self.get_namespace().rstrip('/')
         self.ns = ns
@@ -185,7 +186,10 @@ class ViewNode(Node):
         return robot.last  # paused or slow graph: the scene stays for new clients
 
     def _tick(self):
+        self.clock.poll()
         s = self.server
+        # A channel no client subscribes to is not built (the SDK knows its sinks).
+        tf_on, scene_on, world_on = s.tf.has_sinks(), s.scene.has_sinks(), s.world.has_sinks()
         first = True
         for robot in self.robots:
             last = self._take_state(robot)
@@ -197,13 +201,14 @@ class ViewNode(Node):
             if first:
                 self.graph_time_ns = t_ns
                 s.broadcast_time(t_ns)
-            s.tf.log(b.transforms(state, t_ns, WORLD_FRAME if robot.name else ''),
-                     log_time=t_ns)
+            if tf_on:
+                s.tf.log(b.transforms(state, t_ns, WORLD_FRAME if robot.name else ''),
+                         log_time=t_ns)
             # Entities are frame-locked and persist in Foxglove: sent now and then, for new
             # clients and the trail; the transforms move them in between.
-            if self.ticks % self.entity_every == 0:
+            if scene_on and self.ticks % self.entity_every == 0:
                 s.scene.log(b.robot_update(t_ns), log_time=t_ns)
-            if first and self.ticks % self.world_every == 0:
+            if first and world_on and self.ticks % self.world_every == 0:
                 s.world.log(b.world_update((state['x'], state['y']), t_ns * 1e-9, t_ns),
                             log_time=t_ns)
             first = False
@@ -328,6 +333,7 @@ class ViewNode(Node):
     def destroy_node(self):
         self.relay.close()
         self.server.stop()
+        self.clock.destroy()
         self.relay_node.destroy_node()
         return super().destroy_node()
 

@@ -42,7 +42,27 @@ class WantedTopics:
 
 
 class LazyRecorder(Recorder):
-    """A recorder that also unsubscribes from topics its selector no longer takes."""
+    """A recorder that also unsubscribes from topics its selector no longer takes.
+
+    ``min_pass_ns``: at least this long between two passes of its wait set (0: none). A pass
+    takes every message queued on every topic, so a topic of up to ``depth`` messages a pass
+    loses nothing; a faster one (the state at 1 kHz of wall time in fast lockstep, which the
+    sink decimates anyway) no longer wakes the relay once per message.
+    """
+
+    def __init__(self, *args, min_pass_ns=0, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.min_pass_ns = int(min_pass_ns)
+        self._next_pass_ns = 0
+
+    def spin_once(self, timeout_ns):
+        if self.min_pass_ns:
+            wait_ns = self._next_pass_ns - time.monotonic_ns()
+            if wait_ns > 0:
+                time.sleep(wait_ns * 1e-9)  # pacing (messages queue meanwhile), not a sync
+                timeout_ns = max(0, timeout_ns - wait_ns)
+            self._next_pass_ns = time.monotonic_ns() + self.min_pass_ns
+        return super().spin_once(timeout_ns)
 
     def discover(self):
         for name in [n for n in self.subs if not self.selector.take(n, ())]:
@@ -111,7 +131,8 @@ class Relay:
         self.advertise_all = advertise
         self.wanted = WantedTopics()
         self.recorder = LazyRecorder(node, self.sink, self.wanted, polling_interval=0.5,
-                                     depth=10, announce=lambda text: _LOG.debug('%s', text))
+                                     depth=10, announce=lambda text: _LOG.debug('%s', text),
+                                     min_pass_ns=self.sink.min_gap_ns)
         self._skipped = set()
         self.stop = False
         self.thread = threading.Thread(target=self._run, name='relay', daemon=True)
