@@ -29,8 +29,8 @@ VIEW_SPECS = (
     ParamSpec('world_rate_hz', 1.0, 'Hz', 'rate of the ground / water / transmitter scene, '
               'at most scene_rate_hz', min=0.01, max=100.0, read_only=True),
     ParamSpec('relay_max_rate_hz', 100.0, 'Hz', 'a relayed topic faster than this (of wall '
-              'time: fast mode) is decimated to it; 0 = never', min=0.0, max=1e6,
-              read_only=True),
+              'time: fast mode) is decimated to it, and the relay wakes at most this often '
+              '(taking what queued meanwhile); 0 = never', min=0.0, max=1e6, read_only=True),
     ParamSpec('trail_seconds', 30.0, 's', 'length of the trail', min=0.1, max=3600.0,
               read_only=True),
     ParamSpec('extent', 15.0, 'm', 'half-width of the ground and water patch drawn around '
@@ -51,8 +51,8 @@ VIEW_SPECS = (
               read_only=True),
     ParamSpec('relay_exclude', '', '-', 'regular expression of topics not to offer',
               read_only=True),
-    ParamSpec('nice', 5, '-', 'niceness added to the view process (it yields the CPU to the '
-              'graph)', read_only=True, **_NICE),
+    ParamSpec('nice', 5, '-', 'niceness added to every thread of the view process, the '
+              "middleware's too (it yields the CPU to the graph)", read_only=True, **_NICE),
     ParamSpec('services', True, '-', "offer the graph's Trigger / SetBool services to "
               'Foxglove clients', read_only=True),
     ParamSpec('parameters', True, '-', "offer the graph nodes' parameters to Foxglove "
@@ -77,8 +77,8 @@ CAMERA_SPECS = (
     ParamSpec('world', '', '-', "world to render ('' = the medium's: flat land or calm water)",
               read_only=True),
     ParamSpec('medium', 'water', '-', _MEDIUM, read_only=True),
-    ParamSpec('nice', 10, '-', 'niceness added to the camera process (rendering yields the '
-              'CPU to the physics)', read_only=True, **_NICE),
+    ParamSpec('nice', 10, '-', 'niceness added to every thread of the camera process '
+              '(rendering yields the CPU to the physics)', read_only=True, **_NICE),
 )
 
 

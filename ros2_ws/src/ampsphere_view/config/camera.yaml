@@ -11,4 +11,4 @@
     max_distance: 300.0    # [m] farthest ground drawn, 1-5000
     world: ''              # [-] world to render ('' = the medium's)
     medium: water          # [-] 'water' or 'land' (the world when 'world' is empty)
-    nice: 10               # [-] niceness added to the process, 0-19
+    nice: 10               # [-] niceness added to every thread of the process, 0-19

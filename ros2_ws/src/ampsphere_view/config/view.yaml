@@ -7,7 +7,7 @@
     scene_rate_hz: 20.0    # [Hz] transforms and server time, 0.1-100
     entity_rate_hz: 2.0    # [Hz] robot entities and trail (they persist), 0.01-100, <= scene
     world_rate_hz: 1.0     # [Hz] ground / water / transmitter, 0.01-100, <= scene
-    relay_max_rate_hz: 100.0  # [Hz] relayed topics faster are decimated, 0-1e6; 0 = never
+    relay_max_rate_hz: 100.0  # [Hz] relayed topics faster are decimated (the relay wakes at most this often), 0-1e6; 0 = never
     trail_seconds: 30.0    # [s] length of the trail, 0.1-3600
     extent: 15.0           # [m] half-width of the ground and water patch, 0.5-500
     world: ''              # [-] world to draw ('' = the medium's)
@@ -18,7 +18,7 @@
     control_range: 500.0   # [m] control range ring (Table 1), 1-1e5
     relay: true            # [-] offer every ROS topic (subscribed while a client watches it)
     relay_exclude: ''      # [-] regular expression of topics not to offer
-    nice: 5                # [-] niceness added to the view process, 0-19
+    nice: 5                # [-] niceness added to every thread of the view process, 0-19
     services: true         # [-] offer the graph's Trigger / SetBool services to Foxglove
     parameters: true       # [-] offer the graph nodes' parameters (get / set) to Foxglove
     robots: ''             # [-] several robots: their names, comma-separated ('' = the one robot of the namespace)
