@@ -19,8 +19,10 @@ runs, default 3, the setups interleaved so that the load is shared alike) and
 ``graph_cpu_ms_per_tick_fast.SETUP`` / ``view_cpu_ms_per_tick_fast.SETUP``: CPU of all the
 graph's processes / of the view process per 10 ms of simulated time (median);
 ``view_client_messages_fast.SETUP``: what the client received during the fast runs, by topic
-(a fast run of a view setup starts its mission only once the client has received the
-transforms, the scene and a relayed ``state``); ``load_average_1min`` at start and end.
+(every fast run starts its mission SETTLE_S after the graph is up, a view setup's only once
+the client has also received the transforms, the scene and a relayed ``state``: a mission
+started at once shared the CPU with the graph's start-up, which favoured the setups that
+waited for their client); ``load_average_1min`` at start and end.
 Real time: 10 s each. Prints one JSON object.
 """
 
@@ -31,6 +33,7 @@ import socket
 import statistics
 import sys
 import threading
+import time
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -40,6 +43,7 @@ from _figures import figure  # noqa: E402
 from ampsphere_bringup.domain import claim_domain_id  # noqa: E402
 from bench_graph import fast_phase, Probe, realtime_phase  # noqa: E402
 
+SETTLE_S = 8.0  # [s] after 'graph up', before the mission, in every setup
 WATCHED = ('/ampsphere/view/scene', '/ampsphere/view/world', '/ampsphere/view/tf',
            '/ampsphere/state', '/ampsphere/camera/image/compressed')
 
@@ -123,6 +127,18 @@ def miss(d):
     return round(100.0 * int(d.get('deadline_misses', 0)) / steps, 4) if steps else -1.0
 
 
+def settled(condition):
+    """Return a ``ready`` check: SETTLE_S after its first call (the graph up) and ``condition``."""
+    since = []
+
+    def ready():
+        now = time.monotonic()
+        if not since:
+            since.append(now)
+        return now - since[0] >= SETTLE_S and condition()
+    return ready
+
+
 def fast_runs(probe, watcher, configs, runs):
     """Fast lockstep, every setup in turn, ``runs`` times: RTFs, CPU per tick, client msgs."""
     rtf = {name: [] for name in configs}
@@ -133,8 +149,11 @@ def fast_runs(probe, watcher, configs, runs):
             watcher.camera = name == 'view_camera'
             viewed = '--view' in args
             before = watcher.counts()
-            value, per_node, _ = fast_phase(probe, *args,
-                                            ready=watcher.watching if viewed else None)
+            # Every setup settles alike before its mission (a view setup also until the
+            # client watches): a mission started at once shares the CPU with the graph's
+            # own start-up, which alone made bare look slower than the view.
+            value, per_node, _ = fast_phase(probe, *args, ready=settled(
+                watcher.watching if viewed else (lambda: True)))
             after = watcher.counts()
             rtf[name].append(value)
             for node, ms in per_node.items():
