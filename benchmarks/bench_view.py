@@ -151,7 +151,7 @@ def fast_runs(probe, watcher, configs, runs):
             before = watcher.counts()
             # Every setup settles alike before its mission (a view setup also until the
             # client watches): a mission started at once shares the CPU with the graph's
-            # own start-up, which alone made bare look slower than the view.
+            # own start-up (bare, not waiting for a client, measured slower than the view).
             value, per_node, _ = fast_phase(probe, *args, ready=settled(
                 watcher.watching if viewed else (lambda: True)))
             after = watcher.counts()
