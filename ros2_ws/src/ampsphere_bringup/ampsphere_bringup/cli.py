@@ -31,7 +31,7 @@ SUBCOMMANDS = {
     'up': ('ampsphere_bringup.up', 'main', 'start the node graph (one process per node)'),
     'teleop': ('ampsphere_bringup.teleop', 'main',
                "fly the robot: the pilot's transmitter, by keyboard or a mission"),
-    'echo': ('ampsphere_bringup.echo', 'main',
+    'echo': ('ampsphere_bringup.ros2cli.main', 'echo_main',
              'print the messages of a topic (alias of topic echo)'),
     'topic': ('ampsphere_bringup.ros2cli.main', 'topic_main',
               'ros2 topic: list, info, type, find, hz, bw, delay, echo, pub'),
@@ -42,6 +42,8 @@ SUBCOMMANDS = {
                 'ros2 service: list, type, find, call'),
     'interface': ('ampsphere_bringup.ros2cli.main', 'interface_main',
                   'ros2 interface: list, show, packages, package'),
+    'daemon': ('ampsphere_bringup.ros2cli.daemon', 'daemon_main',
+               "the verbs' graph daemon (ros2 daemon): start, stop, status"),
     'bag': ('ampsphere_bag.cli', 'main',
             'record, play, info, export, recover, analyze bags (ros2 bag)'),
     'view': ('ampsphere_view.cli', 'main',
@@ -72,14 +74,23 @@ def build_parser():
     return parser
 
 
+def _installed(name):
+    """Return True if subcommand ``name``'s module is installed (only that one is looked up)."""
+    module = SUBCOMMANDS.get(name, (None,))[0]
+    return name in SUBCOMMANDS and (module is None
+                                    or importlib.util.find_spec(module) is not None)
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser()
     if not argv or argv[0] in ('-h', '--help'):
-        parser.print_help()
+        build_parser().print_help()
         return 0 if argv else 2
     name, rest = argv[0], argv[1:]
-    if name not in available():
+    # Only the asked subcommand's module is looked up: finding them all imports every
+    # package's __init__ (a verb answered by the daemon must start in well under 1 s).
+    if not _installed(name):
+        parser = build_parser()
         parser.print_usage(sys.stderr)
         sys.stderr.write(f"ampsphere: error: unknown subcommand '{name}' "
                          f"(choose from {', '.join(available())})\n")

@@ -3,6 +3,7 @@
 import contextlib
 import os
 import sys
+import threading
 import time
 
 import rclpy
@@ -16,6 +17,7 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
+from . import notes
 from .args import DEFAULT_SPIN_TIME
 from .core import ToolError
 
@@ -26,6 +28,24 @@ SETTLE = 0.6
 MIN_WAIT = 0.5  # [s] discovery always gets this long before a listing is trusted
 MAX_WAIT = 10.0  # [s] a listing of a graph that never stops changing is printed after this
 WAITING_NOTE = 0.5  # [s] after this, a verb waiting for an entity says so on stderr
+# In the daemon (daemon_server), each request thread's ``request`` (its client) and ``daemon``
+# (the context its nodes are made in, the time the graph last changed); unset elsewhere.
+served = threading.local()
+
+
+def _daemon():
+    return getattr(served, 'daemon', None)
+
+
+def cancelled():
+    """Return True if this request's client has hung up (only ever in the daemon)."""
+    request = getattr(served, 'request', None)
+    return request is not None and request.cancelled.is_set()
+
+
+def _check_cancelled():
+    if cancelled():
+        raise ToolError('the client went away')
 
 
 class TopicReader:
@@ -66,27 +86,50 @@ def spin_until(node, future, timeout):
     from rclpy.executors import SingleThreadedExecutor
     executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
+    end = None if timeout is None else time.monotonic() + timeout
     try:
-        executor.spin_until_future_complete(future, timeout_sec=timeout)
+        # In slices, so that a request of the daemon whose client hung up ends.
+        while not future.done() and (end is None or time.monotonic() < end):
+            _check_cancelled()
+            left = 0.1 if end is None else min(0.1, end - time.monotonic())
+            executor.spin_until_future_complete(future, timeout_sec=max(0.0, left))
     finally:
         executor.remove_node(node)
         executor.shutdown(timeout_sec=0.1)
 
 
+def make_node(name, context):
+    """Create a verbs' node in ``context``: no parameter services, rosout or type service.
+
+    No ~/get_type_description service: a verb's node serves nothing, and that service alone
+    (its type support import) took more than half of the node's creation time.
+    """
+    from rclpy.parameter import Parameter
+    no_type_service = Parameter('start_type_description_service', value=False)
+    return rclpy.create_node(name, context=context, start_parameter_services=False,
+                             enable_rosout=False, parameter_overrides=[no_type_service])
+
+
 @contextlib.contextmanager
 def cli_node(name='_ros2cli'):
-    """Yield a hidden node (name starts with '_') in its own context; always clean up."""
-    from rclpy.parameter import Parameter
+    """Yield a hidden node (name starts with '_') in its own context; always clean up.
+
+    In the daemon, the node is made in the daemon's context instead: it shares the daemon's
+    participant, and so the graph that participant has discovered already.
+    """
+    daemon = _daemon()
+    if daemon is not None:
+        node = make_node(daemon.node_name(name), daemon.context)
+        try:
+            yield node
+        finally:
+            node.destroy_node()
+        return
     context = rclpy.Context()
     rclpy.init(context=context)
     node = None
-    # No ~/get_type_description service: a verb's node serves nothing, and that service alone
-    # (its type support import) took more than half of the node's creation time.
-    no_type_service = Parameter('start_type_description_service', value=False)
     try:
-        node = rclpy.create_node(f'{name}_{os.getpid()}', context=context,
-                                 start_parameter_services=False, enable_rosout=False,
-                                 parameter_overrides=[no_type_service])
+        node = make_node(f'{name}_{os.getpid()}', context)
         yield node
     finally:
         if node is not None:
@@ -109,7 +152,7 @@ def executor_for(node):
 def settled(node, probe, spin_time):
     """Return ``probe()`` once discovery has settled, or after ``spin_time`` [s] if given.
 
-    Settled: another node than ours is known, the node of every topic endpoint is known
+    Settled: a node other than the verbs' own is known, the node of every topic endpoint is known
     (a participant's endpoints often arrive before its node names), and neither the set of
     nodes nor ``probe()`` changed for SETTLE s (and at least MIN_WAIT s passed). Without a
     daemon caching the graph, this is what a listing has to wait for. Should the graph still
@@ -124,21 +167,25 @@ def settled(node, probe, spin_time):
     def snapshot():
         return (sorted(node.get_node_names_and_namespaces()), probe())
 
-    own = 1  # our own node is always in the list
     start = time.monotonic()
+    daemon = _daemon()
+    # In the daemon, discovery began when the daemon did, and the graph has held still since
+    # its last change: a graph that has settled is answered at once. The client's own
+    # watchdog (notes.py) says that it is still waiting, so the daemon does not.
+    began = start if daemon is None else daemon.started
+    changed = start if daemon is None else daemon.last_change
     last = snapshot()
-    changed = start
-    noted = explicit
+    noted = explicit or daemon is not None
     while True:
         now = time.monotonic()
-        if now - start >= limit or (not explicit and now - start >= MIN_WAIT
-                                    and now - changed >= SETTLE and len(last[0]) > own
+        if now - start >= limit or (not explicit and now - began >= MIN_WAIT
+                                    and now - changed >= SETTLE and _others(last[0])
                                     and _endpoint_nodes_known(node, last[0])):
             return last[1]
         if not noted and now - start >= DEFAULT_SPIN_TIME:
-            sys.stderr.write('still waiting for discovery (the graph is still changing)...\n')
-            sys.stderr.flush()
+            notes.say_waiting()
             noted = True
+        _check_cancelled()
         time.sleep(POLL)
         value = snapshot()
         if value != last:
@@ -171,6 +218,15 @@ def print_of_type(listing, type_name, count_only):
             print(name)
 
 
+def _others(nodes):
+    """Return True if ``nodes`` holds a node other than the verbs' own (ours, a daemon's).
+
+    The verbs' nodes are named ``_ros2cli...``: a daemon's, seen by a verb that bypasses it,
+    is not the graph the verb is waiting for.
+    """
+    return any(not name.startswith('_ros2cli') for name, _ in nodes)
+
+
 def _endpoint_nodes_known(node, nodes):
     """Return True if the node of every topic endpoint in the graph is among ``nodes``."""
     known = {(ns, name) for name, ns in nodes}
@@ -179,6 +235,19 @@ def _endpoint_nodes_known(node, nodes):
                      + node.get_subscriptions_info_by_topic(topic)):
             if (info.node_namespace, info.node_name) not in known:
                 return False
+    return True
+
+
+def wait_service(client, timeout):
+    """Return True once ``client``'s service is ready, False after ``timeout`` s (None: never).
+
+    Waits in slices, so that a request of the daemon whose client hung up ends.
+    """
+    end = None if timeout is None else time.monotonic() + timeout
+    while not client.wait_for_service(timeout_sec=0.1):
+        _check_cancelled()
+        if end is not None and time.monotonic() >= end:
+            return False
     return True
 
 
@@ -205,6 +274,7 @@ def wait_for(probe, timeout, what, node=None):
             sys.stderr.write(f'waiting for {what}...\n')
             sys.stderr.flush()
             noted = True
+        _check_cancelled()
         if node is not None:
             rclpy.spin_once(node, timeout_sec=POLL)
         else:
@@ -231,6 +301,7 @@ def wait_entity(node, probe, timeout, what):
 
     last, changed = snapshot(), time.monotonic()
     while time.monotonic() - changed < SETTLE and time.monotonic() - start < MAX_WAIT:
+        _check_cancelled()
         time.sleep(POLL)
         value = probe()
         if value:

@@ -1,14 +1,20 @@
 """Dispatch ``ros2 FAMILY VERB ...`` and ``ampsphere FAMILY VERB ...`` to the verb modules.
 
-Exit codes as ros2cli's: 0 ok, 1 not found / failed (one line on stderr), 2 usage.
+Exit codes as ros2cli's: 0 ok, 1 not found / failed (one line on stderr), 2 usage. A verb the
+daemon serves (:data:`.daemon.SERVED`) is asked there first, before anything imports rclpy
+(the verb modules do); every verb notes that it is still waiting if it has said nothing
+:data:`.notes.NOTE_AT` s after its process started.
 """
 
 import importlib
 import os
 import sys
 
-from .args import Parser
-from .core import EXIT_FAILED, EXIT_USAGE, ToolError
+from . import daemon, notes
+
+# As .core's (not imported here: its yaml alone is a quarter of a daemon-answered verb's time)
+EXIT_FAILED = 1
+EXIT_USAGE = 2
 
 FAMILIES = {
     'topic': ('topic', 'Various topic related sub-commands'),
@@ -18,21 +24,49 @@ FAMILIES = {
     'interface': ('interface', 'Show information about ROS interfaces'),
 }
 # Served by other project tools under the same name.
-DELEGATED = {'bag': ('ampsphere_bag.cli', 'main', 'Various rosbag related sub-commands')}
+DELEGATED = {'bag': ('ampsphere_bag.cli', 'main', 'Various rosbag related sub-commands'),
+             'daemon': ('ampsphere_bringup.ros2cli.daemon', 'daemon_main',
+                        'Various daemon related sub-commands')}
 
 
 def build_parser(family, prog):
+    from .args import Parser
     module = importlib.import_module(f'{__package__}.{FAMILIES[family][0]}')
     parser = Parser(prog=prog, description=FAMILIES[family][1])
     sub = parser.add_subparsers(dest='verb', metavar='VERB', parser_class=Parser)
     if family == 'topic':
         sub.add_parser('echo', help='Output messages from a topic', add_help=False)
     module.add_parsers(sub)
+    for verb in daemon.SERVED.get(family, ()):
+        sub.choices[verb].add_argument(
+            '--no-daemon', action='store_true',
+            help='Do not spawn nor use an already running daemon (also: AMPSPHERE_NO_DAEMON=1)')
     return parser
+
+
+def answer(family, argv, prog):
+    """Run ``prog VERB ARGS`` through the daemon if it serves it, else here; the exit code."""
+    watchdog = notes.start_watchdog()
+    try:
+        if daemon.wanted(family, argv):
+            try:
+                return daemon.ask(family, argv, prog)
+            except daemon.DaemonUnavailable as exc:
+                sys.stderr.write(f'{prog}: note: {exc}; answering without the daemon\n')
+            except KeyboardInterrupt:
+                return 0
+            except BrokenPipeError:  # `| head`: the reader is gone; say nothing more
+                with open(os.devnull, 'w') as devnull:
+                    os.dup2(devnull.fileno(), sys.stdout.fileno())
+                return 0
+        return family_main(family, argv, prog)
+    finally:
+        watchdog.stop()
 
 
 def family_main(family, argv, prog):
     """Run ``prog VERB ARGS`` of one family; return the exit code."""
+    from .core import ToolError
     argv = list(argv)
     if family == 'topic' and argv[:1] == ['echo']:
         from ampsphere_bringup import echo
@@ -59,8 +93,8 @@ def family_main(family, argv, prog):
 
 def _entry(family):
     def main(argv=None, prog=None):
-        return family_main(family, sys.argv[1:] if argv is None else argv,
-                           prog or f'ampsphere {family}')
+        return answer(family, sys.argv[1:] if argv is None else list(argv),
+                      prog or f'ampsphere {family}')
     main.__doc__ = f'``ampsphere {family} VERB``: {FAMILIES[family][1]}.'
     return main
 
@@ -70,6 +104,16 @@ node_main = _entry('node')
 param_main = _entry('param')
 service_main = _entry('service')
 interface_main = _entry('interface')
+
+
+def echo_main(argv=None, prog='ampsphere echo'):
+    """``ampsphere echo``: topic echo, with the still-waiting note of every verb."""
+    watchdog = notes.start_watchdog()
+    try:
+        from ampsphere_bringup import echo
+        return echo.main(sys.argv[1:] if argv is None else list(argv), prog=prog)
+    finally:
+        watchdog.stop()
 
 
 def ros2_main(argv=None):
@@ -94,7 +138,7 @@ def ros2_main(argv=None):
                          f"project's ros2 subset ({', '.join(served)}); install ros2cli for "
                          'the rest\n')
         return EXIT_USAGE
-    return family_main(family, rest, f'ros2 {family}')
+    return answer(family, rest, f'ros2 {family}')
 
 
 if __name__ == '__main__':

@@ -112,7 +112,7 @@ def run_call(args):
         client = node.create_client(cls, graph.resolve_service(node, args.service_name))
         if not client.service_is_ready():
             print('waiting for service to become available...', flush=True)
-            if not client.wait_for_service(timeout_sec=args.timeout):
+            if not graph.wait_service(client, args.timeout):
                 raise ToolError(f'service {args.service_name} is not available '
                                 f'(waited {args.timeout:g} s)')
         period = 1.0 / args.rate if args.rate else None

@@ -7,7 +7,7 @@ import rclpy
 from rclpy.qos import QoSProfile
 from rclpy.time import Time
 
-from . import graph
+from . import graph, notes
 from .args import (
     add_qos_arguments,
     add_spin_time,
@@ -181,6 +181,7 @@ def _measure(args, make_callback, report, raw):
         reader = graph.TopicReader(node, cls, topic, graph.qos_matching(node, topic, depth=5000),
                                    raw=raw)
         callback = make_callback(node, topic)
+        notes.expect(f'still waiting for messages on {topic}...')
         started = time.monotonic()
         last_print = started
         try:

@@ -1,0 +1,211 @@
+"""The verbs' daemon, server side: one rclpy context in the graph, answering verbs from it.
+
+Started by :func:`.daemon.spawn` with the listening Unix socket and the lock already taken
+(``--socket-fd``, ``--lock-fd``). Its context's DDS participant stays in the graph, so its
+graph cache is discovered once. Each request runs the verb's own code (:func:`.main.
+family_main`, so the output is the verb's, byte for byte) in a thread of its own, with a node
+of its own made in the daemon's context (a node is cheap: the participant, and what it has
+discovered, is the context's); the verb's stdout / stderr are streamed back to the client.
+A monitor thread records when the graph last changed (so that a listing of a graph that has
+held still answers at once), cancels a request whose client hung up, and stops the daemon
+after ``--idle`` s without a request.
+"""
+
+import argparse
+import contextlib
+import json
+import os
+import select
+import socket
+import sys
+import threading
+import time
+
+from . import graph
+from .daemon import Channel
+
+MONITOR_PERIOD = 0.05  # [s] between the monitor's looks at the graph and the clients
+
+
+class _Dispatch:
+    """sys.stdout / sys.stderr of the daemon: a request thread's writes go to its client."""
+
+    def __init__(self, default, key):
+        self._default = default
+        self._key = key
+
+    def write(self, text):
+        request = getattr(graph.served, 'request', None)
+        if request is None:
+            return self._default.write(text)
+        request.send({self._key: text})
+        return len(text)
+
+    def flush(self):
+        if getattr(graph.served, 'request', None) is None:
+            self._default.flush()
+
+    def isatty(self):
+        return False
+
+    def __getattr__(self, name):
+        return getattr(self._default, name)
+
+
+class Request:
+    """One client's connection: its channel, and whether it has hung up."""
+
+    def __init__(self, conn):
+        self.conn = conn
+        self.channel = Channel(conn)
+        self.cancelled = threading.Event()
+
+    def send(self, obj):
+        try:
+            self.channel.send(obj)
+        except OSError:
+            self.cancelled.set()
+            raise BrokenPipeError('the client went away') from None
+
+
+class Daemon:
+    """The daemon's state: its context, its graph node, its requests, its idle clock."""
+
+    def __init__(self, server, idle):
+        import rclpy
+        self.server = server
+        self.idle = idle
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = graph.make_node(f'_ros2cli_daemon_{os.environ.get("ROS_DOMAIN_ID", "0")}'
+                                    f'_{os.getpid()}', self.context)
+        self.started = time.monotonic()
+        self.last_change = self.started
+        self.last_request = self.started
+        self.lock = threading.Lock()
+        self.active = set()
+        self.stopping = threading.Event()
+        self._counter = 0
+
+    def node_name(self, name):
+        with self.lock:
+            self._counter += 1
+            return f'{name}_{os.getpid()}_{self._counter}'
+
+    def snapshot(self):
+        node = self.node
+        topics = sorted(node.get_topic_names_and_types())
+        return (sorted(node.get_node_names_and_namespaces()), topics,
+                sorted(node.get_service_names_and_types()),
+                [(node.count_publishers(t), node.count_subscribers(t)) for t, _ in topics])
+
+    def monitor(self):
+        """Track graph changes, hung-up clients and idleness (until the daemon stops)."""
+        last = self.snapshot()
+        while not self.stopping.wait(MONITOR_PERIOD):
+            now = self.snapshot()
+            if now != last:
+                last, self.last_change = now, time.monotonic()
+            with self.lock:
+                active = list(self.active)
+                idle = not active and time.monotonic() - self.last_request > self.idle
+            for request in active:
+                if _hung_up(request.conn):
+                    request.cancelled.set()
+            if idle:
+                print(f'stopping: no request for {self.idle:g} s', flush=True)
+                self.stopping.set()
+
+    def serve(self, conn):
+        """Answer one connection (in its own thread)."""
+        request = Request(conn)
+        with self.lock:
+            self.active.add(request)
+            self.last_request = time.monotonic()
+        try:
+            request.send({'hello': os.getpid()})
+            msg = request.channel.receive(30.0)
+            if msg and msg.get('stop'):
+                print('stopping: daemon stop', flush=True)
+                request.send({'exit': 0})
+                self.stopping.set()
+            elif msg and 'argv' in msg:
+                request.send({'exit': self.run_verb(request, msg['argv'], msg.get('prog'))})
+        except (OSError, TimeoutError, ValueError):
+            pass  # the client went away: nobody to answer
+        finally:
+            with self.lock:
+                self.active.discard(request)
+                self.last_request = time.monotonic()
+            conn.close()
+
+    def run_verb(self, request, argv, prog):
+        from .main import family_main
+        family, rest = argv[0], argv[1:]
+        graph.served.request = request
+        graph.served.daemon = self
+        try:
+            return family_main(family, rest, prog or f'ros2 {family}')
+        except SystemExit as exc:  # argparse: usage errors and --help
+            return exc.code if isinstance(exc.code, int) else 2
+        except BrokenPipeError:
+            return 1
+        finally:
+            graph.served.request = None
+            graph.served.daemon = None
+
+    def run(self):
+        threading.Thread(target=self.monitor, name='monitor', daemon=True).start()
+        self.server.settimeout(0.2)
+        import rclpy
+        while not self.stopping.is_set() and rclpy.ok(context=self.context):
+            try:
+                conn, _ = self.server.accept()
+            except socket.timeout:
+                continue
+            conn.settimeout(None)
+            threading.Thread(target=self.serve, args=(conn,), daemon=True).start()
+        self.stopping.set()
+
+
+def _hung_up(conn):
+    poller = select.poll()
+    poller.register(conn, select.POLLIN | select.POLLHUP | select.POLLERR | select.POLLRDHUP)
+    return bool(poller.poll(0))
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog='ampsphere daemon serve')
+    parser.add_argument('--socket-fd', type=int, required=True)
+    parser.add_argument('--lock-fd', type=int, required=True)  # held open: the daemon's life
+    parser.add_argument('--idle', type=float, required=True)
+    parser.add_argument('--info', required=True)
+    args = parser.parse_args(argv)
+    server = socket.socket(fileno=args.socket_fd)
+    socket_path = server.getsockname()
+    sys.stdout = _Dispatch(sys.stdout, 'o')
+    sys.stderr = _Dispatch(sys.stderr, 'e')
+    daemon = Daemon(server, args.idle)
+    info = {'pid': os.getpid(), 'socket': socket_path, 'idle_s': args.idle,
+            'started_unix': time.time(), 'node': daemon.node.get_fully_qualified_name(),
+            'ROS_DOMAIN_ID': os.environ.get('ROS_DOMAIN_ID', '0'),
+            'ROS_AUTOMATIC_DISCOVERY_RANGE': os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE',
+                                                            '')}
+    with open(args.info, 'w', encoding='utf-8') as f:
+        json.dump(info, f)
+    print(f'serving on {socket_path} (pid {os.getpid()})', flush=True)
+    try:
+        daemon.run()
+    finally:
+        # The lock is still held: no new daemon can bind this path before we are gone.
+        for path in (socket_path, args.info):
+            with contextlib.suppress(OSError):
+                os.unlink(path)
+        server.close()
+        daemon.node.destroy_node()
+        daemon.context.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
