@@ -13,13 +13,19 @@ Figures (one JSON object on stdout):
   the raw subscriber did not get.
 * ``cli_topic_list_s`` / ``cli_node_list_s``: wall time of ``ampsphere topic list`` and
   ``node list`` with the talker as the graph (process start, discovery and answer).
-* ``verb_<family>_<verb>_s``: wall time (median of ``BENCH_CLI_RUNS`` runs, default 3) of
-  ``./ampsphere exec ros2 FAMILY VERB ...`` against a running ``./ampsphere up --medium land``
-  (issue 15: within 2 s, discovery included, or a note that it is still waiting; how many
-  runs printed that note is ``verb_waiting_notes``), beside the same run's baselines:
-  ``baseline_python_s`` (``python3 -c pass``), ``baseline_import_rclpy_s`` (``import rclpy``)
-  and ``baseline_rclpy_node_s`` (import, init, one node created and destroyed: what any
-  rclpy command pays before it asks the graph anything).
+* ``verb_<family>_<verb>_daemon_s`` / ``_direct_s``: wall time (median of ``BENCH_CLI_RUNS``
+  runs, default 3) of ``./ampsphere exec ros2 FAMILY VERB ...`` against a running
+  ``./ampsphere up --medium land``, answered by the verbs' daemon (warm) / without it
+  (``AMPSPHERE_NO_DAEMON=1``); ``verb_topic_list_daemon_cold_s``: the first verb, which
+  starts the daemon. Issue 15: within 2 s, discovery included, or a note that it is still
+  waiting (how many runs printed that note: ``verb_waiting_notes_daemon|direct``).
+* ``note_<verb>_s``: from the start of ``topic echo|hz|bw|delay|pub`` on a topic nobody
+  publishes (or reads) to its still-waiting note (target: within 2 s).
+* beside the same run's baselines ``baseline_python_s`` (``python3 -c pass``),
+  ``baseline_import_rclpy_s`` (``import rclpy``) and ``baseline_rclpy_node_s`` (import,
+  init, one node created and destroyed: what any rclpy command pays before it asks the graph
+  anything), and ``load_average_start|end`` (the 1-min load average: figures are measured
+  under that load).
 
 Runs in its own ROS_DOMAIN_ID with LOCALHOST discovery. ``BENCH_CLI_MESSAGES`` (default 10000,
 10 s) sets N.
@@ -40,6 +46,7 @@ import time
 from _figures import figure
 from ampsphere_bringup.domain import claim_domain_id
 from ampsphere_bringup.procs import end_group
+from ampsphere_bringup.ros2cli.daemon import end_daemons
 
 ROOT = Path(__file__).resolve().parent.parent
 AMPSPHERE = str(ROOT / 'ampsphere')
@@ -58,7 +65,22 @@ VERBS = (
     ('node_info', ('node', 'info', f'{NS}/receiver')),
     ('service_list', ('service', 'list')),
     ('param_get', ('param', 'get', f'{NS}/receiver', 'failsafe_timeout')),
+    ('service_type', ('service', 'type', f'{NS}/power')),
+    ('param_list', ('param', 'list', f'{NS}/receiver')),
+    ('param_describe', ('param', 'describe', f'{NS}/roll_pid', 'kp')),
     ('topic_echo_once', ('topic', 'echo', f'{NS}/state', '--once', '--field', 'speed')),
+)
+# The verbs of VERBS the daemon answers (the others read a topic of their own).
+DAEMON_VERBS = {name for name, _ in VERBS} - {'topic_echo_once'}
+# The verbs that read (or write) a topic of their own, on a topic nobody publishes or reads:
+# the time from their start to the still-waiting note.
+SILENT = '/bench_cli_silent'
+NOTED = (
+    ('topic_echo', ('topic', 'echo', SILENT, 'std_msgs/msg/UInt64')),
+    ('topic_hz', ('topic', 'hz', SILENT)),
+    ('topic_bw', ('topic', 'bw', SILENT)),
+    ('topic_delay', ('topic', 'delay', SILENT)),
+    ('topic_pub_once', ('topic', 'pub', '--once', SILENT, 'std_msgs/msg/UInt64', '{data: 1}')),
 )
 BASELINES = (
     ('baseline_python_s', 'pass'),
@@ -68,6 +90,7 @@ BASELINES = (
                               'n.destroy_node(); rclpy.shutdown()'),
 )
 WAITING = 'still waiting for discovery'
+WAITING_ANY = 'waiting for'  # the still-waiting note, or a verb's own waiting note
 
 RAW_SUBSCRIBER = """
 import json, sys, time
@@ -114,20 +137,77 @@ def timed(*args):
     return time.monotonic() - t0
 
 
-def _wall(args):
+def _wall(args, env=None):
     """(wall time [s], completed process) of one run of ``args``."""
     t0 = time.monotonic()
     proc = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=120,
-                          check=False)
+                          check=False, env={**os.environ, **(env or {})})
     return time.monotonic() - t0, proc
 
 
+def _note_time(args):
+    """Seconds from the start of ``args`` to its still-waiting note (None: none in 15 s).
+
+    The process is started here and its stderr read as it comes: the time from Popen to the
+    note is the time from the process's start (what the user sees after pressing Enter).
+    """
+    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    t0 = time.monotonic()
+    found = []
+
+    def read():
+        for line in proc.stderr:
+            if WAITING_ANY in line and not found:
+                found.append(time.monotonic() - t0)
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    reader.join(15.0)
+    end_group(proc)
+    reader.join(5.0)
+    proc.stderr.close()
+    return found[0] if found else None
+
+
+def _verb_figures(runs, env, suffix, counts):
+    """Median wall time of every verb of VERBS, with the daemon's env or without it."""
+    figures = {}
+    for name, args in VERBS:
+        if suffix == 'daemon' and name not in DAEMON_VERBS:
+            continue
+        times, failed = [], ''
+        for _ in range(runs):
+            wall, proc = _wall([AMPSPHERE, 'exec', 'ros2', *args], env)
+            counts[suffix] += WAITING in proc.stderr
+            if proc.returncode != 0:
+                failed = proc.stderr.strip().splitlines()[-1:] or ['exit status']
+                break
+            times.append(wall)
+        figures[f'verb_{name}_{suffix}_s'] = figure(
+            statistics.median(times) if times and not failed else None, 's',
+            '< 2 (discovery included), or a still-waiting note',
+            why=f'ros2 {" ".join(args)} failed: {failed}', digits=3,
+            max=round(max(times), 3) if times else None)
+    return figures
+
+
 def verb_times(runs=RUNS):
-    """Figures of every verb of VERBS against ``ampsphere up``, and the same run's baselines."""
+    """Figures of every verb of VERBS against ``ampsphere up``, and the same run's baselines.
+
+    Each verb with its daemon (warm: started and settled before the timed runs) and without
+    it (``AMPSPHERE_NO_DAEMON=1``, as ``--no-daemon``); the first verb that starts the daemon
+    (cold); the time to the still-waiting note of the verbs that read a topic of their own;
+    the load average at the start and the end.
+    """
+    daemons = tempfile.mkdtemp(prefix='ampd-b')
+    with_daemon = {'AMPSPHERE_NO_DAEMON': '', 'AMPSPHERE_DAEMON_DIR': daemons}
+    direct = {'AMPSPHERE_NO_DAEMON': '1'}
+    figures = {'load_average_start': figure(os.getloadavg()[0], '1-min load', 'report',
+                                            digits=2)}
     up = subprocess.Popen([AMPSPHERE, 'up', '--medium', 'land'], cwd=ROOT,
                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                           start_new_session=True)
-    figures, notes = {}, 0
+    counts = {'direct': 0, 'daemon': 0}
     try:
         deadline = time.monotonic() + 180
         while time.monotonic() < deadline:
@@ -136,41 +216,49 @@ def verb_times(runs=RUNS):
                 break
         if up.poll() is not None or not line:
             why = 'ampsphere up did not come up'
-            return {f'verb_{name}_s': figure(None, 's', '< 2', why=why) for name, _ in VERBS}
+            return {f'verb_{name}_direct_s': figure(None, 's', '< 2', why=why)
+                    for name, _ in VERBS}
         threading.Thread(target=lambda: [None for _ in up.stderr], daemon=True).start()
         time.sleep(2.0)  # the graph's own discovery, so that every verb sees the same graph
         for name, code in BASELINES:
             times = [_wall([sys.executable, '-c', code])[0] for _ in range(runs)]
             figures[name] = figure(statistics.median(times), 's', 'baseline', digits=3)
-        for name, args in VERBS:
-            times, failed = [], ''
-            for _ in range(runs):
-                wall, proc = _wall([AMPSPHERE, 'exec', 'ros2', *args])
-                notes += WAITING in proc.stderr
-                if proc.returncode != 0:
-                    failed = proc.stderr.strip().splitlines()[-1:] or ['exit status']
-                    break
-                times.append(wall)
-            figures[f'verb_{name}_s'] = figure(
-                statistics.median(times) if times and not failed else None, 's',
-                '< 2 (discovery included), or a still-waiting note',
-                why=f'ros2 {" ".join(args)} failed: {failed}', digits=3,
-                max=round(max(times), 3) if times else None)
+        cold, _ = _wall([AMPSPHERE, 'exec', 'ros2', 'topic', 'list'], with_daemon)
+        figures['verb_topic_list_daemon_cold_s'] = figure(
+            cold, 's', 'report (the first verb: starts the daemon, which discovers the graph)',
+            digits=3)
+        figures.update(_verb_figures(runs, with_daemon, 'daemon', counts))
+        figures.update(_verb_figures(runs, direct, 'direct', counts))
+        for name, args in NOTED:
+            times = [_note_time([AMPSPHERE, 'exec', 'ros2', *args]) for _ in range(runs)]
+            got = [t for t in times if t is not None]
+            figures[f'note_{name}_s'] = figure(
+                statistics.median(got) if len(got) == len(times) else None, 's',
+                '< 2 from the process start', digits=3, why=f'no note in {len(times) - len(got)}'
+                f' of {len(times)} runs', max=round(max(got), 3) if got else None)
     finally:
         end_group(up)
-    figures['verb_waiting_notes'] = figure(notes, 'runs', 'report')
+        end_daemons(daemons)
+        shutil.rmtree(daemons, ignore_errors=True)
+    figures['verb_waiting_notes_direct'] = figure(counts['direct'], 'runs', 'report')
+    figures['verb_waiting_notes_daemon'] = figure(counts['daemon'], 'runs', 'report')
+    figures['load_average_end'] = figure(os.getloadavg()[0], '1-min load', 'report', digits=2)
     return figures
 
 
 def main():
     os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id())
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ['AMPSPHERE_NO_DAEMON'] = '1'  # only verb_times uses a daemon (and ends it)
     log_dir = None
     if 'ROS_LOG_DIR' not in os.environ:
         log_dir = os.environ['ROS_LOG_DIR'] = tempfile.mkdtemp(prefix='bench_cli_roslog_')
     try:
-        figures = talker_figures()
-        figures.update(verb_times())
+        # BENCH_CLI_PARTS=verbs: only the verbs' times (not the 1 kHz readers)
+        parts = os.environ.get('BENCH_CLI_PARTS', 'khz,verbs').split(',')
+        figures = talker_figures() if 'khz' in parts else {}
+        if 'verbs' in parts:
+            figures.update(verb_times())
     finally:
         if log_dir:
             shutil.rmtree(log_dir, ignore_errors=True)

@@ -4,7 +4,9 @@ One graph serves every check, to save CPU. Listings spin ``--spin-time 3`` (disc
 running graph took 1.5-2.3 s at load ~10); on this shared machine a listing may still miss an
 endpoint being discovered, so a listing that lacks what the graph holds is run again
 (``until``: a wait for that condition, a few runs at most, the last one is asserted on; the
-verbs' timing is a benchmark, benchmarks/bench_cli.py, not a test). Output shapes
+verbs' timing is a benchmark, benchmarks/bench_cli.py, not a test). The verbs go through their
+daemon (the first starts it; the fixture ends it), and their listings are compared with the
+same verbs' answers without it (``--no-daemon``). Output shapes
 are those ros2cli documents: ``/name [pkg/msg/Type]``, rclpy's endpoint blocks for ``info -v``,
 ``Double value is: X``, ``Set parameter successful`` / ``Setting parameter failed: REASON``,
 ``requester: making request:`` then ``response:``.
@@ -14,9 +16,12 @@ import json
 import os
 from pathlib import Path
 import re
+import shutil
 import subprocess
 import sys
+import tempfile
 
+from ampsphere_bringup.ros2cli.daemon import end_daemons, Paths
 from graphtools import AMPSPHERE, Processes, ROOT, run_cli, wait_for
 from helpers.graph_probe import channels, GraphProbe
 import pytest
@@ -48,7 +53,12 @@ def readme_topics():
 
 @pytest.fixture(scope='module')
 def graph():
+    """Yield the running graph; the verbs use their daemon (the first starts it; ended here)."""
     procs = Processes()
+    daemons = tempfile.mkdtemp(prefix='ampd-g')
+    env = pytest.MonkeyPatch()
+    env.setenv('AMPSPHERE_NO_DAEMON', '')
+    env.setenv('AMPSPHERE_DAEMON_DIR', daemons)
     try:
         g = Graph(procs, '--medium', 'land')
         with GraphProbe(sim_time=False, record=('state', 'status')) as probe:
@@ -56,6 +66,9 @@ def graph():
             yield g, probe, procs
     finally:
         procs.reap()
+        end_daemons(daemons)
+        shutil.rmtree(daemons, ignore_errors=True)
+        env.undo()
 
 
 def cli(*args, timeout=120, **kw):
@@ -278,3 +291,21 @@ def test_the_ros2_command_serves_the_same_output(graph):
     ours = cli('node', 'list', *long_spin)
     assert via_env.returncode == via_exec.returncode == 0, via_env.stderr + via_exec.stderr
     assert set(via_env.stdout.split()) == set(via_exec.stdout.split()) == set(ours.stdout.split())
+
+
+# The listings compared through the daemon and without it (--no-daemon): the same lines.
+COMPARED = (('topic', 'list', '-t'), ('node', 'list'), ('service', 'list', '-t'),
+            ('node', 'info', f'{NS}/receiver'), ('topic', 'info', f'{NS}/rc/frame'))
+
+
+def test_listings_through_the_daemon_equal_those_without_it(graph):
+    every = cli('node', 'list', '-a')
+    assert every.returncode == 0, every.stderr
+    pid = Paths().read_info()['pid']  # it answered: its node is in its own listing
+    assert any(n.startswith('/_ros2cli_daemon_') and n.endswith(f'_{pid}')
+               for n in every.stdout.split()), every.stdout
+    for args in COMPARED:
+        ours = cli(*args)
+        assert ours.returncode == 0 and ours.stdout, (args, ours.stderr)
+        direct = until(lambda p, want=ours.stdout: p.stdout == want, *args, '--no-daemon')
+        assert direct.stdout == ours.stdout, args

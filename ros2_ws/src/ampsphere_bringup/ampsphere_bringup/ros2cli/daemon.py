@@ -288,6 +288,36 @@ def stop(paths):
     return True
 
 
+def running(pid):
+    """Return True if process ``pid`` exists and is not a zombie."""
+    try:
+        with open(f'/proc/{pid}/stat', encoding='ascii') as f:
+            return f.read().rsplit(')', 1)[1].split()[0] != 'Z'
+    except (OSError, IndexError):
+        return False
+
+
+def end_daemons(directory, grace=3.0):
+    """End every daemon recorded in ``directory`` by its PID's process group; their PIDs.
+
+    For the tests (each ends the daemons its verbs started): SIGTERM (the daemon removes its
+    socket), then SIGKILL after ``grace`` s; returns once none of them runs.
+    """
+    import signal
+    pids = []
+    for info in Path(directory).glob('*.json'):
+        with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
+            pids.append(int(json.loads(info.read_text())['pid']))
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        for pid in pids:
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(pid, sig)
+        deadline = time.monotonic() + grace
+        while any(running(p) for p in pids) and time.monotonic() < deadline:
+            time.sleep(0.02)
+    return pids
+
+
 def _status_lines(paths):
     info = paths.read_info()
     return [f"  pid: {info.get('pid', '?')}",
