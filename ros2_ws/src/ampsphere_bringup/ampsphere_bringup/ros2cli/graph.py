@@ -2,7 +2,6 @@
 
 import contextlib
 import os
-import sys
 import threading
 import time
 
@@ -271,8 +270,7 @@ def wait_for(probe, timeout, what, node=None):
         if timeout is not None and elapsed >= timeout:
             return None
         if not noted and elapsed >= WAITING_NOTE:
-            sys.stderr.write(f'waiting for {what}...\n')
-            sys.stderr.flush()
+            notes.say_waiting(f'waiting for {what}...')  # one note a verb: none if one was
             noted = True
         _check_cancelled()
         if node is not None:

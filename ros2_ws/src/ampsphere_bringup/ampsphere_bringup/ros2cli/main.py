@@ -46,7 +46,9 @@ def build_parser(family, prog):
 
 def answer(family, argv, prog):
     """Run ``prog VERB ARGS`` through the daemon if it serves it, else here; the exit code."""
-    watchdog = notes.start_watchdog()
+    # Only the verbs that wait on the graph note it (not interface's, nor --help).
+    waits = family != 'interface' and not {'-h', '--help'} & set(argv)
+    watchdog = notes.start_watchdog() if waits else None
     try:
         if daemon.wanted(family, argv):
             try:
@@ -61,7 +63,8 @@ def answer(family, argv, prog):
                 return 0
         return family_main(family, argv, prog)
     finally:
-        watchdog.stop()
+        if watchdog is not None:
+            watchdog.stop()
 
 
 def family_main(family, argv, prog):
