@@ -55,6 +55,15 @@ SERVED = {
 DIRECT_ARGS = {'-h', '--help', '--no-daemon', '--stdin', '-o', '--output'}
 
 
+def version():
+    """Return a stamp of the verbs' code here (a daemon of other code is replaced)."""
+    parts = []
+    for path in sorted(Path(__file__).resolve().parent.glob('*.py')):
+        info = path.stat()
+        parts.append(f'{path.name}:{info.st_mtime_ns}:{info.st_size}')
+    return hashlib.sha1('|'.join(parts).encode()).hexdigest()[:12]
+
+
 class DaemonUnavailable(Exception):
     """No daemon can serve this verb (the reason is one line); the verb answers itself."""
 
@@ -230,7 +239,7 @@ def _greeted(channel, timeout):
     return hello
 
 
-def ask(family, argv, prog, environ=None):
+def ask(family, argv, prog, environ=None, renewed=False):
     """Run ``FAMILY argv`` in the daemon, copy its output here; return the verb's exit code.
 
     Raises DaemonUnavailable (nothing printed yet) if no daemon can answer.
@@ -238,7 +247,12 @@ def ask(family, argv, prog, environ=None):
     paths = Paths(environ)
     with contextlib.closing(connect(paths)) as sock:
         channel = Channel(sock)
-        _greeted(channel, START_TIMEOUT)
+        hello = _greeted(channel, START_TIMEOUT)
+        if hello.get('version') != version() and not renewed:  # rebuilt since it started
+            channel.send({'stop': True})
+            channel.receive(STOP_TIMEOUT)
+            _wait_stopped(paths)
+            return ask(family, argv, prog, environ, renewed=True)
         channel.send({'argv': [family, *argv], 'prog': prog})
         while True:
             msg = channel.receive()
@@ -279,13 +293,16 @@ def stop(paths):
         if pid:
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(pid, 15)
+    _wait_stopped(paths)
+    return True
+
+
+def _wait_stopped(paths):
     deadline = time.monotonic() + STOP_TIMEOUT
     while paths.alive():
         if time.monotonic() > deadline:
-            raise DaemonUnavailable('the daemon did not stop within '
-                                    f'{STOP_TIMEOUT:g} s')
+            raise DaemonUnavailable(f'the daemon did not stop within {STOP_TIMEOUT:g} s')
         time.sleep(0.02)
-    return True
 
 
 def running(pid):
@@ -359,6 +376,9 @@ def daemon_main(argv=None, prog='ampsphere daemon'):
             print('The daemon is running' if running else 'The daemon is not running')
             if running and args.verbose:
                 print('\n'.join(_status_lines(paths)))
+    except BrokenPipeError:  # `| head`: the reader is gone
+        with open(os.devnull, 'w') as devnull:
+            os.dup2(devnull.fileno(), sys.stdout.fileno())
     except (DaemonUnavailable, OSError) as exc:
         sys.stderr.write(f'{prog} {args.verb}: error: {exc}\n')
         return 1

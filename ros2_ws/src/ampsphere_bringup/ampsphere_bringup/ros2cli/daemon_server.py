@@ -22,9 +22,9 @@ import threading
 import time
 
 from . import graph
-from .daemon import Channel
+from .daemon import Channel, version
 
-MONITOR_PERIOD = 0.05  # [s] between the monitor's looks at the graph and the clients
+MONITOR_PERIOD = 0.1  # [s] between the monitor's looks at the graph and the clients
 
 
 class _Dispatch:
@@ -79,6 +79,8 @@ class Daemon:
         rclpy.init(context=self.context)
         self.node = graph.make_node(f'_ros2cli_daemon_{os.environ.get("ROS_DOMAIN_ID", "0")}'
                                     f'_{os.getpid()}', self.context)
+        self.version = version()  # of the code it runs (loaded now)
+        self.own = {self.node.get_name()}
         self.started = time.monotonic()
         self.last_change = self.started
         self.last_request = self.started
@@ -88,16 +90,33 @@ class Daemon:
         self._counter = 0
 
     def node_name(self, name):
+        """Return a unique name for a request's node (recorded as one of the daemon's own)."""
         with self.lock:
             self._counter += 1
-            return f'{name}_{os.getpid()}_{self._counter}'
+            full = f'{name}_{os.getpid()}_{self._counter}'
+            self.own.add(full)
+            return full
+
+    def forget(self, name):
+        with self.lock:
+            self.own.discard(name)
+
+    def others(self, names_and_namespaces):
+        """Return the (name, namespace) pairs that are not the daemon's own nodes."""
+        with self.lock:
+            own = set(self.own)
+        return [(n, ns) for n, ns in names_and_namespaces if n not in own]
 
     def snapshot(self):
+        """Return the graph's nodes (less the daemon's own, which come and go), topics, services.
+
+        Names and types only: counting every topic's endpoints this often would cost a
+        good part of a core; a participant that arrives brings its node's name.
+        """
         node = self.node
-        topics = sorted(node.get_topic_names_and_types())
-        return (sorted(node.get_node_names_and_namespaces()), topics,
-                sorted(node.get_service_names_and_types()),
-                [(node.count_publishers(t), node.count_subscribers(t)) for t, _ in topics])
+        return (sorted(self.others(node.get_node_names_and_namespaces())),
+                sorted(node.get_topic_names_and_types()),
+                sorted(node.get_service_names_and_types()))
 
     def monitor(self):
         """Track graph changes, hung-up clients and idleness (until the daemon stops)."""
@@ -123,7 +142,7 @@ class Daemon:
             self.active.add(request)
             self.last_request = time.monotonic()
         try:
-            request.send({'hello': os.getpid()})
+            request.send({'hello': os.getpid(), 'version': self.version})
             msg = request.channel.receive(30.0)
             if msg and msg.get('stop'):
                 print('stopping: daemon stop', flush=True)

@@ -118,11 +118,13 @@ def cli_node(name='_ros2cli'):
     """
     daemon = _daemon()
     if daemon is not None:
-        node = make_node(daemon.node_name(name), daemon.context)
+        full = daemon.node_name(name)
+        node = make_node(full, daemon.context)
         try:
             yield node
         finally:
             node.destroy_node()
+            daemon.forget(full)
         return
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -163,11 +165,14 @@ def settled(node, probe, spin_time):
     explicit = spin_time is not None
     limit = spin_time if explicit else MAX_WAIT
 
-    def snapshot():
-        return (sorted(node.get_node_names_and_namespaces()), probe())
-
     start = time.monotonic()
     daemon = _daemon()
+
+    def snapshot():
+        nodes = node.get_node_names_and_namespaces()
+        # In the daemon, other requests' nodes come and go: not a change of the graph.
+        return (sorted(nodes if daemon is None else daemon.others(nodes)), probe())
+
     # In the daemon, discovery began when the daemon did, and the graph has held still since
     # its last change: a graph that has settled is answered at once. The client's own
     # watchdog (notes.py) says that it is still waiting, so the daemon does not.
@@ -179,7 +184,8 @@ def settled(node, probe, spin_time):
         now = time.monotonic()
         if now - start >= limit or (not explicit and now - began >= MIN_WAIT
                                     and now - changed >= SETTLE and _others(last[0])
-                                    and _endpoint_nodes_known(node, last[0])):
+                                    and _endpoint_nodes_known(node, last[0] if daemon is None
+                                                              else None)):
             return last[1]
         if not noted and now - start >= DEFAULT_SPIN_TIME:
             notes.say_waiting()
@@ -227,7 +233,12 @@ def _others(nodes):
 
 
 def _endpoint_nodes_known(node, nodes):
-    """Return True if the node of every topic endpoint in the graph is among ``nodes``."""
+    """Return True if the node of every topic endpoint in the graph is among ``nodes``.
+
+    ``nodes`` None: the graph's nodes now (the daemon's own included).
+    """
+    if nodes is None:
+        nodes = node.get_node_names_and_namespaces()
     known = {(ns, name) for name, ns in nodes}
     for topic, _ in node.get_topic_names_and_types():
         for info in (node.get_publishers_info_by_topic(topic)
