@@ -16,6 +16,7 @@ import contextlib
 import json
 import os
 import select
+import signal
 import socket
 import sys
 import threading
@@ -205,6 +206,8 @@ def main(argv=None):
     sys.stdout = _Dispatch(sys.stdout, 'o')
     sys.stderr = _Dispatch(sys.stderr, 'e')
     daemon = Daemon(server, args.idle)
+    for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):  # end cleanly: socket removed
+        signal.signal(sig, lambda *_: daemon.stopping.set())
     info = {'pid': os.getpid(), 'socket': socket_path, 'idle_s': args.idle,
             'started_unix': time.time(), 'node': daemon.node.get_fully_qualified_name(),
             'ROS_DOMAIN_ID': os.environ.get('ROS_DOMAIN_ID', '0'),

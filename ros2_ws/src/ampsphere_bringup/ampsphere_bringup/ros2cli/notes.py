@@ -42,7 +42,7 @@ class _Tracked:
         self._seen = seen
 
     def write(self, text):
-        if text:
+        if text and not self._seen.is_set():  # (echo writes 1000 times a second)
             self._seen.set()
         return self._stream.write(text)
 
