@@ -244,8 +244,12 @@ def ask(family, argv, prog, environ=None, renewed=False):
 
     Raises DaemonUnavailable (nothing printed yet) if no daemon can answer.
     """
-    paths = Paths(environ)
-    with contextlib.closing(connect(paths)) as sock:
+    try:
+        paths = Paths(environ)
+        sock = connect(paths)
+    except OSError as exc:  # a directory it cannot make, a socket path too long, ...
+        raise DaemonUnavailable(f'cannot reach the daemon: {exc}') from None
+    with contextlib.closing(sock):
         channel = Channel(sock)
         hello = _greeted(channel, START_TIMEOUT)
         if hello.get('version') != version() and not renewed:  # rebuilt since it started
@@ -253,7 +257,10 @@ def ask(family, argv, prog, environ=None, renewed=False):
             channel.receive(STOP_TIMEOUT)
             _wait_stopped(paths)
             return ask(family, argv, prog, environ, renewed=True)
-        channel.send({'argv': [family, *argv], 'prog': prog})
+        try:
+            channel.send({'argv': [family, *argv], 'prog': prog})
+        except OSError as exc:
+            raise DaemonUnavailable(f'the daemon went away: {exc}') from None
         while True:
             msg = channel.receive()
             if msg is None:
