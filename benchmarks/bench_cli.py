@@ -24,7 +24,8 @@ Figures (one JSON object on stdout):
 * beside the same run's baselines ``baseline_python_s`` (``python3 -c pass``),
   ``baseline_import_rclpy_s`` (``import rclpy``) and ``baseline_rclpy_node_s`` (import,
   init, one node created and destroyed: what any rclpy command pays before it asks the graph
-  anything), and ``load_average_start|end`` (the 1-min load average: figures are measured
+  anything), ``baseline_ampsphere_exec_true_s`` (the ``./ampsphere`` wrapper alone: its
+  up-to-date check and env.sh, before Python starts), and ``load_average_start|end`` (the 1-min load average: figures are measured
   under that load).
 
 Runs in its own ROS_DOMAIN_ID with LOCALHOST discovery. ``BENCH_CLI_MESSAGES`` (default 10000,
@@ -223,6 +224,10 @@ def verb_times(runs=RUNS):
         for name, code in BASELINES:
             times = [_wall([sys.executable, '-c', code])[0] for _ in range(runs)]
             figures[name] = figure(statistics.median(times), 's', 'baseline', digits=3)
+        # What ./ampsphere itself costs before Python starts (its up-to-date check, env.sh).
+        times = [_wall([AMPSPHERE, 'exec', 'true'])[0] for _ in range(runs)]
+        figures['baseline_ampsphere_exec_true_s'] = figure(statistics.median(times), 's',
+                                                           'baseline', digits=3)
         cold, _ = _wall([AMPSPHERE, 'exec', 'ros2', 'topic', 'list'], with_daemon)
         figures['verb_topic_list_daemon_cold_s'] = figure(
             cold, 's', 'report (the first verb: starts the daemon, which discovers the graph)',
