@@ -25,8 +25,8 @@ Figures (one JSON object on stdout):
   ``baseline_import_rclpy_s`` (``import rclpy``) and ``baseline_rclpy_node_s`` (import,
   init, one node created and destroyed: what any rclpy command pays before it asks the graph
   anything), ``baseline_ampsphere_exec_true_s`` (the ``./ampsphere`` wrapper alone: its
-  up-to-date check and env.sh, before Python starts), and ``load_average_start|end`` (the 1-min load average: figures are measured
-  under that load).
+  up-to-date check and env.sh, before Python starts), and ``load_average_start|end`` (the
+  1-min load average: figures are measured under that load).
 
 Runs in its own ROS_DOMAIN_ID with LOCALHOST discovery. ``BENCH_CLI_MESSAGES`` (default 10000,
 10 s) sets N.

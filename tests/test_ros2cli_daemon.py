@@ -172,9 +172,9 @@ def test_a_killed_daemon_is_replaced(daemon_env):
     second = run_cli('topic', 'list', *SPIN, env=daemon_env)
     assert second.returncode == 0, second.stderr
     assert 'answering without the daemon' not in second.stderr
-    new = wait_for(lambda: paths.read_info().get('pid') not in (None, pid), 60,
-                   message='a new daemon record')
-    assert daemon.running(new) and paths.alive()
+    wait_for(lambda: paths.read_info().get('pid') not in (None, pid), 60,
+             message='a new daemon record')
+    assert daemon.running(paths.read_info()['pid']) and paths.alive()
     assert set(second.stdout.split()) == set(first.stdout.split())
 
 
