@@ -22,7 +22,8 @@ the same with its daemon (``ros2 daemon start|stop|status``); ours differs where
 
 Protocol: one JSON object per line. The client sends ``{"argv": [...], "prog": ...}``; the
 daemon answers ``{"hello": pid}`` on accepting, then streams ``{"o": text}`` / ``{"e": text}``
-(the verb's stdout / stderr) and ends with ``{"exit": code}``.
+(the verb's stdout / stderr) and ``{"note": text}`` (a waiting note: the client writes one a
+verb, its own watchdog's or this), and ends with ``{"exit": code}``.
 """
 
 import contextlib
@@ -268,6 +269,10 @@ def ask(family, argv, prog, environ=None, renewed=False):
                 return 1
             if 'exit' in msg:
                 return int(msg['exit'])
+            if 'note' in msg:  # a waiting note: one a verb (this watchdog's, or this one)
+                from . import notes
+                notes.say_waiting(msg['note'])
+                continue
             stream = sys.stdout if 'o' in msg else sys.stderr
             stream.write(msg.get('o', msg.get('e', '')))
             stream.flush()

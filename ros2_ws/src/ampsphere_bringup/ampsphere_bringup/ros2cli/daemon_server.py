@@ -22,7 +22,7 @@ import sys
 import threading
 import time
 
-from . import graph
+from . import graph, notes
 from .daemon import Channel, version
 
 MONITOR_PERIOD = 0.1  # [s] between the monitor's looks at the graph and the clients
@@ -86,7 +86,8 @@ class Daemon:
         self.last_change = self.started
         self.last_request = self.started
         self.lock = threading.Lock()
-        self.active = set()
+        self.active = set()  # the requests being answered (their clients watched)
+        self.busy = 0  # connections open
         self.stopping = threading.Event()
         self._counter = 0
 
@@ -128,10 +129,11 @@ class Daemon:
                 last, self.last_change = now, time.monotonic()
             with self.lock:
                 active = list(self.active)
-                idle = not active and time.monotonic() - self.last_request > self.idle
+                idle = not self.busy and time.monotonic() - self.last_request > self.idle
             for request in active:
-                if _hung_up(request.conn):
-                    request.cancelled.set()
+                with contextlib.suppress(OSError, ValueError):  # closed meanwhile: done
+                    if _hung_up(request.conn):
+                        request.cancelled.set()
             if idle:
                 print(f'stopping: no request for {self.idle:g} s', flush=True)
                 self.stopping.set()
@@ -140,11 +142,13 @@ class Daemon:
         """Answer one connection (in its own thread)."""
         request = Request(conn)
         with self.lock:
-            self.active.add(request)
+            self.busy += 1
             self.last_request = time.monotonic()
         try:
             request.send({'hello': os.getpid(), 'version': self.version})
             msg = request.channel.receive(30.0)
+            with self.lock:  # watched for a hang-up from now on: nothing more is to come
+                self.active.add(request)
             if msg and msg.get('stop'):
                 print('stopping: daemon stop', flush=True)
                 request.send({'exit': 0})
@@ -156,6 +160,7 @@ class Daemon:
         finally:
             with self.lock:
                 self.active.discard(request)
+                self.busy -= 1
                 self.last_request = time.monotonic()
             conn.close()
 
@@ -164,6 +169,7 @@ class Daemon:
         family, rest = argv[0], argv[1:]
         graph.served.request = request
         graph.served.daemon = self
+        notes.local.sink = lambda text: request.send({'note': text})
         try:
             return family_main(family, rest, prog or f'ros2 {family}')
         except SystemExit as exc:  # argparse: usage errors and --help
@@ -173,6 +179,7 @@ class Daemon:
         finally:
             graph.served.request = None
             graph.served.daemon = None
+            notes.local.sink = None
 
     def run(self):
         threading.Thread(target=self.monitor, name='monitor', daemon=True).start()

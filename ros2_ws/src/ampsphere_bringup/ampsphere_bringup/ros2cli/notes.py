@@ -17,6 +17,7 @@ import time
 NOTE_AT = 1.5  # [s] after the process started, a verb that has said nothing says it waits
 WAITING = 'still waiting for discovery (the graph is still changing)...'
 _watchdogs = []  # this process's (start_watchdog)
+local = threading.local()  # in the daemon: ``sink``, where a request thread's notes go
 
 
 def process_age():
@@ -105,7 +106,15 @@ def expect(text):
 
 
 def say_waiting(text=WAITING):
-    """Write the still-waiting note on stderr, unless this process's watchdog has already."""
+    """Write the still-waiting note on stderr, unless this process's watchdog has already.
+
+    In the daemon, a request's note goes to its client (``local.sink``), whose watchdog
+    decides: one note a verb, wherever the verb runs.
+    """
+    sink = getattr(local, 'sink', None)
+    if sink is not None:
+        sink(text)
+        return
     if _watchdogs and not _watchdogs[-1].claim():
         return
     sys.stderr.write(text + '\n')
