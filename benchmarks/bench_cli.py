@@ -16,7 +16,9 @@ Figures (one JSON object on stdout):
 * ``verb_<family>_<verb>_daemon_s`` / ``_direct_s``: wall time (median of ``BENCH_CLI_RUNS``
   runs, default 3) of ``./ampsphere exec ros2 FAMILY VERB ...`` against a running
   ``./ampsphere up --medium land``, answered by the verbs' daemon (warm) / without it
-  (``AMPSPHERE_NO_DAEMON=1``); ``verb_topic_list_daemon_cold_s``: the first verb, which
+  (``AMPSPHERE_NO_DAEMON=1``); ``_daemon_ros2_s``: the same through the ``ros2`` shim as typed
+  in the entered environment (no ``./ampsphere`` before it); ``verb_topic_list_daemon_cold_s``:
+  the first verb, which
   starts the daemon. Issue 15: within 2 s, discovery included, or a note that it is still
   waiting (how many runs printed that note: ``verb_waiting_notes_daemon|direct``).
 * ``note_<verb>_s``: from the start of ``topic echo|hz|bw|delay|pub`` on a topic nobody
@@ -170,16 +172,16 @@ def _note_time(args):
     return found[0] if found else None
 
 
-def _verb_figures(runs, env, suffix, counts):
+def _verb_figures(runs, env, suffix, counts, command=(AMPSPHERE, 'exec', 'ros2')):
     """Median wall time of every verb of VERBS, with the daemon's env or without it."""
     figures = {}
     for name, args in VERBS:
-        if suffix == 'daemon' and name not in DAEMON_VERBS:
+        if suffix != 'direct' and name not in DAEMON_VERBS:
             continue
         times, failed = [], ''
         for _ in range(runs):
-            wall, proc = _wall([AMPSPHERE, 'exec', 'ros2', *args], env)
-            counts[suffix] += WAITING in proc.stderr
+            wall, proc = _wall([*command, *args], env)
+            counts[suffix] = counts.get(suffix, 0) + (WAITING in proc.stderr)
             if proc.returncode != 0:
                 failed = proc.stderr.strip().splitlines()[-1:] or ['exit status']
                 break
@@ -208,7 +210,7 @@ def verb_times(runs=RUNS):
     up = subprocess.Popen([AMPSPHERE, 'up', '--medium', 'land'], cwd=ROOT,
                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                           start_new_session=True)
-    counts = {'direct': 0, 'daemon': 0}
+    counts = {}
     try:
         deadline = time.monotonic() + 180
         while time.monotonic() < deadline:
@@ -233,6 +235,10 @@ def verb_times(runs=RUNS):
             cold, 's', 'report (the first verb: starts the daemon, which discovers the graph)',
             digits=3)
         figures.update(_verb_figures(runs, with_daemon, 'daemon', counts))
+        # As typed in the entered environment (source tools/env.sh): the ros2 shim alone,
+        # without ./ampsphere's up-to-date check and env.sh before it.
+        figures.update(_verb_figures(runs, with_daemon, 'daemon_ros2', counts,
+                                     command=(str(ROOT / 'tools' / 'shims' / 'ros2'),)))
         figures.update(_verb_figures(runs, direct, 'direct', counts))
         for name, args in NOTED:
             times = [_note_time([AMPSPHERE, 'exec', 'ros2', *args]) for _ in range(runs)]
@@ -245,8 +251,8 @@ def verb_times(runs=RUNS):
         end_group(up)
         end_daemons(daemons)
         shutil.rmtree(daemons, ignore_errors=True)
-    figures['verb_waiting_notes_direct'] = figure(counts['direct'], 'runs', 'report')
-    figures['verb_waiting_notes_daemon'] = figure(counts['daemon'], 'runs', 'report')
+    for suffix, count in counts.items():
+        figures[f'verb_waiting_notes_{suffix}'] = figure(count, 'runs', 'report')
     figures['load_average_end'] = figure(os.getloadavg()[0], '1-min load', 'report', digits=2)
     return figures
 
