@@ -18,8 +18,8 @@ Figures (one JSON object on stdout):
   ``./ampsphere up --medium land``, answered by the verbs' daemon (warm) / without it
   (``AMPSPHERE_NO_DAEMON=1``); ``_daemon_ros2_s``: the same through the ``ros2`` shim as typed
   in the entered environment (no ``./ampsphere`` before it); ``verb_topic_list_daemon_cold_s``:
-  the first verb, which starts the daemon. Issue 15: within 2 s, discovery included, or a note that it is still
-  waiting (how many runs printed that note: ``verb_waiting_notes_daemon|direct``).
+  the first verb, which starts the daemon. Issue 15: within 2 s, discovery included, or a
+  note that it is still waiting (how many runs printed it: ``verb_waiting_notes_<mode>``).
 * ``note_<verb>_s``: from the start of ``topic echo|hz|bw|delay|pub`` on a topic nobody
   publishes (or reads) to its still-waiting note (target: within 2 s).
 * beside the same run's baselines ``baseline_python_s`` (``python3 -c pass``),
