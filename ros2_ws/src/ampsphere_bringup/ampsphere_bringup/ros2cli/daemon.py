@@ -318,10 +318,16 @@ def _wait_stopped(paths):
 
 
 def running(pid):
-    """Return True if process ``pid`` exists and is not a zombie."""
+    """Return True if process ``pid`` exists and is not a zombie.
+
+    A killed process's main thread is a zombie while its other threads are still exiting
+    (and still hold its files, the daemon's lock among them): running until the last is gone.
+    """
     try:
         with open(f'/proc/{pid}/stat', encoding='ascii') as f:
-            return f.read().rsplit(')', 1)[1].split()[0] != 'Z'
+            if f.read().rsplit(')', 1)[1].split()[0] != 'Z':
+                return True
+        return len(os.listdir(f'/proc/{pid}/task')) > 1
     except (OSError, IndexError):
         return False
 
