@@ -11,6 +11,10 @@ import signal
 import subprocess
 
 _PR_SET_PDEATHSIG = 1
+try:  # resolved here, not in the child: no dlopen between fork and exec
+    _PRCTL = ctypes.CDLL(None, use_errno=True).prctl
+except (OSError, AttributeError):
+    _PRCTL = None
 
 
 def die_with_parent():
@@ -19,13 +23,14 @@ def die_with_parent():
     Pass as ``preexec_fn`` (it runs in the child between fork and exec): a child whose parent
     died without reaping it (a SIGKILLed supervisor or test worker) cannot outlive it.
     SIGKILL, not SIGTERM: a node caught in rclpy's shutdown once ignored a SIGTERM and ran on
-    at 100 % CPU for an hour. Where prctl is missing nothing changes.
+    at 100 % CPU for an hour. A parent that died before the call left the child to init: it
+    ends at once. Where prctl is missing nothing changes.
     """
-    try:
-        libc = ctypes.CDLL('libc.so.6', use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-    except OSError:
-        pass
+    if _PRCTL is None:
+        return
+    _PRCTL(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() == 1:
+        os._exit(1)
 
 
 def end_group(proc, grace=3.0):

@@ -2,7 +2,7 @@
 Gain scheduling of the speed loop by medium (pure core, no rclpy).
 
 The roll loop's plant differs by medium (docs/control.md Section 3a): on water the stick
-drives a slow, well damped first order (about 0.43 m/s per stick), on land the stiff 300:1
+drives a slow, well damped first order (about 0.30 m/s per stick), on land the stiff 300:1
 drive makes the pendulum rock the whole robot (a second order of gain 0.60 m/s per stick,
 damping ratio 0.10), which the water gains ring at 196 % overshoot. So the loop keeps two gain
 sets and takes the one of ``RobotState.medium`` each tick:

@@ -69,9 +69,10 @@ def _with_defaults(specs, **defaults):
 
 
 # Gains tuned on the physics with the closed-loop harness (ampsphere_bringup.closed_loop,
-# docs/control.md). Roll: full stick gives about 0.43 m/s on water and 0.59 m/s on land, so
-# kff = 2 [stick per m/s] covers most of the steady stick and the PI the rest; a 0 -> 0.3 m/s
-# step on water rises (10-90 %) in 1.4 s, overshoots 3 % and settles within +-0.03 m/s in 2.0 s.
+# docs/control.md). Roll: full stick gives about 0.30 m/s on water and 0.63 m/s on land (0.43 /
+# 0.59 when these gains were tuned, before the rotors' inertia was modelled); kff = 2 [stick per
+# m/s] is the feed-forward, the PI the rest; a 0 -> 0.3 m/s step on water now rises in 3.7 s
+# and settles within +-0.03 m/s in 4.3 s (docs/control.md).
 # On land (and the shore) the loop switches to its land set (ampsphere_control.gain_schedule).
 ROLL_LOOP_PARAMETERS = _with_defaults(
     LOOP_PARAMETERS, kp=3.0, ki=1.5, kd=0.0, kff=2.0, i_min=-0.6, i_max=0.6,
@@ -371,8 +372,12 @@ class SpeedLoop(_Loop):
     def set_schedule(self, schedule: GainSchedule):
         """Take new gain sets (run-time parameters); the set in use keeps its integrator."""
         self.schedule = schedule
-        if not schedule.enabled:
+        if not schedule.enabled and self.gain_set != 'water':
+            # scheduling turned off on land: back to the water set, bumplessly, as a switch
             self.gain_set = 'water'
+            self.pid.retune(schedule.config('water'))
+            self.switches += 1
+            return
         config = schedule.config(self.gain_set)
         self.pid.apply_update({f.name: getattr(config, f.name) for f in fields(config)})
 

@@ -1,8 +1,8 @@
 # Roll loop (PID1, paper Fig. 4): speed setpoint [m/s] vs measured speed -> CH1 override.
 # Output u is a normalised stick in [-1, 1]; pulse = 1500 + 500 * output_sign * u.
-# Gains tuned on the physics (ampsphere_bringup.closed_loop, docs/control.md): kff = 2 covers
-# most of the steady stick, the PI the rest; 0 -> 0.3 m/s on water: rise 1.4 s, overshoot 3 %,
-# settled within +-0.03 m/s in 2.0 s. These are the water set; on land (and the shore) the loop
+# Gains tuned on the physics (ampsphere_bringup.closed_loop, docs/control.md): kff = 2 is the
+# feed-forward, the PI the rest; 0 -> 0.3 m/s on water: rise 3.7 s, settled within +-0.03 m/s
+# in 4.3 s with the shipped calibration (1.4 s and 2.0 s when tuned, before the rotors' inertia). These are the water set; on land (and the shore) the loop
 # switches to the land_* set below, bumplessly (gain scheduling by state.medium).
 /**:
   ros__parameters:

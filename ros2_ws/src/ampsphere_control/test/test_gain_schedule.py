@@ -162,3 +162,23 @@ def test_run_time_change_of_the_active_set_applies_at_once():
     assert loop.pid.config.ki == 0.3 and loop.pid.state.i == i and loop.gain_set == 'land'
     loop.set_schedule(SpeedLoop.from_params(dict(params, gain_schedule=False)).schedule)
     assert loop.gain_set == 'water' and loop.pid.config.kp == WATER['kp']
+
+
+def test_turning_scheduling_off_on_land_switches_as_the_medium_would():
+    """If gain_schedule goes false while the land set runs, then it is a bumpless switch.
+
+    The water set takes over through the re-based integrator exactly as when the medium
+    turns to water (and counts as a switch); a plain swap of gains, as before, jumped by the
+    whole 500 us x (kp e + kff r) of the water set.
+    """
+    loop, twin = SpeedLoop.from_params({}), SpeedLoop.from_params({})
+    pulses, _ = _run(loop, [MEDIUM_LAND] * 10)
+    _run(twin, [MEDIUM_LAND] * 10)
+    loop.set_schedule(SpeedLoop.from_params(dict(WATER, gain_schedule=False)).schedule)
+    assert loop.gain_set == 'water' and loop.switches == 2   # water -> land, land -> water
+    after, sets = _run(loop, [MEDIUM_LAND], pulse=pulses[-1])
+    by_medium, _ = _run(twin, [MEDIUM_WATER], pulse=pulses[-1])
+    assert sets == ['water'] and after == pytest.approx(by_medium)
+    water = loop.schedule.water
+    plain = PULSE_HALF_RANGE_US * (water.kp * 0.05 + water.kff * 0.3)
+    assert abs(after[0] - pulses[-1]) < 0.5 * plain

@@ -130,11 +130,16 @@ class RobotDynamics(DynamicsNode):
             self.leader._std_step(request, response)
 
 
-def make_fleet_nodes(world):
-    """Return the robots' nodes, the leader (first robot, owner of the loop) first."""
+def make_fleet_nodes(world, nodes=None):
+    """Return the robots' nodes, the leader (first robot, owner of the loop) first.
+
+    Each node is appended to ``nodes`` (a new list if None) as soon as it exists, so that a
+    robot failing to build leaves the ones before it for the caller to destroy.
+    """
     first, *others = world.robots
+    nodes = [] if nodes is None else nodes
     leader = RobotDynamics(first, world)
-    nodes = [leader]
+    nodes.append(leader)
     for robot in others:
         node = RobotDynamics(robot, world, fleet=leader.fleet, leader=leader)
         node.timing = leader.timing   # one physics loop: every robot reports its timing
@@ -154,7 +159,7 @@ def main(args=None):
             world = load_world(argv[0])
         except WorldError as exc:
             raise ValueError(f'fleet: world: {exc}') from None
-        nodes.extend(make_fleet_nodes(world))
+        make_fleet_nodes(world, nodes)
         nodes[0].get_logger().info(f'fleet of {len(nodes)} robots: '
                                    + ', '.join(world.robot_names))
     return run_nodes(build, 'fleet', args)

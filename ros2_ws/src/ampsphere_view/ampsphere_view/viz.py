@@ -50,10 +50,12 @@ def scene_namespace(topics):
 
     >>> scene_namespace(['/ampsphere/state']), scene_namespace(['/red/state', '/blue/state'])
     ('/ampsphere', '')
+    >>> scene_namespace(['/state', '/red/state'])
+    ''
     """
-    spaces = [t.rsplit('/', 1)[0] for t in topics]
+    spaces = [t.rsplit('/', 1)[0] or '/' for t in topics]   # '/state': the root namespace
     if len(spaces) == 1:
-        return spaces[0]
+        return spaces[0].rstrip('/')
     common = os.path.commonpath(spaces)
     if common in spaces:  # '/a' and '/a/b': a robot's own namespace is no fleet's
         common = os.path.dirname(common)

@@ -26,6 +26,7 @@ from . import graph, notes
 from .daemon import Channel, version
 
 MONITOR_PERIOD = 0.1  # [s] between the monitor's looks at the graph and the clients
+DRAIN_S = 5.0  # [s] a stopping daemon waits this long for the verbs still answering
 
 
 class _Dispatch:
@@ -139,22 +140,24 @@ class Daemon:
                 self.stopping.set()
 
     def serve(self, conn):
-        """Answer one connection (in its own thread)."""
+        """Answer one connection (in its own thread; ``run`` counted it busy already)."""
         request = Request(conn)
-        with self.lock:
-            self.busy += 1
-            self.last_request = time.monotonic()
         try:
             request.send({'hello': os.getpid(), 'version': self.version})
             msg = request.channel.receive(30.0)
             with self.lock:  # watched for a hang-up from now on: nothing more is to come
                 self.active.add(request)
-            if msg and msg.get('stop'):
+            if not isinstance(msg, dict):
+                request.send({'exit': 2})
+            elif msg.get('stop'):
                 print('stopping: daemon stop', flush=True)
                 request.send({'exit': 0})
                 self.stopping.set()
-            elif msg and 'argv' in msg:
-                request.send({'exit': self.run_verb(request, msg['argv'], msg.get('prog'))})
+            elif _valid_argv(msg.get('argv')):
+                prog = msg.get('prog') if isinstance(msg.get('prog'), str) else None
+                request.send({'exit': self.run_verb(request, msg['argv'], prog)})
+            else:
+                request.send({'exit': 2})  # not a request this daemon's client sends
         except (OSError, TimeoutError, ValueError):
             pass  # the client went away: nobody to answer
         finally:
@@ -191,8 +194,34 @@ class Daemon:
             except socket.timeout:
                 continue
             conn.settimeout(None)
+            with self.lock:  # busy from the accept on: the idle check cannot stop under it
+                self.busy += 1
+                self.last_request = time.monotonic()
             threading.Thread(target=self.serve, args=(conn,), daemon=True).start()
         self.stopping.set()
+        self.drain(DRAIN_S)
+
+    def drain(self, timeout):
+        """Wait up to ``timeout`` [s] for the verbs still running to answer their clients.
+
+        The node and context are destroyed after this: a verb cut off inside them would
+        leave its client without an answer (and the log with rclpy's traceback).
+        """
+        start = time.monotonic()
+        while time.monotonic() - start < timeout:
+            with self.lock:
+                if not self.busy:
+                    return
+                active = list(self.active)
+            if time.monotonic() - start > 0.5 * timeout:
+                for request in active:  # verbs that stream (echo, hz) end at their next check
+                    request.cancelled.set()
+            time.sleep(0.05)
+
+
+def _valid_argv(argv):
+    """Return True for what the client sends: a non-empty list of strings (the argv)."""
+    return isinstance(argv, list) and bool(argv) and all(isinstance(a, str) for a in argv)
 
 
 def _hung_up(conn):

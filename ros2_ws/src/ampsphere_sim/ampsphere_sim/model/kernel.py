@@ -216,15 +216,19 @@ def _flush_stale_caches() -> None:
 
     from ampsphere_sim.model import (
         battery,
+        hydro,
         kernel_bodies,
         kernel_forces,
         kernel_ground,
         kernel_util,
+        layout,
         motors,
     )
     from ampsphere_sim.world import compiled
+    # layout (state and packed-parameter indices) and hydro (C_D) are frozen into the
+    # compiled code as constants: an edit of either must flush it too
     modules = (kernel_util, kernel_bodies, kernel_forces, kernel_ground, compiled, battery,
-               motors, sys.modules[__name__])
+               motors, layout, hydro, sys.modules[__name__])
     functions = [obj for mod in modules for obj in vars(mod).values()]
     flush_stale_caches(modules, functions, rhs_ws, 'kernel_sources.sha256')
 

@@ -258,16 +258,18 @@ def _flush_stale_caches() -> None:
 
     from ampsphere_sim.model import (
         battery,
+        hydro,
         kernel,
         kernel_bodies,
         kernel_forces,
         kernel_ground,
         kernel_util,
+        layout,
         motors,
     )
     from ampsphere_sim.world import compiled
     flush_stale_caches((kernel_util, kernel_bodies, kernel_forces, kernel_ground, compiled,
-                        battery, motors, kernel, sys.modules[__name__]),
+                        battery, motors, layout, hydro, kernel, sys.modules[__name__]),
                        (pair_wrench, fin_shell_wrench, _robot_kinematics, contact_wrenches,
                         rk4_advance_many), rk4_advance_many,
                        'kernel_multi.sha256')
