@@ -113,21 +113,49 @@ def test_full_forward_on_water_matches_headless_model(processes):
         origin = t_on + SLEW_TIME / 2
         wait_sim(probe, probe.states, origin + 8.0, 'state')
         states = list(probe.states)
-        esc = [e for e in list(roll) if e.t >= t_on + SLEW_TIME]
+        drive = [e for e in list(roll) if e.t >= t_on - 0.05]
+    esc = [e for e in drive if e.t >= t_on + SLEW_TIME]
     # The ESC drives the battery's voltage (about 25.1 V fresh), so the graph runs a few per
-    # cent faster than the 24 V reference; at the voltage it actually applied it agrees within
-    # 3 %.
-    applied = float(np.mean([e.voltage for e in esc]))
+    # cent faster than the 24 V reference (10 %). The exact reference is the same model driven
+    # by the voltages the ESC applied, ramp included, each one physics tick late as the
+    # lockstep pipeline applies them: within 3 % (the ramp-midpoint origin no longer serves at
+    # 2 s since the rotor's inertia slowed the spin-up to a ~5 s time constant).
     print(f'roll ESC voltage at full duty: {min(e.voltage for e in esc):.3f} .. '
           f'{max(e.voltage for e in esc):.3f} V')
-    for volts, tolerance in ((24.0, 0.10), (applied, 0.03)):
-        model = simulate(medium='water', duration=8.0, roll_voltage=volts)
-        for n in (2.0, 4.0, 8.0):
-            graph_speed = at(states, origin + n).speed
-            model_speed = float(np.interp(n, model['t'], model['speed']))
-            print(f'speed after {n:g} s: graph {graph_speed:.4f} m/s, model at {volts:.2f} V '
-                  f'{model_speed:.4f} m/s, {100 * (graph_speed / model_speed - 1):+.2f} %')
-            assert graph_speed == pytest.approx(model_speed, rel=tolerance)
+    model = simulate(medium='water', duration=8.0, roll_voltage=24.0)
+    replay = _replay_roll_voltages(drive, 0.01, origin + 8.0)
+    for n in (2.0, 4.0, 8.0):
+        graph_speed = at(states, origin + n).speed
+        for name, ref, tolerance in (
+                ('24 V step', float(np.interp(n, model['t'], model['speed'])), 0.10),
+                ("the ESC's voltages", float(np.interp(origin + n, *replay)), 0.03)):
+            print(f'speed after {n:g} s: graph {graph_speed:.4f} m/s, model ({name}) '
+                  f'{ref:.4f} m/s, {100 * (graph_speed / ref - 1):+.2f} %')
+            assert graph_speed == pytest.approx(ref, rel=tolerance)
+
+
+def _replay_roll_voltages(escs, lag, until):
+    """Return (t, speed) of the headless model on calm water under the ESC's roll voltages.
+
+    Each recorded voltage is held from its stamp + ``lag`` [s] to the next one's (the
+    lockstep pipeline steps with the previous tick's ESC states), from rest until ``until``.
+    """
+    from ampsphere_sim.model.simulator import Simulator
+    from ampsphere_sim.world import load_world
+    sim = Simulator(world=load_world('calm_water'))
+    stamps = [e.t + lag for e in escs] + [until]
+    t, times, speeds = stamps[0], [stamps[0]], [0.0]
+    for e, t_next in zip(escs, stamps[1:]):
+        if t_next <= t:
+            continue
+        sim.set_roll_voltage(e.voltage)
+        sim.step(min(t_next, until) - t)
+        t = min(t_next, until)
+        times.append(t)
+        speeds.append(sim.output()['speed'])
+        if t >= until:
+            break
+    return np.array(times), np.array(speeds)
 
 
 # ---- 2. failsafe (real time) --------------------------------------------------------------
@@ -266,16 +294,19 @@ def wait_setpoint_subscriber(publisher, count=1):
 
 
 def test_auto_speed_setpoint_is_reached_on_water(processes):
-    """If AUTO gets only a 0.3 m/s speed setpoint on water, then the speed settles at it.
+    """If AUTO gets only a 0.2 m/s speed setpoint on water, then the speed settles at it.
 
     Criterion of the project: within +-0.03 m/s; checked over the window 6-10 s of
-    simulated time after the setpoint (the harness settles in about 2 s).
+    simulated time after the setpoint. 0.2 m/s is two thirds of the water top speed (0.30 m/s
+    since the rotors' inertia was modelled and the model recalibrated): 0.3 m/s, the setpoint
+    of old, is now at the drive's limit, where no loop settles within 6 s.
     """
+    SETPOINT = 0.2  # [m/s]
     with GraphProbe(sim_time=True, record=('state', 'status')) as probe:
         start_fast(processes, probe, '--medium', 'water')
         wait_setpoint_subscriber(probe.speed_pub)
         engage_auto(probe)
-        probe.publish_speed(0.3)
+        probe.publish_speed(SETPOINT)
         t0 = probe.now()
         wait_sim(probe, probe.states, t0 + 10.0, 'state')
         window = [s for s in probe.since(probe.states, t0 + 6.0) if s.t <= t0 + 10.0]
@@ -283,7 +314,7 @@ def test_auto_speed_setpoint_is_reached_on_water(processes):
     speeds = [s.speed for s in window]
     print(f'speed 6-10 s after the setpoint: {min(speeds):.4f} .. {max(speeds):.4f} m/s')
     assert len(window) > 100
-    assert all(abs(v - 0.3) <= 0.03 for v in speeds)
+    assert all(abs(v - SETPOINT) <= 0.03 for v in speeds)
     assert all(s.auto_engaged and not s.failsafe for s in statuses)
 
 

@@ -88,10 +88,10 @@ def test_curvature_threshold_matches_the_fin_contact_lean():
     from ampsphere_sim.model.fins import touch_lean_angle
     from ampsphere_sim.model.params import default_params
     params = default_params()
-    # docs/model.md: first fin contact at a lean of 19.5 deg, curvature 1.91 1/m.
+    # docs/model.md: first fin contact at a lean of 23.8 deg, curvature 2.31 1/m.
     assert curvature_threshold() == pytest.approx(
         math.sin(touch_lean_angle(params)) / params.radius)
-    assert curvature_threshold() == pytest.approx(1.91, abs=0.01)
+    assert curvature_threshold() == pytest.approx(2.31, abs=0.01)
 
 
 def test_settle_time_is_the_last_entry_into_the_band():

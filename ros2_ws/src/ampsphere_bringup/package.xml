@@ -12,6 +12,7 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rosidl_adapter</exec_depend>
   <exec_depend>ampsphere_msgs</exec_depend>
+  <exec_depend>ampsphere_ros</exec_depend>
   <exec_depend>ampsphere_sim</exec_depend>
   <exec_depend>ampsphere_control</exec_depend>
   <exec_depend>ampsphere_bag</exec_depend>

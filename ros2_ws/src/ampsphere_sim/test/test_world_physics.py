@@ -137,7 +137,10 @@ def test_a_robot_leaning_on_its_fins_on_a_slope_holds_still():
     def world(mu):
         return parse_world({'ground': {'profile': [[-50.0, -50.0 * t], [50.0, 50.0 * t]],
                                         'friction': mu}})
-    sim = Simulator(P, world=world(0.8))
+    # Fins that reach the ground in this pose: the calibration's 2.0 cm fins lean past it
+    # between two fins (phi -27 deg, none touching); the stick is the point, not the height.
+    p = P.with_overrides({'fin_height': 0.0281})
+    sim = Simulator(p, world=world(0.8))
     sim.reset({'psi': math.pi / 2})
     sim.set_roll_torque(0.0)
     sim.set_spin_torque(0.0)
@@ -148,7 +151,7 @@ def test_a_robot_leaning_on_its_fins_on_a_slope_holds_still():
     pull = M * G * math.sin(SLOPE)
     mu = pull / (n_shell + 0.5 * n_fins)
     assert mu * n_shell < pull < mu * (n_shell + n_fins)
-    held = Simulator(P, world=world(mu))
+    held = Simulator(p, world=world(mu))
     held.reset(dict(zip(COORDINATES, sim.q)))   # at rest in the leaning pose
     held.set_roll_torque(0.0)
     held.set_spin_torque(0.0)
@@ -156,7 +159,7 @@ def test_a_robot_leaning_on_its_fins_on_a_slope_holds_still():
     assert held.fins_touch_ground
     start = held.state[0:3]
     held.step(2.0)
-    deflection = pull / P.stick_stiffness
+    deflection = pull / p.stick_stiffness
     assert np.linalg.norm(held.state[0:3] - start) < 0.1 * deflection
     assert abs(held.energy_balance()['residual']) < 1e-6
 
