@@ -12,7 +12,7 @@ import time
 from typing import Tuple
 
 from ampsphere_bag.bagmeta import load_metadata, topics_from_metadata
-from ampsphere_bringup.procs import end_group
+from ampsphere_bringup.procs import die_with_parent, end_group
 
 # The mission starts only once the recorder has written messages of these topics, so that a
 # bag holds the whole mission (in fast mode, simulated time runs while the graph waits).
@@ -61,10 +61,13 @@ def run_mission(cli: str, run: GraphRun, bag, log, *, startup_timeout: float = 6
     log.flush()
     procs = []
     try:
-        procs.append(subprocess.Popen(up_cmd, stdout=log, stderr=log, start_new_session=True))
+        # a demo killed without its cleanup must not leave a graph running: each child ends
+        # with it (a killed test run left an `up` of the demo running for an hour)
+        procs.append(subprocess.Popen(up_cmd, stdout=log, stderr=log, start_new_session=True,
+                                      preexec_fn=die_with_parent))
         recorder = subprocess.Popen([cli, 'bag', 'record', '--all', '--use-sim-time',
                                      '-o', str(bag)], stdout=log, stderr=log,
-                                    start_new_session=True)
+                                    start_new_session=True, preexec_fn=die_with_parent)
         procs.append(recorder)
         deadline = time.monotonic() + startup_timeout
         while not _recording(bag, READY_TOPICS):
@@ -78,6 +81,7 @@ def run_mission(cli: str, run: GraphRun, bag, log, *, startup_timeout: float = 6
         try:
             teleop = subprocess.run([cli, 'teleop', '--mission', run.mission, '--clock', 'sim'],
                                     stdout=log, stderr=log, timeout=mission_timeout,
+                                    preexec_fn=die_with_parent,
                                     check=False)
         except subprocess.TimeoutExpired:
             raise GraphRunError(f'{run.name}: the mission did not end within '
