@@ -38,7 +38,7 @@ import time
 
 from _figures import figure
 from ampsphere_bringup.domain import claim_domain_id
-from ampsphere_bringup.procs import descendants, end_group
+from ampsphere_bringup.procs import descendants, die_with_parent, end_group
 
 ROOT = Path(__file__).resolve().parent.parent
 AMPSPHERE = str(ROOT / 'ampsphere')
@@ -47,8 +47,9 @@ FAST_RUNS = 3  # fast-mode runs of the default graph; the median is reported
 
 
 def start(args):
+    """Start ``args`` in its own process group; it dies with this benchmark (die_with_parent)."""
     return subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True, preexec_fn=die_with_parent)
 
 
 def wait_graph_up(up):
