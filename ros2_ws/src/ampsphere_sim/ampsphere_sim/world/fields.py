@@ -198,30 +198,44 @@ def _depth_factors(k, h, d):
     return (near + far) / denom, (near - far) / denom
 
 
+def _orbital(world, x, y, z, t):
+    """Shared by the water's velocity and acceleration: (theta, C(d), S(d), beta) at the point.
+
+    z is clamped to [level - h, eta(x, y, t)] first (see the module docstring); a wet world
+    only.
+    """
+    water = world.water
+    waves = water.waves
+    k = wave_number(world)
+    theta = _phase(world, k, x, y, t)
+    eta = water.level + waves.amplitude * np.cos(theta)
+    h = water.depth
+    d = water.level - np.clip(z, water.level - h, eta)
+    c, s = _depth_factors(k, h, d)
+    return theta, c, s, math.radians(waves.direction_deg)
+
+
+def _points(x, y, z, t):
+    return np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, z, t)))
+
+
 def water_velocity(world, x, y, z, t):
     """Water velocity (u, v, w) [m/s] at ENU (x, y, z) [m], time t [s]: current + orbital.
 
     z is clamped to [level - h, eta(x, y, t)] first (see the module docstring). A dry world
     returns zeros.
     """
-    x, y, z, t = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, z, t)))
+    x, y, z, t = _points(x, y, z, t)
     if world.water is None:
         zero = np.zeros(x.shape)
         return zero, zero.copy(), zero.copy()
     water = world.water
-    waves = water.waves
-    k = wave_number(world)
-    theta = _phase(world, k, x, y, t)
-    a = waves.amplitude
-    eta = water.level + a * np.cos(theta)
-    h = water.depth
-    d = water.level - np.clip(z, water.level - h, eta)
-    c, s = _depth_factors(k, h, d)
-    beta = math.radians(waves.direction_deg)
-    horizontal = a * waves.omega * c * np.cos(theta)
+    theta, c, s, beta = _orbital(world, x, y, z, t)
+    scale = water.waves.amplitude * water.waves.omega
+    horizontal = scale * c * np.cos(theta)
     u = water.current[0] + horizontal * math.cos(beta)
     v = water.current[1] + horizontal * math.sin(beta)
-    w = a * waves.omega * s * np.sin(theta)
+    w = scale * s * np.sin(theta)
     return u, v, w
 
 
@@ -233,21 +247,13 @@ def water_acceleration(world, x, y, z, t):
     horizontally, -a omega^2 S(d) cos(theta) vertically. Zeros in a dry world and without
     waves (a uniform current is steady).
     """
-    x, y, z, t = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, z, t)))
+    x, y, z, t = _points(x, y, z, t)
     if world.water is None:
         zero = np.zeros(x.shape)
         return zero, zero.copy(), zero.copy()
-    water = world.water
-    waves = water.waves
-    k = wave_number(world)
-    theta = _phase(world, k, x, y, t)
-    a = waves.amplitude
-    eta = water.level + a * np.cos(theta)
-    h = water.depth
-    d = water.level - np.clip(z, water.level - h, eta)
-    c, s = _depth_factors(k, h, d)
-    beta = math.radians(waves.direction_deg)
-    scale = a * waves.omega ** 2
+    waves = world.water.waves
+    theta, c, s, beta = _orbital(world, x, y, z, t)
+    scale = waves.amplitude * waves.omega ** 2
     horizontal = scale * c * np.sin(theta)
     return (horizontal * math.cos(beta), horizontal * math.sin(beta),
             -scale * s * np.cos(theta))
