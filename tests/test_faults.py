@@ -155,10 +155,14 @@ class Run:
                      for c in (0, 1) if m.channels_us[c] != NO_CHANGE} == {0, 1})
 
     def kill(self, name):
-        """SIGKILL node ``name``; return (its pid, the time just before the kill [s])."""
+        """SIGKILL node ``name``; return (its pid, the time just before the kill [s]).
+
+        ``self.t_dead`` is the time just after it [s]: nothing the node sent is stamped later.
+        """
         pid = self.pids()[name]
         t = self.now()
         os.kill(pid, signal.SIGKILL)
+        self.t_dead = self.now()
         wait_for(lambda: any(f'[up] node {name} (pid {pid}) died with signal SIGKILL (-9)'
                              in line for line in list(self.lines)), TIMEOUT,
                  message=f'up to report the death of {name}')
@@ -202,16 +206,23 @@ def wait_stamp(run, key, t, what):
 def test_receiver_killed_motor_voltage_zero_then_esc_rearms_through_neutral(run):
     assert run.in_auto()
     pid, t_kill = run.kill('receiver')
-    escs = [(t, m) for t, m in list(run.rec['esc']) if t <= t_kill + 0.2]
-    assert escs, 'no ESC state before the kill'
-    last_esc = escs[-1][0]
-    limit = last_esc + ESC_TIMEOUT + DELIVERY
+    # The dynamics ages an ESC state from its stamp, and no ESC state is stamped after the
+    # receiver's death: t_dead bounds the last one the dynamics got. (The last one this probe
+    # got does not: on a loaded machine its reader lags, and what a killed writer had not yet
+    # delivered is lost to it, not necessarily to the dynamics.)
+    limit = run.t_dead + ESC_TIMEOUT + DELIVERY
     wait_stamp(run, 'state', limit + 0.2, 'robot state')
     after = [(t, m) for t, m in run.since('state', limit) if t <= limit + 0.2]
-    before = [m.roll_torque for t, m in list(run.rec['state']) if t <= last_esc]
-    assert before and before[-1] > 0.0, 'the roll motor was not driving before the kill'
+    # The speed loop at 0.3 m/s drives and brakes by turns: driving in the last second will do.
+    before = [m.roll_torque for t, m in list(run.rec['state']) if t_kill - 1.0 <= t <= t_kill]
+    escs = [t - run.t_dead for t, _ in list(run.rec['esc']) if t_kill - 1.0 <= t]
+    assert before and max(before) > 0.0, \
+        ('the roll motor was not driving in the second before the kill', before[-10:],
+         'ESC stamps - t_dead:', escs[-5:])
     assert after and all(m.roll_torque <= 1e-6 for _, m in after), \
-        f'the roll motor still drives {ESC_TIMEOUT} s after the last ESC state'
+        (f'the roll motor still drives {ESC_TIMEOUT} s after the receiver died',
+         [(round(t - run.t_dead, 3), m.roll_torque) for t, m in after], 'ESC stamps - t_dead:',
+         escs[-5:])
     run.others_alive('receiver')
     t_back = run.wait_respawned('receiver', pid)
     wait_for(lambda: any(m.armed and m.voltage > 0.0 for _, m in run.since('esc', t_back)),
@@ -227,12 +238,6 @@ def test_receiver_killed_motor_voltage_zero_then_esc_rearms_through_neutral(run)
     run.restart_transmitter()
 
 
-def _timeline(run, channel, since, limit):
-    """Return what the receiver reported on ``channel`` from ``since`` (a failure message)."""
-    return [(round(t - limit, 3), m.inputs_us[channel], m.outputs_us[channel], m.auto_engaged,
-             m.override_active) for t, m in run.since('status', since)][:30]
-
-
 @pytest.mark.parametrize('name,channel', [('roll_pid', 0), ('spin_pid', 1)])
 def test_pid_killed_its_override_expires_and_the_sticks_rule(run, name, channel):
     if not run.in_auto():
@@ -243,14 +248,28 @@ def test_pid_killed_its_override_expires_and_the_sticks_rule(run, name, channel)
     mine = [t for t, m in list(run.rec['override']) if m.channels_us[channel] != NO_CHANGE
             and t <= t_kill + 0.2]
     assert mine, f'no override from {name} before the kill'
-    limit = mine[-1] + OVERRIDE_TIMEOUT + STATUS_PERIOD + DELIVERY
-    wait_stamp(run, 'status', limit + 0.3, 'receiver/status')
-    after = [m for t, m in run.since('status', limit) if t <= limit + 0.3]
-    assert after and all(m.outputs_us[channel] == m.inputs_us[channel] == PILOT_US[channel]
-                         for m in after), \
-        (f'CH{channel + 1} not back with the pilot {OVERRIDE_TIMEOUT} s after the last '
-         f'override; statuses (t - limit, input, output, AUTO, override):',
-         _timeline(run, channel, mine[-1] - 0.2, limit))
+    # The receiver ages an override from when it took it (as RC_OVERRIDE_TIME does), on its
+    # own clock, and says so in its status (override_age_s): the check holds on that clock,
+    # whatever the delivery took on a loaded machine.
+    expired = wait_for(lambda: next(
+        (t for t, m in run.since('status', t_kill)
+         if m.override_age_s[channel] >= OVERRIDE_TIMEOUT), None), TIMEOUT,
+        message=f'the receiver reporting CH{channel + 1}\'s override {OVERRIDE_TIMEOUT} s old')
+    wait_stamp(run, 'status', expired + 0.3, 'receiver/status')
+    statuses = [(t, m) for t, m in run.since('status', t_kill) if t <= expired + 0.3]
+    timeline = (f'CH{channel + 1} after the kill; statuses (t - expiry, input, output, AUTO, '
+                f'override, age):', [(round(t - expired, 3), m.inputs_us[channel],
+                                      m.outputs_us[channel], m.auto_engaged, m.override_active,
+                                      round(m.override_age_s[channel], 3))
+                                     for t, m in statuses][:40])
+    after = [m for t, m in statuses if t >= expired]
+    assert after and all(m.override_age_s[channel] >= OVERRIDE_TIMEOUT
+                         and m.outputs_us[channel] == m.inputs_us[channel] == PILOT_US[channel]
+                         for m in after), timeline  # expired, not refreshed: the pilot's
+    # The age is the receiver's word on the last override it took: that one is not older than
+    # the last one this probe saw (the receiver took that one too: the topic is reliable).
+    taken = expired - after[0].override_age_s[channel]
+    assert taken >= mine[-1] - 1e-3, timeline
     assert all(not m.failsafe for m in after)
     run.others_alive(name)
     t_back = run.wait_respawned(name, pid)

@@ -82,9 +82,9 @@ class Adversary:
     def _subscribe_counters(self):
         from ampsphere_msgs.msg import PidState, ReceiverStatus
         from diagnostic_msgs.msg import DiagnosticArray
-        status_counts = [n for n in ReceiverStatus.get_fields_and_field_types()
-                         if n.startswith(('frames_', 'rejected_', 'overrides_', 'override_',
-                                          'states_'))]
+        status_counts = [n for n, t in ReceiverStatus.get_fields_and_field_types().items()
+                         if t == 'uint32' and n.startswith(('frames_', 'rejected_', 'overrides_',
+                                                            'override_', 'states_'))]
         pid_counts = [n for n, t in PidState.get_fields_and_field_types().items()
                       if t == 'uint32']
         n = self.node

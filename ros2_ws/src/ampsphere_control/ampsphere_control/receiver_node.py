@@ -331,6 +331,8 @@ class ReceiverNode(Node):
             value = getattr(data, name)
             if name in ('inputs_us', 'outputs_us'):
                 value = [int(v) for v in value]
+            elif name == 'override_age_s':
+                value = [float(v) for v in value]
             elif name == 'mode':
                 value = int(value)
             elif isinstance(value, float):

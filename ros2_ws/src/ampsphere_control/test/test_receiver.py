@@ -362,6 +362,29 @@ def test_no_change_keeps_and_does_not_refresh_release_gives_back(rx, pilot):
     assert rx.status(t + 0.6).outputs_us[:2] == (1700, 1500)
 
 
+def test_override_age_says_when_each_channel_was_last_overridden(rx, pilot):
+    """If CH1 and CH2 are overridden at different times, then expect each one's age.
+
+    The age counts on the receiver's own clock from when it took the override, so whoever reads
+    the status can tell an expired override from a late message; leaving AUTO clears it.
+    """
+    t = engage_auto(pilot)
+    assert rx.status(t).override_age_s == (math.inf,) * 9  # none yet
+    rx.receive_override(t, [1700, 1300] + [OVERRIDE_NO_CHANGE] * 7)
+    rx.receive_override(t + 0.3, [OVERRIDE_NO_CHANGE, 1350] + [OVERRIDE_NO_CHANGE] * 7)
+    status = rx.status(t + 0.45)
+    assert status.override_age_s[:2] == pytest.approx((0.45, 0.15))
+    assert all(math.isinf(a) for a in status.override_age_s[2:])
+    status = rx.status(t + 0.5)  # CH1 as old as override_timeout: expired, the pilot's again
+    assert status.override_age_s[0] == pytest.approx(rx.config.override_timeout)
+    assert status.outputs_us[:2] == (1500, 1350)
+    for ch in (0, 1):  # whatever the age, an output is overridden exactly while it is fresh
+        fresh = status.override_age_s[ch] < rx.config.override_timeout
+        assert (status.outputs_us[ch] != 1500) is fresh
+    pilot.send(t + 0.5, mode=MANUAL)
+    assert rx.status(t + 0.5).override_age_s == (math.inf,) * 9
+
+
 @pytest.mark.parametrize('values, expected', [
     ([799] + [OVERRIDE_NO_CHANGE] * 8, OverrideResult.REJECTED_PULSE_OUT_OF_RANGE),
     ([1500, 2201] + [OVERRIDE_NO_CHANGE] * 7, OverrideResult.REJECTED_PULSE_OUT_OF_RANGE),

@@ -28,6 +28,9 @@ uint32 failsafe_events            # number of times failsafe was entered
 
 uint16[9] inputs_us               # [us] last accepted pilot pulses, CH1 first
 uint16[9] outputs_us              # [us] what each output drives now (after overrides / failsafe)
+float32[9] override_age_s         # [s] since the receiver took each channel's last override, on
+                                  # its own clock (inf: none since AUTO engaged); an override
+                                  # counts while younger than override_timeout
 
 # Rejected inputs besides frames, by reason (issue 16), counted since start. Overrides: from the
 # loop nodes or anyone on rc/override; robot states: from anyone on state (the receiver reads

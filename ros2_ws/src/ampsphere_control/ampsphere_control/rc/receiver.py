@@ -139,6 +139,8 @@ class ReceiverStatusData:
     failsafe_events: int
     inputs_us: Tuple[int, ...]  # [us] last accepted pilot pulses (0 before the first frame)
     outputs_us: Tuple[int, ...]  # [us] what each output drives now
+    # [s] since each channel's last override was taken (inf: none since AUTO engaged)
+    override_age_s: Tuple[float, ...] = (math.inf,) * NUM_CHANNELS
     overrides_accepted: int = 0
     overrides_ignored_not_auto: int = 0
     overrides_rejected: int = 0  # sum of the override_rejected_* counts
@@ -420,6 +422,7 @@ class Receiver:
             failsafe_events=self.failsafe_events,
             inputs_us=self._inputs,
             outputs_us=outputs,
+            override_age_s=tuple(max(0.0, now - t) for t in self._override_time),
             **counts,
             **self._input_counts(),
         )
