@@ -177,6 +177,7 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
             assert f'{NS}/roll_pid.kp' in client.get_parameters([], 'all')
             srv = client.services[f'{NS}/reset_simulation']
             assert srv['type'] == 'std_srvs/srv/Trigger'
+            t_reset = probe.now()  # graph (sim) time just before the call
             encoding, payload = client.call_service(f'{NS}/reset_simulation',
                                                     bytes([0, 1, 0, 0, 0]), 1)
             decode = generate_dynamic('std_srvs/srv/Trigger_Response',
@@ -187,8 +188,11 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
             states = {stamp_ns(m.header.stamp): m for _, m in client.received(STATE)}
             odoms = client.received(ODOM)
             client.publish(7, twist_cdr(0.0, 0.0))
-            wait_for(lambda: math.hypot(probe.latest(probe.states).x,
-                                        probe.latest(probe.states).y) < 0.05, RUN_TIMEOUT,
+            # In the record, not the latest state: the fast lockstep runs ~10x real time and the
+            # loop still asks 0.3 m/s when the reset lands, so the robot is at its start for a few
+            # wall milliseconds only -- a poll of the newest state can miss that.
+            wait_for(lambda: any(math.hypot(s.x, s.y) < 0.05
+                                 for s in probe.since(probe.states, t_reset)), RUN_TIMEOUT,
                      message='the robot back at the start after reset_simulation')
             json_counts = _json_twist_drives_and_bad_json_is_counted(client, probe)
     assert graph.proc.poll() is None and 'view' in graph.node_pids(), graph.log()
