@@ -160,6 +160,17 @@ def test_start_status_stop_and_the_first_verb_starts_it(daemon_env):
 
 
 @pytest.mark.graph
+def test_a_daemon_spawned_in_process_leaves_no_zombie(daemon_env):
+    """If a long-lived process starts the daemon itself and it stops, nothing is left of it."""
+    paths = _paths(daemon_env)
+    pid = daemon.spawn(paths, idle=60)
+    assert pid is not None and pid == _pid(paths)
+    assert daemon.stop(paths)
+    # Its parent is this process: without a wait on it, /proc keeps a zombie ('Z').
+    wait_for(lambda: not Path(f'/proc/{pid}').exists(), 30, message='the stopped daemon reaped')
+
+
+@pytest.mark.graph
 def test_a_killed_daemon_is_replaced(daemon_env):
     paths = _paths(daemon_env)
     first = run_cli('topic', 'list', *SPIN, env=daemon_env)

@@ -154,6 +154,7 @@ def spawn(paths, idle=IDLE):
     binds a new one and starts the daemon with both (it holds the lock from then on).
     """
     import subprocess
+    import threading
     lock_fd = os.open(paths.lock, os.O_RDWR | os.O_CREAT, 0o600)
     try:
         try:
@@ -175,6 +176,9 @@ def spawn(paths, idle=IDLE):
                     stdin=subprocess.DEVNULL, stdout=log, stderr=log, cwd=paths.socket.parent)
         finally:
             server.close()
+        # The daemon is our child until we exit: a long-lived caller (a script or test that
+        # runs verbs in-process) reaps it when it ends instead of keeping a zombie.
+        threading.Thread(target=proc.wait, name='daemon-reaper', daemon=True).start()
         return proc.pid
     finally:
         os.close(lock_fd)
