@@ -254,7 +254,7 @@ def test_pid_killed_its_override_expires_and_the_sticks_rule(run, name, channel)
     expired = wait_for(lambda: next(
         (t for t, m in run.since('status', t_kill)
          if m.override_age_s[channel] >= OVERRIDE_TIMEOUT), None), TIMEOUT,
-        message=f'the receiver reporting CH{channel + 1}\'s override {OVERRIDE_TIMEOUT} s old')
+        message=f'the receiver reporting the CH{channel + 1} override {OVERRIDE_TIMEOUT} s old')
     wait_stamp(run, 'status', expired + 0.3, 'receiver/status')
     statuses = [(t, m) for t, m in run.since('status', t_kill) if t <= expired + 0.3]
     timeline = (f'CH{channel + 1} after the kill; statuses (t - expiry, input, output, AUTO, '
