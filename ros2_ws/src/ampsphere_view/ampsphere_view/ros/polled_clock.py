@@ -8,7 +8,9 @@ from the state's stamp). :class:`PolledClock` replaces that subscription by a
 :class:`~ampsphere_ros.latest.LatestMessage` (raw, no executor) that the scene's timer reads:
 the node's ROS clock (diagnostics' stamps) is set from the newest valid tick, and a tick that
 is no time (a negative second, nanosec >= 1e9) is refused and counted, as ``NodeClock`` does.
-In real time it does nothing.
+In real time it does nothing. ``use_sim_time`` is fixed at start (a set is refused with the
+reason): rclpy's own time source would subscribe to ``/clock`` again on a change, and the
+node's clock would then be fed twice.
 """
 
 import struct
@@ -16,6 +18,7 @@ import struct
 from ampsphere_ros.clock import CLOCK_QOS
 from ampsphere_ros.latest import LatestMessage
 from builtin_interfaces.msg import Time
+from rcl_interfaces.msg import SetParametersResult
 from rosgraph_msgs.msg import Clock
 
 _TIME = {0: struct.Struct('>iI'), 1: struct.Struct('<iI')}  # CDR big / little endian
@@ -49,6 +52,9 @@ class PolledClock:
         self.latest_ns = None
         self.reader = None
         self._time_source = getattr(node, '_time_source', None)
+        # Runs before the time source's own callback (rclpy calls the newest first), so a
+        # refused change never reaches it.
+        node.add_on_set_parameters_callback(self._refuse_sim_time_change)
         if not self.sim:
             return
         old = getattr(self._time_source, '_clock_sub', None)
@@ -56,6 +62,14 @@ class PolledClock:
             node.destroy_subscription(old)
             self._time_source._clock_sub = None
         self.reader = LatestMessage(node, Clock, '/clock', CLOCK_QOS, raw=True)
+
+    def _refuse_sim_time_change(self, parameters):
+        for p in parameters:
+            if p.name == 'use_sim_time' and p.value != self.sim:
+                return SetParametersResult(
+                    successful=False, reason='use_sim_time is fixed when the view starts '
+                    f'({self.sim}): start the view again to change it')
+        return SetParametersResult(successful=True)
 
     def poll(self):
         """Take the ticks received since the last poll; return the newest valid time [ns]."""
