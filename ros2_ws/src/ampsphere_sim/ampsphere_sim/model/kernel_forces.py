@@ -12,7 +12,7 @@ import math
 from ampsphere_sim.model import hydro
 from ampsphere_sim.model.battery import ocv_compiled
 from ampsphere_sim.model.kernel_bodies import K_AT, K_CP, K_WS
-from ampsphere_sim.model.kernel_util import cross, njit
+from ampsphere_sim.model.kernel_util import add_wrench, cross, njit
 from ampsphere_sim.model.layout import A_INDEX, E_INDEX, PI
 from ampsphere_sim.model.motors import CURRENT_LIMIT_SHARPNESS as LIMIT_N
 from ampsphere_sim.model.motors import NO_LOAD_VOLTAGE as NO_LOAD_V
@@ -198,12 +198,7 @@ def skin_forces(hh, vx, vy, ux, uy, kin, p, ft, e):
     kt = 0.5 * rho * p[24] * sw * slip
     f0 = -(kf + kt) * sv0
     f1 = -(kf + kt) * sv1
-    ft[0] += f0
-    ft[1] += f1
-    t0, t1, t2 = cross(0.0, 0.0, dz, f0, f1, 0.0)
-    ft[3] += t0
-    ft[4] += t1
-    ft[5] += t2
+    add_wrench(ft, 0.0, 0.0, dz, f0, f1, 0.0)
     e[E_FRIC] += -kf * slip * slip
     e[E_TRAC] += -kt * slip * slip
     e[E_FLUID] += f0 * ux + f1 * uy
@@ -287,13 +282,7 @@ def fin_forces(y, t, z_surface, kin, fins, p, wf, ft, e, aux):
         e0 = a1 * n0 + a2 * v0
         e1 = a1 * n1 + a2 * v1
         e2 = a1 * n2 + a2 * v2
-        ft[0] += e0
-        ft[1] += e1
-        ft[2] += e2
-        t0, t1, t2 = cross(rx, ry, rz, e0, e1, e2)
-        ft[3] += t0
-        ft[4] += t1
-        ft[5] += t2
+        t0, t1, t2 = add_wrench(ft, rx, ry, rz, e0, e1, e2)
         e_fins += e0 * v0 + e1 * v1 + e2 * v2
         e_fluid += e0 * uf0 + e1 * uf1 + e2 * uf2
         fin_fx += e0 * cp + e1 * sp

@@ -21,7 +21,7 @@ import math
 
 from ampsphere_sim.model.kernel_bodies import K_WS
 from ampsphere_sim.model.kernel_forces import shell_rotation
-from ampsphere_sim.model.kernel_util import cross, njit
+from ampsphere_sim.model.kernel_util import add_wrench, cross, njit
 from ampsphere_sim.model.layout import A_INDEX, E_INDEX, PI, S_FIN_STICK, S_STICK
 from ampsphere_sim.world.compiled import friction_at, ground_at
 
@@ -179,13 +179,7 @@ def fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux, dy):
         vn = (y[8] + c0) * gx + (y[9] + c1) * gy + (y[10] + c2) * gz
         normal = _normal_force(delta, vn, p, e)
         fx, fy, fz = normal * gx, normal * gy, normal * gz
-        ft[0] += fx
-        ft[1] += fy
-        ft[2] += fz
-        t0, t1, t2 = cross(rx, ry, rz, fx, fy, fz)
-        ft[3] += t0
-        ft[4] += t1
-        ft[5] += t2
+        add_wrench(ft, rx, ry, rz, fx, fy, fz)
         total += normal
         limit += friction_at(wf, _wet(eta, y[2] + rz)) * normal
         cx += normal * rx
@@ -203,10 +197,4 @@ def fin_contact(y, eta, kin, pts, d, nx, ny, nz, p, wf, hf, ft, e, aux, dy):
     c0, c1, c2 = cross(ws0, ws1, ws2, rx, ry, rz)
     fx, fy, fz = stick_friction(y, S_FIN_STICK, y[8] + c0, y[9] + c1, y[10] + c2, sx / norm,
                                 sy / norm, sz / norm, limit, p, e, dy)
-    ft[0] += fx
-    ft[1] += fy
-    ft[2] += fz
-    t0, t1, t2 = cross(rx, ry, rz, fx, fy, fz)
-    ft[3] += t0
-    ft[4] += t1
-    ft[5] += t2
+    add_wrench(ft, rx, ry, rz, fx, fy, fz)

@@ -1,7 +1,7 @@
 """Helpers shared by the compiled kernel's modules.
 
-numba's ``njit`` (or a stand-in; :mod:`ampsphere_sim.jit`), the scalar cross product and
-the flush of stale numba caches.
+numba's ``njit`` (or a stand-in; :mod:`ampsphere_sim.jit`), the scalar cross product, the
+addition of a force at a point to a wrench, and the flush of stale numba caches.
 """
 
 import hashlib
@@ -9,7 +9,7 @@ import os
 
 from ampsphere_sim.jit import HAVE_NUMBA, njit
 
-__all__ = ['cross', 'flush_stale_caches', 'HAVE_NUMBA', 'njit']
+__all__ = ['add_wrench', 'cross', 'flush_stale_caches', 'HAVE_NUMBA', 'njit']
 
 
 def flush_stale_caches(sources, functions, anchor, stamp_name: str) -> None:
@@ -53,3 +53,19 @@ def flush_stale_caches(sources, functions, anchor, stamp_name: str) -> None:
 def cross(a0, a1, a2, b0, b1, b2):
     """Cross product a x b of two 3-vectors given by their components."""
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@njit(cache=True)
+def add_wrench(ft, rx, ry, rz, fx, fy, fz):
+    """Add the force f [N] applied at r [m] (from the centre) to the wrench ``ft``; return r x f.
+
+    ``ft[0:3]`` is the force and ``ft[3:6]`` the moment about the centre [N m].
+    """
+    ft[0] += fx
+    ft[1] += fy
+    ft[2] += fz
+    t0, t1, t2 = cross(rx, ry, rz, fx, fy, fz)
+    ft[3] += t0
+    ft[4] += t1
+    ft[5] += t2
+    return t0, t1, t2
