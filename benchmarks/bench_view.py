@@ -17,7 +17,8 @@ loop, target < 0.1 %), ``graph_cpu_percent.SETUP`` (every process of ``up``, rea
 runs, default 3, the setups interleaved so that the load is shared alike) and
 ``rtf_loss_percent.SETUP`` against the same run's ``bare`` (target <= 10 %);
 ``graph_cpu_ms_per_tick_fast.SETUP`` / ``view_cpu_ms_per_tick_fast.SETUP``: CPU of all the
-graph's processes / of the view process per 10 ms of simulated time (median);
+graph's processes / of the view process per 10 ms of simulated time (median; ``by_process``:
+each process's median, e.g. what the dynamics pays for the view's readers);
 ``view_client_messages_fast.SETUP``: what the client received during the fast runs, by topic
 (every fast run starts its mission SETTLE_S after the graph is up, a view setup's only once
 the client has also received the transforms, the scene and a relayed ``state``: a mission
@@ -202,7 +203,8 @@ def main(argv=None):
         per_node = {node: median(v) for node, v in cpu[name].items()}
         figures[f'graph_cpu_ms_per_tick_fast.{name}'] = figure(
             sum(v for v in per_node.values() if v is not None), 'ms per 10 ms simulated',
-            'report', digits=2)
+            'report', digits=2,
+            by_process={n: round(v, 3) for n, v in sorted(per_node.items()) if v is not None})
         if 'view' in per_node:
             figures[f'view_cpu_ms_per_tick_fast.{name}'] = figure(
                 per_node['view'], 'ms per 10 ms simulated', 'report', digits=3)

@@ -23,6 +23,7 @@ from helpers.foxglove_client import FoxgloveClient
 from helpers.graph_probe import channels, GraphProbe
 from nav_msgs.msg import Odometry
 import pytest
+from rclpy.qos import ReliabilityPolicy
 from std_srvs.srv import Trigger
 from test_bag_graph import read_rosbags, stop
 
@@ -239,3 +240,28 @@ def test_the_view_shows_every_robot_with_its_name(fleet):
     assert seen['blue/shell'].frame_id == 'blue/shell'
     red_color, blue_color = (seen[f'{n}/shell'].spheres[0].color for n in ('red', 'blue'))
     assert (red_color.r, red_color.b) != (blue_color.r, blue_color.b)
+
+
+def test_the_view_relays_a_watched_state_best_effort_by_default(fleet):
+    """If a client watches a robot's state through the view, then its relay reads it best effort.
+
+    The dynamics offers it reliable; the relay (which decimates it anyway) by default
+    (relay_best_effort '.*') spares it a reliable reader's protocol.
+    """
+    red, _, url = fleet
+    with FoxgloveClient(url, decode=False) as client:
+        client.wait_topics(['/red/state'])
+        client.subscribe('/red/state')
+        wait_for(lambda: client.received('/red/state'), RUN_TIMEOUT,
+                 message='the relayed /red/state')
+
+        def relay_qos():
+            return {i.node_name: i.qos_profile.reliability
+                    for i in red.node.get_subscriptions_info_by_topic('/red/state')}
+        wait_for(lambda: 'view_relay' in relay_qos(), RUN_TIMEOUT,
+                 message="the view's relay subscribed to /red/state")
+        qos = relay_qos()
+        offered = {i.qos_profile.reliability
+                   for i in red.node.get_publishers_info_by_topic('/red/state')}
+    assert offered == {ReliabilityPolicy.RELIABLE}, offered
+    assert qos['view_relay'] == ReliabilityPolicy.BEST_EFFORT, qos

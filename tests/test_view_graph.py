@@ -19,6 +19,7 @@ from helpers.graph_probe import GraphProbe, RECORD_QOS
 from mcap_ros2._dynamic import generate_dynamic
 import numpy as np
 import pytest
+from rclpy.qos import ReliabilityPolicy
 from scipy.spatial.transform import Rotation
 from test_graph_behaviour import engage_auto, RUN_TIMEOUT, start_fast, wait_for
 
@@ -118,9 +119,11 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
     """
     params = default_params()
     with GraphProbe(sim_time=True, record=('state', 'status')) as probe:
-        # Every state relayed (no decimation): the test matches transforms to states.
+        # Every state relayed (no decimation, read reliable as the dynamics offers it, not
+        # best effort): the test matches transforms to states.
         graph = start_fast(processes, probe, '--medium', 'land', '--view', '--port', '0',
-                           '--set', 'view.relay_max_rate_hz=0.0')
+                           '--set', 'view.relay_max_rate_hz=0.0',
+                           '--set', 'view.relay_best_effort=')
         url = view_url(graph)
         assert url.startswith('ws://127.0.0.1:')
         with FoxgloveClient(url) as client:
@@ -186,6 +189,8 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
             t1 = pb_ns(tf1.transforms[0].timestamp)
             states = {stamp_ns(m.header.stamp): m for _, m in client.received(STATE)}
             odoms = client.received(ODOM)
+            relay_qos = {i.node_name: i.qos_profile.reliability
+                         for i in probe.node.get_subscriptions_info_by_topic(STATE)}
             client.publish(7, twist_cdr(0.0, 0.0))
             wait_for(lambda: math.hypot(probe.latest(probe.states).x,
                                         probe.latest(probe.states).y) < 0.05, RUN_TIMEOUT,
@@ -196,6 +201,8 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
     assert json_counts['client_rejected_malformed'] >= 3, json_counts
     assert json_counts['client_rejected_non_finite'] >= 2, json_counts
     assert json_counts['client_published'] > 0, json_counts
+    # relay_best_effort '' : the relay reads state as the dynamics offers it (reliable).
+    assert relay_qos.get('view_relay') == ReliabilityPolicy.RELIABLE, relay_qos
     assert t1 in states, 'the transform is stamped with a relayed state'
     s = states[t1]
     base = next(t for t in tf1.transforms if t.child_frame_id == 'ampsphere/base_link')

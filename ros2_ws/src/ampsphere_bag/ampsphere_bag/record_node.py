@@ -134,7 +134,7 @@ class Recorder:
         msg_type = import_message(type_name)
         offers = [normalize_profile(i.qos_profile) for i in infos]
         self.writer.add_topic(name, type_name, offers, _type_hash(infos))
-        request = adapt_request_to_offers(offers, name)
+        request = self.request_qos(name, offers)
         qos = qos_from_dict(request)
         if qos.history == HistoryPolicy.KEEP_LAST:
             qos.depth = max(qos.depth, self.depth)
@@ -145,6 +145,10 @@ class Recorder:
         self._by_pointer[sub.pointer] = sub
         self.announce(f'Subscribed to topic {name} ({type_name}, '
                       f'{request["reliability"]}, {request["durability"]})')
+
+    def request_qos(self, name, offers) -> dict:
+        """Return the subscription QoS of ``name`` (a dict) for its publishers' ``offers``."""
+        return adapt_request_to_offers(offers, name)
 
     def missing(self) -> List[str]:
         """Explicitly requested topics not subscribed to yet."""

@@ -143,6 +143,7 @@ class ViewNode(Node):
         sim = bool(self.get_parameter('use_sim_time').value)
         self.relay = Relay(self.relay_node, self.server, exclude=cfg['relay_exclude'],
                            advertise=cfg['relay'], max_rate_hz=cfg['relay_max_rate_hz'],
+                           best_effort=cfg['relay_best_effort'],
                            clock=(lambda: self.graph_time_ns) if sim else None)
         self.relay.start()
         self.publishers_out = {}

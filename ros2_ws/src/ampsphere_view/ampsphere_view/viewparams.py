@@ -5,10 +5,13 @@ node's descriptors carry it as a FloatingPointRange / IntegerRange, and
 ``ampsphere_ros.paramspec.coerce_param`` refuses a wrong type, NaN / inf or a value out of
 range with one line, at start and on a live set). Both nodes read their parameters at start
 only, so every one is read-only: a live change would be taken and do nothing. What one range
-cannot say -- the entity and world rates at most the scene rate -- :func:`view_config` checks.
+cannot say -- the entity and world rates at most the scene rate, the relay's regular
+expressions -- :func:`view_config` checks.
 """
 
 from ampsphere_ros.paramspec import ParamSpec, resolve_params
+
+from .relay_qos import compile_topics
 
 # The receiver's ranges of the rings and of the transmitter's position (the view draws its).
 _RING = {'min': 1.0, 'max': 1e5}  # [m]
@@ -51,6 +54,10 @@ VIEW_SPECS = (
               read_only=True),
     ParamSpec('relay_exclude', '', '-', 'regular expression of topics not to offer',
               read_only=True),
+    ParamSpec('relay_best_effort', '.*', '-', 'regular expression of topics the relay '
+              'subscribes to best effort (it decimates them anyway; a transient-local topic '
+              "stays as its publishers offer); '' = every topic as its publishers offer "
+              '(reliable if all do, as foxglove_bridge)', read_only=True),
     ParamSpec('nice', 5, '-', 'niceness added to every thread of the view process, the '
               "middleware's too (it yields the CPU to the graph)", read_only=True, **_NICE),
     ParamSpec('services', True, '-', "offer the graph's Trigger / SetBool services to "
@@ -108,6 +115,11 @@ def view_config(params, where='view'):
             raise ValueError(f'{where}: parameter {name} = {cfg[name]:g} Hz is above '
                              f"scene_rate_hz ({cfg['scene_rate_hz']:g} Hz)")
     _medium(cfg, where)
+    for name in ('relay_exclude', 'relay_best_effort'):
+        try:
+            compile_topics(name, cfg[name])
+        except ValueError as exc:
+            raise ValueError(f'{where}: parameter {exc}') from None
     try:
         cfg['robot_names'] = robot_names(cfg['robots'])
     except ValueError as exc:

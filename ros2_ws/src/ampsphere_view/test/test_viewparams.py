@@ -92,3 +92,14 @@ def test_view_rates_hold_together_and_medium_is_checked():
     for config in (view_config, camera_config):
         with pytest.raises(ValueError, match="medium must be 'water' or 'land'"):
             config({'medium': 'lava'})
+
+
+@pytest.mark.parametrize('name', ['relay_exclude', 'relay_best_effort'])
+def test_relay_regular_expressions_are_checked_with_one_line(name):
+    """If a relay parameter is no regular expression, one line naming it refuses it."""
+    with pytest.raises(ValueError) as info:
+        view_config({name: '(state'}, '/ns/view')
+    text = str(info.value)
+    assert '\n' not in text
+    assert text.startswith(f'/ns/view: parameter {name}: not a regular expression'), text
+    assert view_config({name: ''})[name] == ''

@@ -7,18 +7,20 @@ topic costs its publisher no extra reader and the view nothing. A topic faster t
 ``max_rate_hz`` of wall time (fast mode) is decimated to it. Log times are the receive time,
 or the graph's time (``clock``: the newest state's stamp) on simulated time. The subscribing
 is ``ampsphere_bag``'s recorder (``record_node.Recorder``: one rcl wait set, raw takes, QoS
-adapted to the publishers) with :class:`RelaySink` in place of its bag writer; its selector
+adapted to the publishers, then best effort for the volatile topics ``relay_best_effort``
+matches: ``relay_qos``) with :class:`RelaySink` in place of its bag writer; its selector
 takes what is wanted now and its discovery also drops what no longer is.
 """
 
 import logging
-import re
 import threading
 import time
 
 from ampsphere_bag.errors import BagError
 from ampsphere_bag.msgdefs import full_type, MessageDefinitionSource
 from ampsphere_bag.record_node import Recorder
+
+from ..relay_qos import compile_topics, relay_request
 
 _LOG = logging.getLogger(__name__)
 
@@ -50,10 +52,14 @@ class LazyRecorder(Recorder):
     sink decimates anyway) no longer wakes the relay once per message.
     """
 
-    def __init__(self, *args, min_pass_ns=0, **kwargs):
+    def __init__(self, *args, min_pass_ns=0, best_effort=None, **kwargs):
         super().__init__(*args, **kwargs)
         self.min_pass_ns = int(min_pass_ns)
         self._next_pass_ns = 0
+        self.best_effort = best_effort  # compiled regular expression of topics, or None
+
+    def request_qos(self, name, offers):
+        return relay_request(super().request_qos(name, offers), name, self.best_effort)
 
     def spin_once(self, timeout_ns):
         if self.min_pass_ns:
@@ -118,21 +124,22 @@ class Relay:
 
     ``advertise``: offer every topic of the graph to clients (else none); ``exclude``: a
     regular expression of topics never offered; ``max_rate_hz``: decimate faster topics;
-    ``clock``: callable returning the graph time [ns] for log times (None: receive time).
+    ``clock``: callable returning the graph time [ns] for log times (None: receive time);
+    ``best_effort``: a regular expression of topics read best effort ('' = none).
     """
 
-    def __init__(self, node, server, exclude='', advertise=True, max_rate_hz=0.0, clock=None):
+    def __init__(self, node, server, exclude='', advertise=True, max_rate_hz=0.0, clock=None,
+                 best_effort=''):
         self.sink = RelaySink(server, max_rate_hz, clock)
-        try:
-            self.exclude = re.compile(exclude) if exclude else None
-        except re.error as exc:
-            raise ValueError(f'relay_exclude: not a regular expression: {exc}') from None
+        self.exclude = compile_topics('relay_exclude', exclude)
+        best_effort = compile_topics('relay_best_effort', best_effort)
         self.node = node
         self.advertise_all = advertise
         self.wanted = WantedTopics()
         self.recorder = LazyRecorder(node, self.sink, self.wanted, polling_interval=0.5,
                                      depth=10, announce=lambda text: _LOG.debug('%s', text),
-                                     min_pass_ns=self.sink.min_gap_ns)
+                                     min_pass_ns=self.sink.min_gap_ns,
+                                     best_effort=best_effort)
         self._skipped = set()
         self.stop = False
         self.thread = threading.Thread(target=self._run, name='relay', daemon=True)
@@ -172,3 +179,4 @@ class Relay:
         self.stop = True
         self.thread.join(timeout=2.0)
         self.recorder.close()
+
