@@ -189,8 +189,13 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
             t1 = pb_ns(tf1.transforms[0].timestamp)
             states = {stamp_ns(m.header.stamp): m for _, m in client.received(STATE)}
             odoms = client.received(ODOM)
-            relay_qos = {i.node_name: i.qos_profile.reliability
-                         for i in probe.node.get_subscriptions_info_by_topic(STATE)}
+
+            def relay_qos():
+                return {i.node_name: i.qos_profile.reliability
+                        for i in probe.node.get_subscriptions_info_by_topic(STATE)}
+            wait_for(lambda: 'view_relay' in relay_qos(), RUN_TIMEOUT,
+                     message="the view's relay subscribed to state")
+            relay_reliability = relay_qos()
             client.publish(7, twist_cdr(0.0, 0.0))
             wait_for(lambda: math.hypot(probe.latest(probe.states).x,
                                         probe.latest(probe.states).y) < 0.05, RUN_TIMEOUT,
@@ -202,7 +207,7 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
     assert json_counts['client_rejected_non_finite'] >= 2, json_counts
     assert json_counts['client_published'] > 0, json_counts
     # relay_best_effort '' : the relay reads state as the dynamics offers it (reliable).
-    assert relay_qos.get('view_relay') == ReliabilityPolicy.RELIABLE, relay_qos
+    assert relay_reliability.get('view_relay') == ReliabilityPolicy.RELIABLE, relay_reliability
     assert t1 in states, 'the transform is stamped with a relayed state'
     s = states[t1]
     base = next(t for t in tf1.transforms if t.child_frame_id == 'ampsphere/base_link')
