@@ -180,6 +180,12 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
             assert f'{NS}/roll_pid.kp' in client.get_parameters([], 'all')
             srv = client.services[f'{NS}/reset_simulation']
             assert srv['type'] == 'std_srvs/srv/Trigger'
+            # Stop first: the reset keeps the AUTO setpoint, and a robot still asked for
+            # 0.3 m/s drove off again before a later zero Twist arrived (about 1 simulated s
+            # per 50 ms of wall time at 18x), never back within 0.05 m of the start.
+            client.publish(7, twist_cdr(0.0, 0.0))
+            wait_for(lambda: abs(probe.latest(probe.states).speed) < 0.02, RUN_TIMEOUT,
+                     message='the robot stopped by a zero Twist')
             encoding, payload = client.call_service(f'{NS}/reset_simulation',
                                                     bytes([0, 1, 0, 0, 0]), 1)
             decode = generate_dynamic('std_srvs/srv/Trigger_Response',
@@ -189,6 +195,13 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
             t1 = pb_ns(tf1.transforms[0].timestamp)
             states = {stamp_ns(m.header.stamp): m for _, m in client.received(STATE)}
             odoms = client.received(ODOM)
+            client.publish(7, twist_cdr(0.0, 0.0))
+            wait_for(lambda: math.hypot(probe.latest(probe.states).x,
+                                        probe.latest(probe.states).y) < 0.05, RUN_TIMEOUT,
+                     message='the robot back at the start after reset_simulation')
+            json_counts = _json_twist_drives_and_bad_json_is_counted(client, probe)
+            # Only now (the graph queries take time; the zero Twist after the reset may not
+            # wait): the relay's QoS on state, as the probe's graph sees it.
 
             def relay_qos():
                 return {i.node_name: i.qos_profile.reliability
@@ -196,11 +209,6 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
             wait_for(lambda: 'view_relay' in relay_qos(), RUN_TIMEOUT,
                      message="the view's relay subscribed to state")
             relay_reliability = relay_qos()
-            client.publish(7, twist_cdr(0.0, 0.0))
-            wait_for(lambda: math.hypot(probe.latest(probe.states).x,
-                                        probe.latest(probe.states).y) < 0.05, RUN_TIMEOUT,
-                     message='the robot back at the start after reset_simulation')
-            json_counts = _json_twist_drives_and_bad_json_is_counted(client, probe)
     assert graph.proc.poll() is None and 'view' in graph.node_pids(), graph.log()
     assert not any('died' in line for line in list(graph.lines)), graph.log()
     assert json_counts['client_rejected_malformed'] >= 3, json_counts
