@@ -4,7 +4,7 @@ The relay is a viewer's tap: it decimates a topic faster than ``relay_max_rate_h
 10 samples a topic, so a reliable subscription buys it nothing a best-effort one does not get
 on one host, and costs every publisher the reliable protocol for that extra reader (keeping
 each sample until the reader acknowledges it, heartbeats, acknowledgements): in fast lockstep
-the dynamics node paid about 0.04-0.07 ms of its 0.34 ms a tick for the relayed ``state``
+the dynamics node paid 0.04-0.08 ms of its 0.30-0.34 ms a tick for the relayed ``state``
 (``benchmarks/bench_view.py``). Topics matching ``relay_best_effort`` (a regular expression,
 default every topic, as sensor-data QoS) are therefore read best effort; a transient-local
 topic keeps the QoS adapted to its publishers (a late-joining best-effort reader would not get
