@@ -19,6 +19,7 @@ from helpers.graph_probe import GraphProbe, RECORD_QOS
 from mcap_ros2._dynamic import generate_dynamic
 import numpy as np
 import pytest
+from rclpy.qos import ReliabilityPolicy
 from scipy.spatial.transform import Rotation
 from test_graph_behaviour import engage_auto, RUN_TIMEOUT, start_fast, wait_for
 
@@ -118,9 +119,11 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
     """
     params = default_params()
     with GraphProbe(sim_time=True, record=('state', 'status')) as probe:
-        # Every state relayed (no decimation): the test matches transforms to states.
+        # Every state relayed (no decimation, read reliable as the dynamics offers it, not
+        # best effort): the test matches transforms to states.
         graph = start_fast(processes, probe, '--medium', 'land', '--view', '--port', '0',
-                           '--set', 'view.relay_max_rate_hz=0.0')
+                           '--set', 'view.relay_max_rate_hz=0.0',
+                           '--set', 'view.relay_best_effort=')
         url = view_url(graph)
         assert url.startswith('ws://127.0.0.1:')
         with FoxgloveClient(url) as client:
@@ -177,30 +180,55 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
             assert f'{NS}/roll_pid.kp' in client.get_parameters([], 'all')
             srv = client.services[f'{NS}/reset_simulation']
             assert srv['type'] == 'std_srvs/srv/Trigger'
+            # Stop first: the reset keeps the AUTO setpoint, and a robot still asked for
+            # 0.3 m/s drove off again before a later zero Twist arrived (about 1 simulated s
+            # per 50 ms of wall time at 18x), never back within 0.05 m of the start.
+            client.publish(7, twist_cdr(0.0, 0.0))
+            wait_for(lambda: abs(probe.latest(probe.states).speed) < 0.02, RUN_TIMEOUT,
+                     message='the robot stopped by a zero Twist')
             t_reset = probe.now()  # graph (sim) time just before the call
             encoding, payload = client.call_service(f'{NS}/reset_simulation',
                                                     bytes([0, 1, 0, 0, 0]), 1)
             decode = generate_dynamic('std_srvs/srv/Trigger_Response',
                                       srv['response']['schema'])['std_srvs/srv/Trigger_Response']
             assert encoding == 'cdr' and decode(payload).success
-            # The relayed state of the same stamp: the transform is that state's pose.
-            t1 = pb_ns(tf1.transforms[0].timestamp)
+            # The relayed state of the same stamp: the transform is that state's pose. Any
+            # transform of the drive (beyond 0.5 m) that has one: the relay reads every state
+            # (no decimation, ~1.8 kHz of wall time at 18x) through a 10-deep queue, so on a
+            # loaded machine it may skip the one a given transform was built from.
             states = {stamp_ns(m.header.stamp): m for _, m in client.received(STATE)}
+            matched = [m for _, m in client.received(TF)
+                       if pb_ns(m.transforms[0].timestamp) in states
+                       and np.linalg.norm(shell_centre(m)[:2] - start[:2]) > 0.5]
+            tf1 = matched[-1] if matched else tf1
+            t1 = pb_ns(tf1.transforms[0].timestamp)
             odoms = client.received(ODOM)
             client.publish(7, twist_cdr(0.0, 0.0))
-            # In the record, not the latest state: the fast lockstep runs ~10x real time and the
-            # loop still asks 0.3 m/s when the reset lands, so the robot is at its start for a few
-            # wall milliseconds only -- a poll of the newest state can miss that.
+            # In the record, not the latest state: the fast lockstep runs 10-18x real time, so
+            # the robot may be at its start for a few wall milliseconds only -- a poll of the
+            # newest state can miss that.
             wait_for(lambda: any(math.hypot(s.x, s.y) < 0.05
                                  for s in probe.since(probe.states, t_reset)), RUN_TIMEOUT,
                      message='the robot back at the start after reset_simulation')
             json_counts = _json_twist_drives_and_bad_json_is_counted(client, probe)
+            # Only now (the graph queries take time; the zero Twist after the reset may not
+            # wait): the relay's QoS on state, as the probe's graph sees it.
+
+            def relay_qos():
+                return {i.node_name: i.qos_profile.reliability
+                        for i in probe.node.get_subscriptions_info_by_topic(STATE)}
+            wait_for(lambda: 'view_relay' in relay_qos(), RUN_TIMEOUT,
+                     message="the view's relay subscribed to state")
+            relay_reliability = relay_qos()
     assert graph.proc.poll() is None and 'view' in graph.node_pids(), graph.log()
     assert not any('died' in line for line in list(graph.lines)), graph.log()
     assert json_counts['client_rejected_malformed'] >= 3, json_counts
     assert json_counts['client_rejected_non_finite'] >= 2, json_counts
     assert json_counts['client_published'] > 0, json_counts
-    assert t1 in states, 'the transform is stamped with a relayed state'
+    # relay_best_effort '' : the relay reads state as the dynamics offers it (reliable).
+    assert relay_reliability.get('view_relay') == ReliabilityPolicy.RELIABLE, relay_reliability
+    assert t1 in states, ('no transform of the drive is stamped with a relayed state',
+                          len(client.received(TF)), len(states))
     s = states[t1]
     base = next(t for t in tf1.transforms if t.child_frame_id == 'ampsphere/base_link')
     assert (base.translation.x, base.translation.y) == (s.x, s.y)
