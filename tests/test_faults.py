@@ -266,10 +266,11 @@ def test_pid_killed_its_override_expires_and_the_sticks_rule(run, name, channel)
     assert after and all(m.override_age_s[channel] >= OVERRIDE_TIMEOUT
                          and m.outputs_us[channel] == m.inputs_us[channel] == PILOT_US[channel]
                          for m in after), timeline  # expired, not refreshed: the pilot's
-    # The age is the receiver's word on the last override it took: that one is not older than
-    # the last one this probe saw (the receiver took that one too: the topic is reliable).
-    taken = expired - after[0].override_age_s[channel]
-    assert taken >= mine[-1] - 1e-3, timeline
+    # The age runs on the clock that stamps the status, from one moment: the time the
+    # receiver took its last override (stamp - age) is the same in every status after the
+    # expiry -- nothing refreshed it once the loop was dead.
+    taken = [t - m.override_age_s[channel] for t, m in statuses if t >= expired]
+    assert max(taken) - min(taken) < 1e-3, (taken[:5], timeline)
     assert all(not m.failsafe for m in after)
     run.others_alive(name)
     t_back = run.wait_respawned(name, pid)

@@ -28,9 +28,6 @@ uint32 failsafe_events            # number of times failsafe was entered
 
 uint16[9] inputs_us               # [us] last accepted pilot pulses, CH1 first
 uint16[9] outputs_us              # [us] what each output drives now (after overrides / failsafe)
-float32[9] override_age_s         # [s] since the receiver took each channel's last override, on
-                                  # its own clock (inf: none since AUTO engaged); an override
-                                  # counts while younger than override_timeout
 
 # Rejected inputs besides frames, by reason (issue 16), counted since start. Overrides: from the
 # loop nodes or anyone on rc/override; robot states: from anyone on state (the receiver reads
@@ -43,3 +40,9 @@ uint32 override_rejected_non_finite
 uint32 override_rejected_malformed
 uint32 states_rejected_non_finite           # x, y or battery_voltage NaN or inf
 uint32 states_rejected_out_of_range         # beyond the plausible bounds (docs/inputs.md)
+
+# [s] since the receiver took each channel's last override (a value or RELEASE; NO_CHANGE does
+# not count), on its own clock, the one that stamps this message (inf: none since AUTO
+# engaged). A value younger than override_timeout drives its output; whether an output is
+# overridden now is outputs_us against inputs_us (and override_active).
+float32[9] override_age_s

@@ -139,7 +139,8 @@ class ReceiverStatusData:
     failsafe_events: int
     inputs_us: Tuple[int, ...]  # [us] last accepted pilot pulses (0 before the first frame)
     outputs_us: Tuple[int, ...]  # [us] what each output drives now
-    # [s] since each channel's last override was taken (inf: none since AUTO engaged)
+    # [s] since each channel's last override (a value or RELEASE) was taken (inf: none since
+    # AUTO engaged)
     override_age_s: Tuple[float, ...] = (math.inf,) * NUM_CHANNELS
     overrides_accepted: int = 0
     overrides_ignored_not_auto: int = 0
