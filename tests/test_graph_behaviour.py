@@ -308,8 +308,24 @@ def test_auto_speed_setpoint_is_reached_on_water(processes):
         start_fast(processes, probe, '--medium', 'water')
         wait_setpoint_subscriber(probe.speed_pub)
         engage_auto(probe)
-        probe.publish_speed(SETPOINT)
-        t0 = probe.now()
+        # From the moment the roll loop acts on the setpoint (its PidState says so), as the
+        # heading test does: the publisher can see the loop's reader before the reader sees
+        # the publisher, and a setpoint sent then is lost (a loaded run: speed 0.0000 throughout).
+        acting = []
+
+        def on_pid(m):
+            if m.active and abs(m.setpoint - SETPOINT) < 1e-9:
+                acting.append(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
+
+        probe.node.create_subscription(PidState, '/ampsphere/roll_pid/state', on_pid, 50)
+
+        def loop_acts():
+            if not acting:
+                probe.publish_speed(SETPOINT)
+            return acting
+
+        wait_for(loop_acts, RUN_TIMEOUT, interval=0.2, message='roll_pid acting on 0.2 m/s')
+        t0 = acting[0]
         wait_sim(probe, probe.states, t0 + 12.0, 'state')
         window = [s for s in probe.since(probe.states, t0 + 8.0) if s.t <= t0 + 12.0]
         statuses = probe.since(probe.statuses, t0)
