@@ -18,7 +18,7 @@
     control_range: 500.0   # [m] control range ring (Table 1), 1-1e5
     relay: true            # [-] offer every ROS topic (subscribed while a client watches it)
     relay_exclude: ''      # [-] regular expression of topics not to offer
-    relay_best_effort: '.*'  # [-] regular expression of topics the relay reads best effort (transient-local ones: as offered); '' = all as offered
+    relay_best_effort: '.*'  # [-] regular expression (re.search in the full name) of topics the relay reads best effort (transient-local ones: as offered); '' = all as offered
     nice: 5                # [-] niceness added to every thread of the view process, 0-19
     services: true         # [-] offer the graph's Trigger / SetBool services to Foxglove
     parameters: true       # [-] offer the graph nodes' parameters (get / set) to Foxglove

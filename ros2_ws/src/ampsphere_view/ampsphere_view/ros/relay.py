@@ -125,11 +125,12 @@ class Relay:
     ``advertise``: offer every topic of the graph to clients (else none); ``exclude``: a
     regular expression of topics never offered; ``max_rate_hz``: decimate faster topics;
     ``clock``: callable returning the graph time [ns] for log times (None: receive time);
-    ``best_effort``: a regular expression of topics read best effort ('' = none).
+    ``best_effort``: a regular expression of topics read best effort ('' = none; the default
+    is the view parameter's).
     """
 
     def __init__(self, node, server, exclude='', advertise=True, max_rate_hz=0.0, clock=None,
-                 best_effort=''):
+                 best_effort='.*'):
         self.sink = RelaySink(server, max_rate_hz, clock)
         self.exclude = compile_topics('relay_exclude', exclude)
         best_effort = compile_topics('relay_best_effort', best_effort)
@@ -179,4 +180,3 @@ class Relay:
         self.stop = True
         self.thread.join(timeout=2.0)
         self.recorder.close()
-
