@@ -114,6 +114,11 @@ def fly(tmp_path):
                 and reads_clock(node, '/' + n)) or t.poll() is not None,
                 STARTUP_TIMEOUT, message=f"{name}'s pilot ready on /clock")
             assert teleop.poll() is None, ''.join(lines)
+        # Every probe's readers matched before the clock runs: at 18x real time the first
+        # simulated seconds pass in a tenth of a wall second, and a late reader missed them
+        # (a quiet run: blue's record began at 3.17 s).
+        wait_for(lambda: all(p.recording() for p in probes.values()), STARTUP_TIMEOUT,
+                 message="the probes' readers matched to the fleet's publishers")
         assert probes['red'].call(Trigger, 'resume_simulation', Trigger.Request(),
                                   timeout=STARTUP_TIMEOUT).success
         for name, (teleop, lines) in pilots.items():

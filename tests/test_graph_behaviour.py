@@ -554,6 +554,7 @@ def run_water_straight(processes):
         wait_for(lambda: teleop_reads_clock(node) or teleop.poll() is not None,
                  STARTUP_TIMEOUT, message='teleop on /clock')
         assert teleop.poll() is None, ''.join(log)
+        wait_for(probe.recording, STARTUP_TIMEOUT, message="the probe's readers matched")
         assert probe.call(Trigger, 'resume_simulation', Trigger.Request()).success
         assert teleop.wait(timeout=RUN_TIMEOUT) == 0, ''.join(log)
         roll = probe.escs['roll']

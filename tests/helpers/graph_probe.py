@@ -104,15 +104,18 @@ class GraphProbe:
         self.heading_pub = n.create_publisher(Float64, 'setpoint/heading', COMMAND_QOS)
         self.cmd_vel_pub = n.create_publisher(Twist, 'cmd_vel', COMMAND_QOS)
         # Only what a test reads: every subscription costs this process's GIL time.
+        self.record_subs = []
         if 'state' in record:
-            n.create_subscription(RobotState, 'state', self._state_cb, RECORD_QOS)
+            self.record_subs.append(
+                n.create_subscription(RobotState, 'state', self._state_cb, RECORD_QOS))
         if 'esc' in record:
             for name in self.escs:
-                n.create_subscription(EscState, f'esc/{name}',
-                                      lambda msg, name=name: self._esc_cb(name, msg), RECORD_QOS)
+                self.record_subs.append(n.create_subscription(
+                    EscState, f'esc/{name}', lambda msg, name=name: self._esc_cb(name, msg),
+                    RECORD_QOS))
         if 'status' in record:
-            n.create_subscription(ReceiverStatus, 'receiver/status', self._status_cb,
-                                  RECORD_QOS)
+            self.record_subs.append(n.create_subscription(
+                ReceiverStatus, 'receiver/status', self._status_cb, RECORD_QOS))
         if sim_time:
             n.create_subscription(Clock, '/clock', self._clock_cb, CLOCK_QOS)
         else:
@@ -245,6 +248,10 @@ class GraphProbe:
             _seconds(msg.header.stamp), msg.failsafe, msg.mode, msg.auto_engaged,
             msg.frames_accepted, msg.frames_rejected, msg.rejected_foreign_transmitter,
             msg.rejected_pulse_out_of_range, msg.failsafe_events, tuple(msg.outputs_us)))
+
+    def recording(self):
+        """Whether every recording subscription has matched a publisher (reader side)."""
+        return all(sub.get_publisher_count() > 0 for sub in self.record_subs)
 
     def latest(self, records):
         return records[-1] if records else None
