@@ -533,6 +533,9 @@ def teleop_reads_clock(node):
     return any(name == '/clock' for name, _ in topics)
 
 
+IDLE_MATCH_S = 5.0  # [s] simulated: the most two compared runs' motor-on times may differ
+
+
 def run_water_straight(processes):
     """Run water_straight (shortened) on a paused fast graph, resumed once teleop is ready.
 
@@ -580,10 +583,24 @@ def test_fast_mission_is_reproducible(processes):
     (with the 25 s mission, 2-27 s): 0.02-1.0 mm, bound 5 mm; after the step to neutral
     1-15 mm (the frame-grid phase, plus teleop -- not part of the lockstep -- delivering the
     neutral frame a tick or two late, at 0.45 m/s; up to 19 mm seen), bound 5 cm.
+
+    The two runs compared must start alike: at 18x real time (this machine, quiet) one run
+    idled 40 s of simulated time before its mission and the other 2 s, and the battery's 38 s
+    of idle draw alone parted them by 5.6 mm after 12 s. So a third run is made when the first
+    two started more than IDLE_MATCH_S apart, and the two closest are compared (never a
+    wider bound); no close pair in three runs fails.
     """
-    on_1, first = run_water_straight(processes)
+    runs = [run_water_straight(processes)]
     processes.reap()
-    on_2, second = run_water_straight(processes)
+    runs.append(run_water_straight(processes))
+    if abs(runs[0][0] - runs[1][0]) > IDLE_MATCH_S:
+        processes.reap()
+        runs.append(run_water_straight(processes))
+    pairs = sorted(((a, b) for i, a in enumerate(runs) for b in runs[i + 1:]),
+                   key=lambda ab: abs(ab[0][0] - ab[1][0]))
+    (on_1, first), (on_2, second) = pairs[0]
+    assert abs(on_1 - on_2) <= IDLE_MATCH_S, \
+        f'no two runs started within {IDLE_MATCH_S} s: {[round(r[0], 2) for r in runs]}'
     spread = [abs(a - b) for a, b in zip(first, second)]
     print(f'roll motor on at {on_1:.2f} s and {on_2:.2f} s; x at', SAMPLE_TIMES, 's after:',
           ', '.join(f'{a:.5f}/{b:.5f}' for a, b in zip(first, second)),
