@@ -269,7 +269,7 @@ def test_pid_killed_its_override_expires_and_the_sticks_rule(run, name, channel)
     # The age runs on the clock that stamps the status, from one moment: the time the
     # receiver took its last override (stamp - age) is the same in every status after the
     # expiry -- nothing refreshed it once the loop was dead.
-    taken = [t - m.override_age_s[channel] for t, m in statuses if t >= expired]
+    taken = [t - float(m.override_age_s[channel]) for t, m in statuses if t >= expired]
     assert max(taken) - min(taken) < 1e-3, (taken[:5], timeline)
     assert all(not m.failsafe for m in after)
     run.others_alive(name)
@@ -291,6 +291,10 @@ def test_pid_killed_its_override_expires_and_the_sticks_rule(run, name, channel)
 
 
 def test_dynamics_killed_the_receiver_reports_the_state_stale(run):
+    # Every node up (one a failed test above killed is back after the respawn delay), so that
+    # "the others kept running" below is about this kill only.
+    wait_for(lambda: all(alive(p) for p in run.pids().values()), TIMEOUT + RESPAWN_DELAY,
+             message='every node of the graph running before the kill')
     pid, t_kill = run.kill('dynamics')
 
     def receiver_state(level, since):

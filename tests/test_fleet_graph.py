@@ -111,8 +111,14 @@ def test_a_robots_command_topics_have_publishers_of_its_own_namespace_only(fleet
     red, _, _ = fleet
     for robot in ('red', 'blue'):
         for topic in ('esc/roll', 'esc/spin', 'rc/override'):
-            infos = red.node.get_publishers_info_by_topic(f'/{robot}/{topic}')
-            assert infos, f'/{robot}/{topic}'
+            # A participant seen before its nodes' names shows _NODE_NAMESPACE_UNKNOWN_: wait
+            # until discovery has told this probe who publishes (a fresh clone's run).
+            def known(name=f'/{robot}/{topic}'):
+                infos = red.node.get_publishers_info_by_topic(name)
+                unknown = any(i.node_namespace == '_NODE_NAMESPACE_UNKNOWN_' for i in infos)
+                return infos if infos and not unknown else None
+
+            infos = wait_for(known, RUN_TIMEOUT, message=f'who publishes /{robot}/{topic}')
             assert {info.node_namespace for info in infos} == {f'/{robot}'}, topic
 
 
