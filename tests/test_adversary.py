@@ -90,10 +90,13 @@ def test_loops_hold_neutral_on_a_bad_state_and_count_hostile_input(processes):
             probe.transmit(channels(mode='auto'))
             wait_for(lambda: probe.statuses and probe.statuses[-1].auto_engaged, TIMEOUT,
                      message='AUTO engaged')
-            probe.publish_speed(0.3)
-            wait_for(lambda: all(o and o[-1] not in (RELEASE, NO_CHANGE)
-                                 for o in loops.overrides.values()), TIMEOUT,
-                     message='both loops driving their channel')
+
+            def driving():  # the setpoint again until taken: a reader may match late
+                probe.publish_speed(0.3)
+                return all(o and o[-1] not in (RELEASE, NO_CHANGE)
+                           for o in loops.overrides.values())
+
+            wait_for(driving, TIMEOUT, interval=0.5, message='both loops driving their channel')
 
             loops.state = RobotState(speed=math.nan, psi=math.nan, battery_voltage=24.0)
             wait_for(lambda: all(p and p[-1].held for p in loops.pid.values()), TIMEOUT,

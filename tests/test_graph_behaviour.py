@@ -401,8 +401,19 @@ def test_cmd_vel_drives_and_turns(processes):
         wait_setpoint_subscriber(probe.cmd_vel_pub, count=2)
         engage_auto(probe)
         psi0 = probe.states[-1].psi
+        # From the moment the roll loop acts on linear.x (its PidState says so): at 18x the
+        # 8 s pass in half a wall second, and a loop whose reader matched the probe's cmd_vel
+        # later missed them all (a fresh clone: 0.0002 m/s, the turn right).
+        acting = []
+
+        def on_pid(m):
+            if m.active and abs(m.setpoint - 0.25) < 1e-9:
+                acting.append(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
+
+        probe.node.create_subscription(PidState, '/ampsphere/roll_pid/state', on_pid, 50)
         probe.cmd_vel(0.25, 0.3)
-        t0 = probe.now()
+        wait_for(lambda: acting, RUN_TIMEOUT, message='roll_pid acting on cmd_vel 0.25 m/s')
+        t0 = acting[0]
         wait_sim(probe, probe.states, t0 + 8.0, 'state')
         states = [s for s in probe.since(probe.states, t0) if s.t <= t0 + 8.0]
     speeds = [s.speed for s in states if s.t >= t0 + 5.0]
