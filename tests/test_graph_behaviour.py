@@ -293,6 +293,35 @@ def wait_setpoint_subscriber(publisher, count=1):
              message=f'{count} subscriber(s) of {publisher.topic_name}')
 
 
+def loop_acting(probe, loop, setpoint, resend=None, log=None):
+    """Return the stamp [s] of ``loop``'s first PidState acting on ``setpoint``.
+
+    ``log`` (a list, if given) gets (t, error, p, i, d, ff, output) of every PidState.
+
+    ``resend()`` (if given) is called until then: the publisher can see the loop's reader
+    before the reader sees the publisher, and a setpoint sent then is lost. At 18x real time
+    a response timed from the send instead of from this stamp lost seconds of simulated time.
+    """
+    acting = []
+
+    def on_pid(m):
+        t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+        if log is not None:
+            log.append((t, m.error, m.p, m.i, m.d, m.ff, m.output))
+        if m.active and abs(m.setpoint - setpoint) < 1e-9:
+            acting.append(t)
+
+    probe.node.create_subscription(PidState, f'/ampsphere/{loop}/state', on_pid, 50)
+
+    def acts():
+        if not acting and resend is not None:
+            resend()
+        return acting
+
+    wait_for(acts, RUN_TIMEOUT, interval=0.2, message=f'{loop} acting on {setpoint:g}')
+    return acting[0]
+
+
 def test_auto_speed_setpoint_is_reached_on_water(processes):
     """If AUTO gets only a 0.2 m/s speed setpoint on water, then the speed settles at it.
 
@@ -308,24 +337,9 @@ def test_auto_speed_setpoint_is_reached_on_water(processes):
         start_fast(processes, probe, '--medium', 'water')
         wait_setpoint_subscriber(probe.speed_pub)
         engage_auto(probe)
-        # From the moment the roll loop acts on the setpoint (its PidState says so), as the
-        # heading test does: the publisher can see the loop's reader before the reader sees
-        # the publisher, and a setpoint sent then is lost (a loaded run: speed 0.0000 throughout).
-        acting = []
-
-        def on_pid(m):
-            if m.active and abs(m.setpoint - SETPOINT) < 1e-9:
-                acting.append(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
-
-        probe.node.create_subscription(PidState, '/ampsphere/roll_pid/state', on_pid, 50)
-
-        def loop_acts():
-            if not acting:
-                probe.publish_speed(SETPOINT)
-            return acting
-
-        wait_for(loop_acts, RUN_TIMEOUT, interval=0.2, message='roll_pid acting on 0.2 m/s')
-        t0 = acting[0]
+        # Timed from the roll loop acting on the setpoint (a loaded run that trusted one
+        # message read 0.0000 m/s throughout).
+        t0 = loop_acting(probe, 'roll_pid', SETPOINT, lambda: probe.publish_speed(SETPOINT))
         wait_sim(probe, probe.states, t0 + 12.0, 'state')
         window = [s for s in probe.since(probe.states, t0 + 8.0) if s.t <= t0 + 12.0]
         statuses = probe.since(probe.statuses, t0)
@@ -357,24 +371,8 @@ def test_heading_setpoint_turns_the_robot_on_land(processes):
         # Time the response from the moment the spin loop acts on the setpoint (its PidState
         # says so): under load the setpoint or AUTO can reach it a few ticks late, and the
         # setpoint can reach it before its first engaged step.
-        acting = []
         pid = []
-
-        def on_pid(m):
-            t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
-            pid.append((t, m.error, m.p, m.i, m.d, m.ff, m.output))
-            if m.active and abs(m.setpoint - 1.0) < 1e-9:
-                acting.append(t)
-
-        probe.node.create_subscription(PidState, '/ampsphere/spin_pid/state', on_pid, 50)
-
-        def loop_acts():
-            if not acting:
-                probe.publish_heading(1.0)
-            return acting
-
-        wait_for(loop_acts, RUN_TIMEOUT, interval=0.2, message='spin_pid acting on 1 rad')
-        t0 = acting[0]
+        t0 = loop_acting(probe, 'spin_pid', 1.0, lambda: probe.publish_heading(1.0), log=pid)
         wait_sim(probe, probe.states, t0 + 6.0, 'state')
         response = [s for s in probe.since(probe.states, t0) if s.t <= t0 + 6.0]
     window = [s for s in response if s.t >= t0 + 4.0]
@@ -401,19 +399,10 @@ def test_cmd_vel_drives_and_turns(processes):
         wait_setpoint_subscriber(probe.cmd_vel_pub, count=2)
         engage_auto(probe)
         psi0 = probe.states[-1].psi
-        # From the moment the roll loop acts on linear.x (its PidState says so): at 18x the
-        # 8 s pass in half a wall second, and a loop whose reader matched the probe's cmd_vel
-        # later missed them all (a fresh clone: 0.0002 m/s, the turn right).
-        acting = []
-
-        def on_pid(m):
-            if m.active and abs(m.setpoint - 0.25) < 1e-9:
-                acting.append(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)
-
-        probe.node.create_subscription(PidState, '/ampsphere/roll_pid/state', on_pid, 50)
+        # Timed from the roll loop acting on linear.x (a fresh clone that timed it from the
+        # send read 0.0002 m/s, the turn right); the probe repeats cmd_vel itself.
         probe.cmd_vel(0.25, 0.3)
-        wait_for(lambda: acting, RUN_TIMEOUT, message='roll_pid acting on cmd_vel 0.25 m/s')
-        t0 = acting[0]
+        t0 = loop_acting(probe, 'roll_pid', 0.25)
         wait_sim(probe, probe.states, t0 + 8.0, 'state')
         states = [s for s in probe.since(probe.states, t0) if s.t <= t0 + 8.0]
     speeds = [s.speed for s in states if s.t >= t0 + 5.0]
