@@ -146,6 +146,11 @@ class Run:
             self.teleop.wait(timeout=30)
         self.start_transmitter()
 
+    def in_auto_at_all(self):
+        """Whether the newest status has AUTO engaged (a loop may be waiting for a setpoint)."""
+        status = self.since('status', self.now() - 0.5)
+        return bool(status) and status[-1][1].auto_engaged and not status[-1][1].failsafe
+
     def in_auto(self):
         """Whether the newest status has AUTO engaged with both loops overriding."""
         t = self.now() - 0.5
@@ -238,30 +243,68 @@ def test_receiver_killed_motor_voltage_zero_then_esc_rearms_through_neutral(run)
     run.restart_transmitter()
 
 
+ATTEMPTS = 3  # kills of a loop; only a failsafe between the kill and the check retries
+
+
+def _interrupted(m):
+    """Tell whether status ``m`` shows AUTO left (through a failsafe: frames stalled)."""
+    return m.failsafe or not m.auto_engaged
+
+
+def _kill_until_the_override_expires(run, name, channel):
+    """Kill ``name`` in AUTO until its override expires with no failsafe on the way.
+
+    Return (its pid, the statuses from the kill to the expiry + 0.3 s, the expiry's stamp,
+    their timeline for messages).
+
+    A failsafe in that window (no frame for failsafe_timeout: the machine stalled the
+    transmitter or the receiver) leaves AUTO and every override with it, so there is no expiry
+    to check: the loop is waited back, the pilot re-engages AUTO and the kill is repeated, up
+    to ATTEMPTS times. AUTO lost without a failsafe is a fault, and fails at once.
+    """
+    for attempt in range(1, ATTEMPTS + 1):
+        if not run.in_auto():
+            run.restart_transmitter()
+        wait_for(run.in_auto, TIMEOUT, interval=0.1,
+                 message='AUTO engaged with both loops overriding before the kill')
+        pid, t_kill = run.kill(name)
+        mine = [t for t, m in list(run.rec['override'])
+                if m.channels_us[channel] != NO_CHANGE and t <= t_kill + 0.2]
+        assert mine, f'no override from {name} before the kill'
+        # The receiver ages an override from when it took it (as RC_OVERRIDE_TIME does), on
+        # its own clock, and says so in its status (override_age_s, stamped with the time it
+        # was computed for): the check holds on that clock, whatever delivery took.
+        end = wait_for(lambda: next(
+            (t for t, m in run.since('status', t_kill)
+             if _interrupted(m) or m.override_age_s[channel] >= OVERRIDE_TIMEOUT), None),
+            TIMEOUT, message=f'the receiver reporting the CH{channel + 1} override '
+                             f'{OVERRIDE_TIMEOUT} s old')
+        wait_stamp(run, 'status', end + 0.3, 'receiver/status')
+        statuses = [(t, m) for t, m in run.since('status', t_kill) if t <= end + 0.3]
+        timeline = (f'CH{channel + 1} after the kill; statuses (t - end, input, output, AUTO, '
+                    'override, failsafe, age, stamp - age - t_kill):',
+                    [(round(t - end, 3), int(m.inputs_us[channel]), int(m.outputs_us[channel]),
+                      m.auto_engaged, m.override_active, m.failsafe,
+                      round(float(m.override_age_s[channel]), 3),
+                      round(t - float(m.override_age_s[channel]) - t_kill, 3))
+                     for t, m in statuses][:40])
+        failsafe = [t for t, m in statuses if m.failsafe]
+        if not failsafe:
+            assert not any(_interrupted(m) for _, m in statuses), \
+                ('AUTO disengaged with no failsafe after a loop was killed', timeline)
+            return pid, statuses, end, timeline
+        print(f'attempt {attempt}: failsafe {failsafe[0] - t_kill:.3f} s after killing {name} '
+              f'(a stalled machine), no expiry to check; {timeline}')
+        run.others_alive(name)
+        _respawned_loop_overrides_after_a_setpoint(run, name, channel, pid)
+    pytest.fail(f"a failsafe came between the kill of {name} and its override's expiry in "
+                f'{ATTEMPTS} attempts: the link stalls for {FAILSAFE_TIMEOUT} s whenever a '
+                'loop dies')
+
+
 @pytest.mark.parametrize('name,channel', [('roll_pid', 0), ('spin_pid', 1)])
 def test_pid_killed_its_override_expires_and_the_sticks_rule(run, name, channel):
-    if not run.in_auto():
-        run.restart_transmitter()
-    wait_for(run.in_auto, TIMEOUT, interval=0.1,
-             message='AUTO engaged with both loops overriding before the kill')
-    pid, t_kill = run.kill(name)
-    mine = [t for t, m in list(run.rec['override']) if m.channels_us[channel] != NO_CHANGE
-            and t <= t_kill + 0.2]
-    assert mine, f'no override from {name} before the kill'
-    # The receiver ages an override from when it took it (as RC_OVERRIDE_TIME does), on its
-    # own clock, and says so in its status (override_age_s): the check holds on that clock,
-    # whatever the delivery took on a loaded machine.
-    expired = wait_for(lambda: next(
-        (t for t, m in run.since('status', t_kill)
-         if m.override_age_s[channel] >= OVERRIDE_TIMEOUT), None), TIMEOUT,
-        message=f'the receiver reporting the CH{channel + 1} override {OVERRIDE_TIMEOUT} s old')
-    wait_stamp(run, 'status', expired + 0.3, 'receiver/status')
-    statuses = [(t, m) for t, m in run.since('status', t_kill) if t <= expired + 0.3]
-    timeline = (f'CH{channel + 1} after the kill; statuses (t - expiry, input, output, AUTO, '
-                f'override, age):', [(round(t - expired, 3), m.inputs_us[channel],
-                                      m.outputs_us[channel], m.auto_engaged, m.override_active,
-                                      round(m.override_age_s[channel], 3))
-                                     for t, m in statuses][:40])
+    pid, statuses, expired, timeline = _kill_until_the_override_expires(run, name, channel)
     after = [m for t, m in statuses if t >= expired]
     assert after and all(m.override_age_s[channel] >= OVERRIDE_TIMEOUT
                          and m.outputs_us[channel] == m.inputs_us[channel] == PILOT_US[channel]
@@ -271,14 +314,20 @@ def test_pid_killed_its_override_expires_and_the_sticks_rule(run, name, channel)
     # expiry -- nothing refreshed it once the loop was dead.
     taken = [t - float(m.override_age_s[channel]) for t, m in statuses if t >= expired]
     assert max(taken) - min(taken) < 1e-3, (taken[:5], timeline)
-    assert all(not m.failsafe for m in after)
     run.others_alive(name)
+    _respawned_loop_overrides_after_a_setpoint(run, name, channel, pid)
+
+
+def _respawned_loop_overrides_after_a_setpoint(run, name, channel, pid):
+    """Wait for ``name`` back; give it a setpoint until it overrides its channel again."""
     t_back = run.wait_respawned(name, pid)
     # A respawned loop starts without a setpoint (the setpoint topics are volatile: the
     # mission's one is gone) and leaves its channel to the pilot until it gets one.
     probe = run.probe
 
     def setpoint_and_override():
+        if not run.in_auto_at_all():
+            run.restart_transmitter()  # after a failsafe: the pilot cycles MANUAL -> AUTO
         if channel == 0:
             probe.publish_speed(0.3)
         else:

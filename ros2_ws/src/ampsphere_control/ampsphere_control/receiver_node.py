@@ -299,7 +299,7 @@ class ReceiverNode(Node):
                 self.get_logger().warning('FAILSAFE: no accepted frame, ESCs neutral')
             else:
                 self.get_logger().info('link restored')
-        stamp = self.clock.stamp()
+        stamp = self.clock.stamp(now)  # the time of the snapshot the ESCs step on
         for name, channel in (('roll', CH_ROLL), ('spin', CH_SPIN)):
             out = self.escs[name].step(outputs[channel], self.supply_voltage,
                                        dt if dt > 0.0 else 1e-9, power_on=self.power_on,
@@ -324,7 +324,7 @@ class ReceiverNode(Node):
     def publish_status(self, now):
         data = self.receiver.status(now)
         msg = ReceiverStatus()
-        msg.header.stamp = self.clock.stamp()
+        msg.header.stamp = self.clock.stamp(now)  # the ages in it count to this very time
         for name in ReceiverStatus.get_fields_and_field_types():
             if name == 'header':
                 continue
@@ -344,7 +344,7 @@ class ReceiverNode(Node):
         now = self.now()
         data = self.receiver.status(now)
         arr = DiagnosticArray()
-        arr.header.stamp = self.clock.stamp()
+        arr.header.stamp = self.clock.stamp(now)
         link = DiagnosticStatus(name=f'{self.get_namespace().strip("/")}: receiver link',
                                 hardware_id='rf_receiver')
         if data.failsafe:

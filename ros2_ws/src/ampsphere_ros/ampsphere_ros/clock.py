@@ -117,8 +117,13 @@ class NodeClock:
         """Return the node time [s]."""
         return self.now_ns() * 1e-9
 
-    def stamp(self):
-        t = self.now_ns()
+    def stamp(self, at=None):
+        """Return a stamp of node time now, or of ``at`` [s] (the time a snapshot was taken).
+
+        Stamping a message with the time its data was computed keeps the two equal however
+        long the process was descheduled in between.
+        """
+        t = self.now_ns() if at is None else int(round(at * 1e9))
         return Time(sec=t // 1_000_000_000, nanosec=t % 1_000_000_000)
 
     def create_periodic(self, period, callback):

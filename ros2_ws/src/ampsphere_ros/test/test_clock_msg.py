@@ -13,3 +13,32 @@ def test_clock_msg_ns(sec, nanosec, expected):
     msg = Clock()
     msg.clock.sec, msg.clock.nanosec = sec, nanosec
     assert clock_msg_ns(msg) == expected
+
+
+class _Param:
+    value = True
+
+
+class _SimNode:
+    """What NodeClock asks of a node under use_sim_time, with no rclpy graph."""
+
+    def get_parameter(self, name):
+        return _Param()
+
+    def create_subscription(self, *args):
+        return None
+
+
+def test_stamp_of_a_snapshot_time_is_that_time_not_the_clock_now():
+    """A stamp of ``at`` [s] is that time to the nanosecond at 1.8e9 s, whatever the clock says."""
+    from ampsphere_ros.clock import NodeClock
+
+    clock = NodeClock(_SimNode())
+    clock.latest_ns = 1_798_126_690_250_000_000
+    at = 1_798_126_690.0
+    stamp = clock.stamp(at)
+    assert (stamp.sec, stamp.nanosec) == (1_798_126_690, 0)
+    now = clock.stamp()
+    assert (now.sec, now.nanosec) == (1_798_126_690, 250_000_000)
+    later = clock.stamp(at + 0.123456789)
+    assert later.sec == 1_798_126_690 and abs(later.nanosec - 123_456_789) <= 500
