@@ -203,6 +203,21 @@ def test_adversary_against_the_graph_leaves_it_alive_and_safe(processes):
             adversary.attack(targets, rate=20.0, duration=6.0)
             wait_for(lambda: {'receiver', 'roll_pid', 'spin_pid'} <= set(adversary.counts()),
                      TIMEOUT, message="the nodes' counters read")
+            # The receiver reads the newest robot state every 50 ms (a depth-1 queue beside
+            # the dynamics' 100 Hz): a hostile state counts when it is the newest at a read,
+            # which a few out-of-range ones among 17 kinds in 6 s may never be. Out-of-range
+            # states alone (+-1e308) until one was read, or the wait fails.
+            state_topic = {t: k for t, k in targets.items() if t.endswith('/state')}
+
+            def out_of_range_state_counted():
+                counters = adversary.counts()['receiver']
+                _, last = counters.get('states_rejected_out_of_range', (0, 0))
+                if last > 0:
+                    return True
+                adversary.attack(state_topic, rate=50.0, duration=1.0, only_kinds=('huge',))
+                return False
+            wait_for(out_of_range_state_counted, TIMEOUT, interval=0.5,
+                     message='the receiver counting an out-of-range state')
             report = adversary.report()
             counts = adversary.counts()
             sent = dict(adversary.sent)

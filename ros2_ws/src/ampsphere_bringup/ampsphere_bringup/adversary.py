@@ -139,14 +139,23 @@ class Adversary:
                 out[topic] = types[0]
         return out
 
-    def attack(self, targets, rate, duration):
-        """Publish on every target at ``rate`` [1/s] for ``duration`` [s] of wall time."""
+    def attack(self, targets, rate, duration, only_kinds=()):
+        """Publish on every target at ``rate`` [1/s] for ``duration`` [s] of wall time.
+
+        Each target cycles through every kind its type can take, or only those in
+        ``only_kinds``.
+        """
         plans = []
         for topic, type_name in sorted(targets.items()):
             msg_class = import_message_type(type_name)
-            pub = self.node.create_publisher(msg_class, topic, PUBLISH_QOS)
+            pub = self.publishers.get(topic) or self.node.create_publisher(
+                msg_class, topic, PUBLISH_QOS)
             self.publishers[topic] = pub
-            kinds = tuple(k for k in kinds_for(msg_class) if self.raw or not k.startswith('raw_'))
+            kinds = tuple(k for k in kinds_for(msg_class)
+                          if (self.raw or not k.startswith('raw_'))
+                          and (not only_kinds or k in only_kinds))
+            if not kinds:
+                raise ValueError(f'no attack kind of {sorted(only_kinds)} fits {type_name}')
             plans.append((topic, msg_class, pub, kinds))
         period = 1.0 / rate
         start = time.monotonic()
