@@ -273,7 +273,7 @@ def test_simulation_driven_through_simulation_interfaces(processes):
         t3 = _ns(entity().state.header.stamp)
         wait_for(lambda: _ns(entity().state.header.stamp) > t3 + 500_000_000, TIMEOUT,
                  message='time running again')
-        client.destroy()
+        probe.destroy_action_client(client)
 
 
 def _bag_topics(bag):

@@ -122,6 +122,7 @@ class GraphProbe:
             n.create_timer(frame_period, self._send_frame)
             n.create_timer(cmd_vel_period, self._send_cmd_vel)
         self._stop = threading.Event()
+        self._between_spins = []  # callables the spin thread runs between two spin_once
         self._thread = threading.Thread(target=self._spin, name='graph_probe', daemon=True)
         self._thread.start()
 
@@ -131,8 +132,26 @@ class GraphProbe:
         try:
             while not self._stop.is_set() and self.context.ok():
                 self.executor.spin_once(timeout_sec=0.05)
+                while self._between_spins:
+                    self._between_spins.pop(0)()
         except ExternalShutdownException:
             pass
+
+    def destroy_action_client(self, client):
+        """Destroy an rclpy ActionClient of this probe's node between two spins.
+
+        ActionClient.destroy() from another thread races the spinning executor: it frees the
+        handle before it leaves the node's waitables, and the next wait set then fails
+        ('action client pointer is invalid').
+        """
+        done = threading.Event()
+
+        def destroy():
+            client.destroy()
+            done.set()
+        self._between_spins.append(destroy)
+        if not done.wait(timeout=10):
+            raise TimeoutError('the probe did not spin to destroy its action client')
 
     def close(self):
         self._stop.set()
