@@ -21,7 +21,8 @@ graph's processes / of the view process per 10 ms of simulated time (median; ``b
 each process's median, e.g. what the dynamics pays for the view's readers);
 ``view_client_messages_fast.SETUP``: what the client received during the fast runs, by topic
 (every fast run starts its mission SETTLE_S after the graph is up, a view setup's only once
-the client has also received the transforms, the scene and a relayed ``state``: a mission
+the client has also received the transforms, the scene and a relayed ``state``, and in
+``view_camera`` a camera image (the client subscribes to each topic once offered): a mission
 started at once shared the CPU with the graph's start-up, which favoured the setups that
 waited for their client); ``load_average_1min`` at start and end.
 Real time: 10 s each. Prints one JSON object.
@@ -82,11 +83,17 @@ class Watcher:
                 self.stop.wait(0.5)
                 continue
             try:
-                client.wait_topics(WATCHED[:4], timeout=60.0)
-                client.subscribe(*[t for t in WATCHED if t in client.by_topic
-                                   and (self.camera or 'camera' not in t)])
                 self.client = client
+                subscribed = set()
                 while not self.stop.is_set() and not client.closed:
+                    # Each watched topic as soon as the server offers it: the camera's
+                    # channel appears once the relay has discovered its publisher, which
+                    # may be after this client connected.
+                    wanted = [t for t in WATCHED if t in client.by_topic
+                              and t not in subscribed and (self.camera or 'camera' not in t)]
+                    if wanted:
+                        client.subscribe(*wanted)
+                        subscribed.update(wanted)
                     self.stop.wait(0.2)
             except Exception:  # noqa: BLE001 - graph gone: reconnect to the next one
                 pass
@@ -106,10 +113,13 @@ class Watcher:
         return out
 
     def watching(self):
+        """Whether the client has the transforms, the scene, a state (and camera images)."""
         client = self.client
+        topics = ['/ampsphere/view/tf', '/ampsphere/view/scene', '/ampsphere/state']
+        if self.camera:
+            topics.append('/ampsphere/camera/image/compressed')
         return client is not None and not client.closed and all(
-            client.messages.get(t) for t in ('/ampsphere/view/tf', '/ampsphere/view/scene',
-                                             '/ampsphere/state'))
+            client.messages.get(t) for t in topics)
 
     def close(self):
         self.stop.set()
