@@ -26,10 +26,12 @@ def test_use_sim_time_cannot_be_toggled_and_other_parameters_still_set(node):
     start = clock.sim
     subscription = getattr(node._time_source, '_clock_sub', None)
     assert subscription is None  # sim time: PolledClock's reader instead; wall: none at all
-    result = node.set_parameters([Parameter('use_sim_time', value=not start)])[0]
-    assert not result.successful and 'use_sim_time is fixed' in result.reason
-    assert node.get_parameter('use_sim_time').value is start
+    described = node.describe_parameter('use_sim_time')
+    assert described.read_only and 'fixed when the view starts' in described.description
+    for value in (not start, start):  # read-only: any set is refused, the value stays
+        result = node.set_parameters([Parameter('use_sim_time', value=value)])[0]
+        assert not result.successful and 'read-only' in result.reason, result.reason
+        assert node.get_parameter('use_sim_time').value is start
     assert getattr(node._time_source, '_clock_sub', None) is None  # no second /clock feed
-    assert node.set_parameters([Parameter('use_sim_time', value=start)])[0].successful
     assert node.set_parameters([Parameter('other', value=2.0)])[0].successful
     clock.destroy()

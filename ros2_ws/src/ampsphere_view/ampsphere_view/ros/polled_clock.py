@@ -8,8 +8,8 @@ from the state's stamp). :class:`PolledClock` replaces that subscription by a
 :class:`~ampsphere_ros.latest.LatestMessage` (raw, no executor) that the scene's timer reads:
 the node's ROS clock (diagnostics' stamps) is set from the newest valid tick, and a tick that
 is no time (a negative second, nanosec >= 1e9) is refused and counted, as ``NodeClock`` does.
-In real time it does nothing. ``use_sim_time`` is fixed at start (a set is refused with the
-reason): rclpy's own time source would subscribe to ``/clock`` again on a change, and the
+In real time it does nothing. ``use_sim_time`` is fixed at start (read-only; a set is refused):
+rclpy's own time source would subscribe to ``/clock`` again on a change, and the
 node's clock would then be fed twice.
 """
 
@@ -18,7 +18,7 @@ import struct
 from ampsphere_ros.clock import CLOCK_QOS
 from ampsphere_ros.latest import LatestMessage
 from builtin_interfaces.msg import Time
-from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
 from rosgraph_msgs.msg import Clock
 
 _TIME = {0: struct.Struct('>iI'), 1: struct.Struct('<iI')}  # CDR big / little endian
@@ -52,8 +52,13 @@ class PolledClock:
         self.latest_ns = None
         self.reader = None
         self._time_source = getattr(node, '_time_source', None)
-        # Runs before the time source's own callback (rclpy calls the newest first), so a
-        # refused change never reaches it.
+        # Read-only as `param describe` shows it (rclpy declares it writable); the callback
+        # below, run before the time source's own (rclpy calls the newest first), stays as
+        # the reason a change is refused if a descriptor is ever replaced.
+        node.set_descriptor('use_sim_time', ParameterDescriptor(
+            type=ParameterType.PARAMETER_BOOL, read_only=True,
+            description='run on /clock; fixed when the view starts: start the view again to '
+                        'change it'))
         node.add_on_set_parameters_callback(self._refuse_sim_time_change)
         if not self.sim:
             return
