@@ -105,9 +105,17 @@ def first_time(t: np.ndarray, mask: np.ndarray) -> Optional[float]:
     return float(t[hits[0]]) if hits.size else None
 
 
+BOUND_TOLERANCE_S = 1e-6  # [s] a sample this close to a window's bound is on it
+
+
 def window_mean(t: np.ndarray, y: np.ndarray, t0: float, t1: float) -> float:
-    """Mean of ``y`` over ``t0 <= t <= t1`` (BagError if the window is empty)."""
-    sel = (t >= t0) & (t <= t1)
+    """Mean of ``y`` over ``t0 <= t <= t1`` (BagError if the window is empty).
+
+    Stamps are whole nanoseconds on the graph's 10 ms grid and a bound is a float sum such as
+    ``t_on + 16.0``, whose last bit depends on how it was summed ((t_on + 20) - 4 is not
+    always t_on + 16): a sample within BOUND_TOLERANCE_S of a bound is taken as on it.
+    """
+    sel = (t >= t0 - BOUND_TOLERANCE_S) & (t <= t1 + BOUND_TOLERANCE_S)
     if not sel.any():
         raise BagError(f'no sample between {t0:.2f} s and {t1:.2f} s')
     return float(np.mean(y[sel]))
