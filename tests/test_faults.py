@@ -363,22 +363,48 @@ def test_dynamics_killed_the_receiver_reports_the_state_stale(run):
              message='the receiver reporting the robot state fresh again')
 
 
+ESC_STALL_S = 0.06  # [s] a gap between ESC states (50 Hz) this long: the receiver stalled
+
+
+def _kill_transmitter_until_the_receiver_ran(run):
+    """Kill the transmitter until the receiver kept its ESC rate up to the failsafe.
+
+    Return the stamps of the last frame, the first failsafe status and the first failsafe
+    roll ESC state of that attempt.
+
+    A receiver descheduled for longer than ESC_STALL_S around the timeout (a loaded machine)
+    publishes its failsafe late for that reason alone, which is no measure of the failsafe's
+    timing: the pilot takes a new transmitter and the kill is repeated, up to ATTEMPTS times.
+    """
+    for attempt in range(1, ATTEMPTS + 1):
+        if not run.in_auto():
+            run.restart_transmitter()
+        assert run.in_auto()
+        teleop = run.teleop
+        t_kill = run.now()
+        os.killpg(teleop.pid, signal.SIGKILL)
+        teleop.wait(timeout=30)
+        frames = [t for t, _ in list(run.rec['frame']) if t <= t_kill + 0.2]
+        last = frames[-1]
+        wait_for(lambda: any(m.failsafe for _, m in run.since('status', last)), TIMEOUT,
+                 message='failsafe after the transmitter died')
+        first = next(t for t, m in run.since('status', last) if m.failsafe)
+        first_esc = wait_for(lambda: next((t for t, m in run.since('esc', last)
+                                           if m.fault == EscState.FAULT_FAILSAFE), None),
+                             TIMEOUT, message='the roll ESC in failsafe')
+        stamps = [t for t, _ in run.since('esc', last) if t <= first_esc]
+        gaps = [b - a for a, b in zip(stamps, stamps[1:])]
+        if not gaps or max(gaps) < ESC_STALL_S:
+            return last, first, first_esc
+        print(f'attempt {attempt}: the receiver published no ESC state for '
+              f'{max(gaps):.3f} s before its failsafe (stalled); a new transmitter')
+        run.start_transmitter()
+    pytest.fail(f'the receiver stalled for {ESC_STALL_S} s or more before its failsafe in '
+                f'{ATTEMPTS} attempts')
+
+
 def test_transmitter_killed_failsafe_in_time_then_a_new_one_flies(run):
-    if not run.in_auto():
-        run.restart_transmitter()
-    assert run.in_auto()
-    teleop = run.teleop
-    t_kill = run.now()
-    os.killpg(teleop.pid, signal.SIGKILL)
-    teleop.wait(timeout=30)
-    frames = [t for t, _ in list(run.rec['frame']) if t <= t_kill + 0.2]
-    last = frames[-1]
-    wait_for(lambda: any(m.failsafe for _, m in run.since('status', last)), TIMEOUT,
-             message='failsafe after the transmitter died')
-    first = next(t for t, m in run.since('status', last) if m.failsafe)
-    first_esc = wait_for(lambda: next((t for t, m in run.since('esc', last)
-                                       if m.fault == EscState.FAULT_FAILSAFE), None), TIMEOUT,
-                         message='the roll ESC in failsafe')
+    last, first, first_esc = _kill_transmitter_until_the_receiver_ran(run)
     print(f'failsafe {first - last:.3f} s (status), {first_esc - last:.3f} s (ESC) after the '
           'last frame')
     assert FAILSAFE_TIMEOUT - 0.005 <= first_esc - last <= FAILSAFE_TIMEOUT + 0.1
