@@ -25,7 +25,12 @@ the client has also received the transforms, the scene and a relayed ``state``, 
 ``view_camera`` a camera image (the client subscribes to each topic once offered): a mission
 started at once shared the CPU with the graph's start-up, which favoured the setups that
 waited for their client); ``load_average_1min`` at start and end.
+``rtf_loss_percent_paired.SETUP``: the median of each round's loss against that round's
+``bare`` (a round's setups run back to back, so they share the load of those minutes).
 Real time: 10 s each. Prints one JSON object.
+
+``--variant NAME NODE.PARAM=VALUE`` (repeatable) adds a view setup ``NAME``: ``view`` with
+``--set NODE.PARAM=VALUE`` (e.g. ``--variant view_nice19 view.nice=19``), measured alike.
 """
 
 import json
@@ -126,11 +131,14 @@ class Watcher:
         self.thread.join(timeout=10.0)
 
 
-def setups():
+def setups(extra=()):
     port = free_port()
     view = ['--view', '--port', str(port)]
-    return {'bare': ['--no-camera'], 'camera': [], 'view': view + ['--no-camera'],
-            'view_camera': view}, port
+    out = {'bare': ['--no-camera'], 'camera': [], 'view': view + ['--no-camera'],
+           'view_camera': view}
+    for name, args in extra:
+        out[name] = view + ['--no-camera'] + list(args)
+    return out, port
 
 
 def miss(d):
@@ -188,7 +196,12 @@ def main(argv=None):
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     load0 = os.getloadavg()[0]
     probe = Probe()
-    configs, port = setups()
+    extra = []  # --variant NAME NODE.PARAM=VALUE: one more view setup with that --set
+    while '--variant' in argv:
+        i = argv.index('--variant')
+        extra.append((argv[i + 1], ['--set', argv[i + 2]]))
+        del argv[i:i + 3]
+    configs, port = setups(extra)
     watcher = Watcher(port)
     rt = {}
     try:
@@ -222,6 +235,13 @@ def main(argv=None):
             loss = 100.0 * (1.0 - rtf / bare) if rtf and bare else None
             figures[f'rtf_loss_percent.{name}'] = figure(loss, '%', '<= 10', digits=1,
                                                          why='no fast figure to compare')
+            # Each round's setups run one after the other: a round's pair shares the load
+            # of its minutes, which drifts between rounds on a shared machine.
+            paired = [100.0 * (1.0 - v / b) for v, b in zip(fast[name], fast['bare'])
+                      if v and b]
+            figures[f'rtf_loss_percent_paired.{name}'] = figure(
+                median(paired), '%', 'report', digits=1, why='no round with both figures',
+                rounds=[round(v, 1) for v in paired])
         if name.startswith('view'):
             got = {t: n for t, n in seen[name].items() if n}
             figures[f'view_client_messages_fast.{name}'] = figure(
