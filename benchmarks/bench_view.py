@@ -65,7 +65,8 @@ class Watcher:
     """A Foxglove client that keeps connecting to ``port`` and subscribes to WATCHED.
 
     :meth:`watching` is true once the client of the current graph has received the
-    transforms, the scene and a relayed ``state`` (the fast run waits for it);
+    transforms, the scene and a relayed ``state`` (and, with ``camera``, a camera image: the
+    fast run waits for it);
     :meth:`counts` says how many messages of each topic it has received so far.
     """
 
@@ -237,12 +238,12 @@ def main(argv=None):
                                                          why='no fast figure to compare')
             # Each round's setups run one after the other: a round's pair shares the load
             # of its minutes, which drifts between rounds on a shared machine.
-            paired = [100.0 * (1.0 - v / b) for v, b in zip(fast[name], fast['bare'])
-                      if v and b]
+            paired = [100.0 * (1.0 - v / b) if v and b else None
+                      for v, b in zip(fast[name], fast['bare'])]
             figures[f'rtf_loss_percent_paired.{name}'] = figure(
                 median(paired), '%', 'report', digits=1, why='no round with both figures',
-                rounds=[round(v, 1) for v in paired])
-        if name.startswith('view'):
+                rounds=[None if v is None else round(v, 1) for v in paired])
+        if '--view' in configs[name]:
             got = {t: n for t, n in seen[name].items() if n}
             figures[f'view_client_messages_fast.{name}'] = figure(
                 sum(got.values()) if got else None, 'messages', 'report',

@@ -207,7 +207,9 @@ def test_adversary_against_the_graph_leaves_it_alive_and_safe(processes):
             # the dynamics' 100 Hz): a hostile state counts when it is the newest at a read,
             # which a few out-of-range ones among 17 kinds in 6 s may never be. Out-of-range
             # states alone (+-1e308) until one was read, or the wait fails.
-            state_topic = {t: k for t, k in targets.items() if t.endswith('/state')}
+            state_topic = {t: type_name for t, type_name in targets.items()
+                           if t == '/ampsphere/state'}
+            assert state_topic, sorted(targets)
 
             def out_of_range_state_counted():
                 counters = adversary.counts()['receiver']

@@ -267,6 +267,7 @@ def _kill_until_the_override_expires(run, name, channel):
             run.restart_transmitter()
         wait_for(run.in_auto, TIMEOUT, interval=0.1,
                  message='AUTO engaged with both loops overriding before the kill')
+        others = {n: p for n, p in run.pids().items() if n != name}
         pid, t_kill = run.kill(name)
         mine = [t for t, m in list(run.rec['override'])
                 if m.channels_us[channel] != NO_CHANGE and t <= t_kill + 0.2]
@@ -293,10 +294,14 @@ def _kill_until_the_override_expires(run, name, channel):
             assert not any(_interrupted(m) for _, m in statuses), \
                 ('AUTO disengaged with no failsafe after a loop was killed', timeline)
             return pid, statuses, end, timeline
+        # No stall, but a receiver that died (respawned: it starts in failsafe) is a fault.
+        assert {n: p for n, p in run.pids().items() if n != name} == others, \
+            (f'a node was restarted after {name} was killed', run.log())
+        run.others_alive(name)
         print(f'attempt {attempt}: failsafe {failsafe[0] - t_kill:.3f} s after killing {name} '
               f'(a stalled machine), no expiry to check; {timeline}')
-        run.others_alive(name)
-        _respawned_loop_overrides_after_a_setpoint(run, name, channel, pid)
+        _respawned_loop_overrides_after_a_setpoint(run, name, channel, pid,
+                                                   after_failsafe=True)
     pytest.fail(f"a failsafe came between the kill of {name} and its override's expiry in "
                 f'{ATTEMPTS} attempts: the link stalls for {FAILSAFE_TIMEOUT} s whenever a '
                 'loop dies')
@@ -318,16 +323,20 @@ def test_pid_killed_its_override_expires_and_the_sticks_rule(run, name, channel)
     _respawned_loop_overrides_after_a_setpoint(run, name, channel, pid)
 
 
-def _respawned_loop_overrides_after_a_setpoint(run, name, channel, pid):
-    """Wait for ``name`` back; give it a setpoint until it overrides its channel again."""
+def _respawned_loop_overrides_after_a_setpoint(run, name, channel, pid, after_failsafe=False):
+    """Wait for ``name`` back; give it a setpoint until it overrides its channel again.
+
+    ``after_failsafe``: the receiver left AUTO, and the pilot re-engages it (a new
+    transmitter); else AUTO must have stayed engaged throughout.
+    """
     t_back = run.wait_respawned(name, pid)
     # A respawned loop starts without a setpoint (the setpoint topics are volatile: the
     # mission's one is gone) and leaves its channel to the pilot until it gets one.
     probe = run.probe
 
     def setpoint_and_override():
-        if not run.in_auto_at_all():
-            run.restart_transmitter()  # after a failsafe: the pilot cycles MANUAL -> AUTO
+        if after_failsafe and not run.in_auto_at_all():
+            run.restart_transmitter()  # the pilot cycles MANUAL -> AUTO
         if channel == 0:
             probe.publish_speed(0.3)
         else:
@@ -366,20 +375,28 @@ def test_dynamics_killed_the_receiver_reports_the_state_stale(run):
 ESC_STALL_S = 0.06  # [s] a gap between ESC states (50 Hz) this long: the receiver stalled
 
 
+def _failsafe_in_time(last, first, first_esc):
+    return (FAILSAFE_TIMEOUT - 0.005 <= first_esc - last <= FAILSAFE_TIMEOUT + 0.1
+            and first - last <= FAILSAFE_TIMEOUT + 0.1 + STATUS_PERIOD)
+
+
 def _kill_transmitter_until_the_receiver_ran(run):
-    """Kill the transmitter until the receiver kept its ESC rate up to the failsafe.
+    """Kill the transmitter; return the stamps of the failsafe's timing.
 
-    Return the stamps of the last frame, the first failsafe status and the first failsafe
-    roll ESC state of that attempt.
+    They are its last frame's, the first failsafe status's and the first failsafe roll ESC
+    state's.
 
-    A receiver descheduled for longer than ESC_STALL_S around the timeout (a loaded machine)
-    publishes its failsafe late for that reason alone, which is no measure of the failsafe's
-    timing: the pilot takes a new transmitter and the kill is repeated, up to ATTEMPTS times.
+    A failsafe late because the receiver published no ESC state for ESC_STALL_S or more just
+    before it (descheduled on a loaded machine) is no measure of the failsafe's timing: the
+    pilot takes a new transmitter and the kill is repeated, up to ATTEMPTS times. A failsafe
+    in time, or late with the receiver running, is returned as it is (the caller checks it);
+    a restarted receiver is a fault.
     """
     for attempt in range(1, ATTEMPTS + 1):
         if not run.in_auto():
             run.restart_transmitter()
         assert run.in_auto()
+        receiver = run.pids()['receiver']
         teleop = run.teleop
         t_kill = run.now()
         os.killpg(teleop.pid, signal.SIGKILL)
@@ -392,15 +409,19 @@ def _kill_transmitter_until_the_receiver_ran(run):
         first_esc = wait_for(lambda: next((t for t, m in run.since('esc', last)
                                            if m.fault == EscState.FAULT_FAILSAFE), None),
                              TIMEOUT, message='the roll ESC in failsafe')
-        stamps = [t for t, _ in run.since('esc', last) if t <= first_esc]
-        gaps = [b - a for a, b in zip(stamps, stamps[1:])]
-        if not gaps or max(gaps) < ESC_STALL_S:
+        assert run.pids()['receiver'] == receiver and alive(receiver), run.log()
+        # The failsafe comes at the first ESC update after the timeout: a stall delays it only
+        # if it spans that moment, i.e. ends at the failsafe's own update.
+        before = [t for t, _ in run.since('esc', last) if t < first_esc]
+        gap = first_esc - before[-1] if before else 0.0
+        if _failsafe_in_time(last, first, first_esc) or gap < ESC_STALL_S:
             return last, first, first_esc
-        print(f'attempt {attempt}: the receiver published no ESC state for '
-              f'{max(gaps):.3f} s before its failsafe (stalled); a new transmitter')
+        print(f'attempt {attempt}: failsafe {first_esc - last:.3f} s after the last frame, '
+              f'the receiver silent for {gap:.3f} s just before it (stalled); a new '
+              'transmitter')
         run.start_transmitter()
-    pytest.fail(f'the receiver stalled for {ESC_STALL_S} s or more before its failsafe in '
-                f'{ATTEMPTS} attempts')
+    pytest.fail(f'the receiver stalled for {ESC_STALL_S} s or more right before its failsafe '
+                f'in {ATTEMPTS} attempts')
 
 
 def test_transmitter_killed_failsafe_in_time_then_a_new_one_flies(run):

@@ -145,13 +145,20 @@ class GraphProbe:
         ('action client pointer is invalid').
         """
         done = threading.Event()
+        error = []
 
         def destroy():
-            client.destroy()
-            done.set()
+            try:
+                client.destroy()
+            except Exception as exc:  # noqa: BLE001 - handed to the caller's thread below
+                error.append(exc)
+            finally:
+                done.set()
         self._between_spins.append(destroy)
         if not done.wait(timeout=10):
             raise TimeoutError('the probe did not spin to destroy its action client')
+        if error:
+            raise error[0]
 
     def close(self):
         self._stop.set()

@@ -117,13 +117,15 @@ class NodeClock:
         """Return the node time [s]."""
         return self.now_ns() * 1e-9
 
-    def stamp(self, at=None):
-        """Return a stamp of node time now, or of ``at`` [s] (the time a snapshot was taken).
+    def stamp(self, at_ns=None):
+        """Return a stamp of node time now, or of ``at_ns`` [ns] (when a snapshot was taken).
 
         Stamping a message with the time its data was computed keeps the two equal however
-        long the process was descheduled in between.
+        long the process was descheduled in between. Nanoseconds, not float seconds: at
+        1.8e9 s (the real-time graph's epoch) a float second is 240 ns coarse, and the
+        lockstep needs its ESC stamps exactly on the tick grid.
         """
-        t = self.now_ns() if at is None else int(round(at * 1e9))
+        t = self.now_ns() if at_ns is None else int(at_ns)
         return Time(sec=t // 1_000_000_000, nanosec=t % 1_000_000_000)
 
     def create_periodic(self, period, callback):

@@ -30,15 +30,14 @@ class _SimNode:
 
 
 def test_stamp_of_a_snapshot_time_is_that_time_not_the_clock_now():
-    """A stamp of ``at`` [s] is that time to the nanosecond at 1.8e9 s, whatever the clock says."""
+    """A stamp of ``at_ns`` is that time to the nanosecond at 1.8e9 s, whatever the clock says."""
     from ampsphere_ros.clock import NodeClock
 
     clock = NodeClock(_SimNode())
-    clock.latest_ns = 1_798_126_690_250_000_000
-    at = 1_798_126_690.0
-    stamp = clock.stamp(at)
-    assert (stamp.sec, stamp.nanosec) == (1_798_126_690, 0)
+    clock.latest_ns = 1_798_126_690_250_000_123
+    at_ns = 1_798_126_690_123_456_789  # not a float second's value: 240 ns apart there
+    assert int(round(at_ns * 1e-9 * 1e9)) != at_ns
+    stamp = clock.stamp(at_ns)
+    assert (stamp.sec, stamp.nanosec) == (1_798_126_690, 123_456_789)
     now = clock.stamp()
-    assert (now.sec, now.nanosec) == (1_798_126_690, 250_000_000)
-    later = clock.stamp(at + 0.123456789)
-    assert later.sec == 1_798_126_690 and abs(later.nanosec - 123_456_789) <= 500
+    assert (now.sec, now.nanosec) == (1_798_126_690, 250_000_123)

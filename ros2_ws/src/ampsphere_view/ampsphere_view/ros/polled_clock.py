@@ -18,7 +18,7 @@ import struct
 from ampsphere_ros.clock import CLOCK_QOS
 from ampsphere_ros.latest import LatestMessage
 from builtin_interfaces.msg import Time
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rosgraph_msgs.msg import Clock
 
 _TIME = {0: struct.Struct('>iI'), 1: struct.Struct('<iI')}  # CDR big / little endian
@@ -52,14 +52,12 @@ class PolledClock:
         self.latest_ns = None
         self.reader = None
         self._time_source = getattr(node, '_time_source', None)
-        # Read-only as `param describe` shows it (rclpy declares it writable); the callback
-        # below, run before the time source's own (rclpy calls the newest first), stays as
-        # the reason a change is refused if a descriptor is ever replaced.
+        # Read-only (rclpy declares it writable): rclpy refuses a set before any callback,
+        # the time source's included, and `param describe` says so with the reason.
         node.set_descriptor('use_sim_time', ParameterDescriptor(
             type=ParameterType.PARAMETER_BOOL, read_only=True,
             description='run on /clock; fixed when the view starts: start the view again to '
                         'change it'))
-        node.add_on_set_parameters_callback(self._refuse_sim_time_change)
         if not self.sim:
             return
         old = getattr(self._time_source, '_clock_sub', None)
@@ -67,14 +65,6 @@ class PolledClock:
             node.destroy_subscription(old)
             self._time_source._clock_sub = None
         self.reader = LatestMessage(node, Clock, '/clock', CLOCK_QOS, raw=True)
-
-    def _refuse_sim_time_change(self, parameters):
-        for p in parameters:
-            if p.name == 'use_sim_time' and p.value != self.sim:
-                return SetParametersResult(
-                    successful=False, reason='use_sim_time is fixed when the view starts '
-                    f'({self.sim}): start the view again to change it')
-        return SetParametersResult(successful=True)
 
     def poll(self):
         """Take the ticks received since the last poll; return the newest valid time [ns]."""
