@@ -401,7 +401,10 @@ def _kill_transmitter_until_the_receiver_ran(run):
         t_kill = run.now()
         os.killpg(teleop.pid, signal.SIGKILL)
         teleop.wait(timeout=30)
-        frames = [t for t, _ in list(run.rec['frame']) if t <= t_kill + 0.2]
+        # This transmitter's frames only: a retry must not measure from the previous one's.
+        frames = wait_for(lambda: [t for t, _ in list(run.rec['frame'])
+                                   if t_kill - 0.5 <= t <= t_kill + 0.2], TIMEOUT,
+                          message='a frame of the transmitter in the half second before its kill')
         last = frames[-1]
         wait_for(lambda: any(m.failsafe for _, m in run.since('status', last)), TIMEOUT,
                  message='failsafe after the transmitter died')
