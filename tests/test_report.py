@@ -224,8 +224,8 @@ def _state(bag):
     return [m for _, _, m in read_rosbags(str(bag))['/ampsphere/state']]
 
 
-def _stamp(msg):
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+def _stamp_ns(msg):
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
 @pytest.mark.graph
@@ -239,11 +239,14 @@ def test_report_numbers_agree_with_the_bags_read_independently(demo):
 
     # Fig. 12: mean speed 16..19.5 s after the roll ESC's first forward pulse, with fins (the
     # time to 0.4 m/s is a known deviation: the drive that climbs never swims that fast).
+    # In whole nanoseconds: a float bound such as t_on + 16.0 may land one ulp beside the
+    # state on it (the report takes a sample within 1 us of a bound as on it).
     raw = read_rosbags(str(bags / 'fig12_16_fins'))
     esc = [m for _, _, m in raw['/ampsphere/esc/roll']]
-    t_on = min(_stamp(m) for m in esc if m.input_us > 1550)
+    t_on = min(_stamp_ns(m) for m in esc if m.input_us > 1550)
     state = [m for _, _, m in raw['/ampsphere/state']]
-    steady = [m.speed for m in state if t_on + 16.0 <= _stamp(m) <= t_on + 19.5]
+    steady = [m.speed for m in state
+              if t_on + 16_000_000_000 <= _stamp_ns(m) <= t_on + 19_500_000_000]
     assert sum(steady) / len(steady) == pytest.approx(metrics['Fig. 12']['steady_speed_fins'],
                                                       abs=1e-9)
 
