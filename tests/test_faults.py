@@ -29,6 +29,7 @@ from ampsphere_msgs.msg import EscState, RcFrame, RcOverride, ReceiverStatus, Ro
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from graphtools import alive, AMPSPHERE, ROOT, wait_for
 from helpers.graph_probe import GraphProbe, RECORD_QOS
+from helpers.stall import ESC_STALL_S, silent_before
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 import yaml
@@ -372,9 +373,6 @@ def test_dynamics_killed_the_receiver_reports_the_state_stale(run):
              message='the receiver reporting the robot state fresh again')
 
 
-ESC_STALL_S = 0.06  # [s] a gap between ESC states (50 Hz) this long: the receiver stalled
-
-
 def _failsafe_in_time(last, first, first_esc):
     return (FAILSAFE_TIMEOUT - 0.005 <= first_esc - last <= FAILSAFE_TIMEOUT + 0.1
             and first - last <= FAILSAFE_TIMEOUT + 0.1 + STATUS_PERIOD)
@@ -415,8 +413,7 @@ def _kill_transmitter_until_the_receiver_ran(run):
         assert run.pids()['receiver'] == receiver and alive(receiver), run.log()
         # The failsafe comes at the first ESC update after the timeout: a stall delays it only
         # if it spans that moment, i.e. ends at the failsafe's own update.
-        before = [t for t, _ in run.since('esc', last) if t < first_esc]
-        gap = first_esc - before[-1] if before else 0.0
+        gap = silent_before([t for t, _ in run.since('esc', last)], first_esc)
         if _failsafe_in_time(last, first, first_esc) or gap < ESC_STALL_S:
             return last, first, first_esc
         print(f'attempt {attempt}: failsafe {first_esc - last:.3f} s after the last frame, '

@@ -20,6 +20,7 @@ from ampsphere_msgs.msg import PidState
 from ampsphere_sim.model import simulate
 from graphtools import alive, AMPSPHERE, descendants, run_cli, wait_for
 from helpers.graph_probe import channels, GraphProbe
+from helpers.stall import stalled
 import numpy as np
 import pytest
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
@@ -161,6 +162,7 @@ def _replay_roll_voltages(escs, lag, until):
 # ---- 2. failsafe (real time) --------------------------------------------------------------
 
 FAILSAFE_TIMEOUT = 1.0  # [s] receiver.yaml failsafe_timeout
+FAILSAFE_ATTEMPTS = 3  # silences; only a failsafe late after a receiver stall repeats one
 
 
 def test_failsafe_when_frames_stop(processes):
@@ -169,24 +171,42 @@ def test_failsafe_when_frames_stop(processes):
     Measured in the receiver's time (real time: the ROS system clock, which also stamps the
     frames): from the stamp of the last frame sent to the first EscState with fault FAILSAFE
     (the ESCs are stepped at 100 Hz). A lost last frame only makes the measured delay longer.
+    A failsafe late only because the receiver was descheduled across the timeout (no ESC
+    state for 60 ms right before it: ``helpers.stall``) is repeated, up to three times.
     """
     with GraphProbe(sim_time=False, record=('esc', 'status')) as probe:
         graph = Graph(processes)
         wait_for(lambda: probe.subscribers(probe.frame_pub) > 0, STARTUP_TIMEOUT,
                  message='the receiver subscribed to rc/frame')
-        probe.transmit(channels(roll=1.0, spin=-1.0))
         roll, spin = probe.escs['roll'], probe.escs['spin']
-        wait_for(lambda: roll and roll[-1].duty == 1.0 and spin and spin[-1].duty == -1.0,
-                 RUN_TIMEOUT, message='both ESCs at the commanded duty')
-        last = probe.silence()
-        wait_for(lambda: any(s.failsafe for s in probe.since(probe.statuses, last.t)),
-                 RUN_TIMEOUT, message='ReceiverStatus with failsafe true')
-        wait_for(lambda: all(any(e.fault == FAULT_FAILSAFE for e in probe.since(escs, last.t))
-                             for escs in (roll, spin)), RUN_TIMEOUT,
-                 message='both ESCs in FAILSAFE')
-        status = next(s for s in probe.since(probe.statuses, last.t) if s.failsafe)
-        firsts = {name: next(e for e in probe.since(escs, last.t) if e.fault == FAULT_FAILSAFE)
-                  for name, escs in probe.escs.items()}
+        for attempt in range(1, FAILSAFE_ATTEMPTS + 1):
+            t_link = probe.now()
+            probe.transmit(channels(roll=1.0, spin=-1.0))
+            wait_for(lambda: roll and roll[-1].duty == 1.0 and spin and spin[-1].duty == -1.0
+                     and roll[-1].t >= t_link and spin[-1].t >= t_link,
+                     RUN_TIMEOUT, message='both ESCs at the commanded duty')
+            linked = wait_for(lambda: next((s for s in probe.since(probe.statuses, t_link)
+                                            if not s.failsafe), None), RUN_TIMEOUT,
+                              message='a status with the link up')
+            last = probe.silence()
+            wait_for(lambda: any(s.failsafe for s in probe.since(probe.statuses, last.t)),
+                     RUN_TIMEOUT, message='ReceiverStatus with failsafe true')
+            wait_for(lambda: all(any(e.fault == FAULT_FAILSAFE
+                                     for e in probe.since(escs, last.t))
+                                 for escs in (roll, spin)), RUN_TIMEOUT,
+                     message='both ESCs in FAILSAFE')
+            status = next(s for s in probe.since(probe.statuses, last.t) if s.failsafe)
+            firsts = {name: next(e for e in probe.since(escs, last.t)
+                                 if e.fault == FAULT_FAILSAFE)
+                      for name, escs in probe.escs.items()}
+            late = [name for name, e in firsts.items()
+                    if e.t - last.t > FAILSAFE_TIMEOUT + 0.1
+                    and stalled([r.t for r in probe.since(probe.escs[name], last.t)], e.t)]
+            if not late:
+                break
+            # Late only because the receiver was descheduled across the timeout (helpers.stall):
+            # no measure of the failsafe's timing. The link again, and a new silence.
+            print(f'attempt {attempt}: {late} ESC failsafe late after a receiver stall')
         # Let the failsafe last a while: the ESCs stay neutral.
         end = max(e.t for e in firsts.values()) + 0.5
         wait_for(lambda: roll[-1].t >= end and spin[-1].t >= end, RUN_TIMEOUT,
@@ -205,7 +225,7 @@ def test_failsafe_when_frames_stop(processes):
     # receiver/status comes at 20 Hz: up to one period after the ESCs' failsafe.
     print(f'status failsafe {status.t - last.t:.4f} s after the last frame')
     assert status.t - last.t <= FAILSAFE_TIMEOUT + 0.1 + 0.05
-    assert status.failsafe_events == 1
+    assert status.failsafe_events == linked.failsafe_events + 1  # this silence's, once
     assert status.outputs_us[0] == 1500 and status.outputs_us[1] == 1500
 
 
