@@ -211,14 +211,15 @@ def test_simulation_driven_through_simulation_interfaces(processes):
         # that it takes after the goal's result (a service response and a topic are not ordered).
         feedback_topic = f'{NS}/simulation/simulate_steps/_action/feedback'
         feedback = []
-        probe.node.create_subscription(
+        feedback_sub = probe.node.create_subscription(
             SimulateSteps.Impl.FeedbackMessage, feedback_topic,
             lambda m: feedback.append(m.feedback),
             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
         assert client.wait_for_server(timeout_sec=60)
-        # and the feedback publisher (volatile: what goes out before it is matched is lost)
-        wait_for(lambda: probe.node.count_publishers(feedback_topic) > 0, TIMEOUT,
-                 message='the feedback publisher')
+        # and this reader matched with the feedback publisher (volatile: what goes out before
+        # the match is lost; the graph cache's publisher count said so long before)
+        wait_for(lambda: feedback_sub.get_publisher_count() > 0, TIMEOUT,
+                 message='the feedback reader matched with its publisher')
         goal = client.send_goal_async(SimulateSteps.Goal(steps=50))
         wait_for(goal.done, TIMEOUT, message='goal accepted')
         done = goal.result().get_result_async()
