@@ -135,6 +135,20 @@ def test_one_pilots_frames_never_reach_the_other_robot(fleet):
 
 
 BAG_SECONDS = 2.0   # [s] simulated: how long the recorder runs once it has both robots
+BAG_STATES = 150  # and at least this many states of each robot in it (1.5 s at 100 Hz)
+
+
+def _state_counts(bag):
+    """Messages of /red/state and /blue/state in the bag's live metadata.yaml (-1: none yet)."""
+    import yaml
+    try:
+        with open(bag / 'metadata.yaml', encoding='utf-8') as stream:
+            info = yaml.safe_load(stream)['rosbag2_bagfile_information']
+        counts = {e['topic_metadata']['name']: e['message_count']
+                  for e in info.get('topics_with_message_count') or []}
+    except (OSError, TypeError, KeyError, yaml.YAMLError):
+        counts = {}
+    return [counts.get(t, -1) for t in ('/red/state', '/blue/state')]
 
 
 def path_length(states):
@@ -166,6 +180,11 @@ def test_bag_record_all_and_analyze_all_robots(fleet, tmp_path):
         t_end = red.latest(red.states).t + BAG_SECONDS
         wait_for(lambda: red.latest(red.states).t > t_end, RUN_TIMEOUT,
                  message=f'{BAG_SECONDS} s of simulated time recorded')
+        # The recorder's readers match some wall time after its subscriptions show (seconds
+        # of simulated time at 10-18x): stop once its own metadata holds both robots' states.
+        wait_for(lambda: all(n >= BAG_STATES for n in _state_counts(bag)), RUN_TIMEOUT,
+                 message=f'{BAG_STATES} states of each robot in the bag '
+                         f'(has {_state_counts(bag)})')
         stop(recorder, timeout=60)
     finally:
         processes.reap()
