@@ -166,16 +166,38 @@ def test_type_find_node_and_service_listings(graph):
     assert {f'{NS}/reset_simulation', f'{NS}/pause_simulation'} <= set(triggers)
 
 
+STEP_SKIP_S = 0.05  # [s] a gap between two states' stamps this long: the dynamics resynced
+
+
 def test_hz_of_state_reads_100_hz(graph):
-    # 1001 messages: 1000 intervals of the middleware's receipt stamps, 10 s of real time.
-    proc = cli('topic', 'hz', f'{NS}/state', '--messages', '1001', timeout=180)
-    assert proc.returncode == 0, proc.stderr
-    match = re.fullmatch(r'average rate: (\d+\.\d{3})\n\tmin: \d+\.\d{3}s max: \d+\.\d{3}s '
-                         r'std dev: \d+\.\d{5}s window: (\d+)\n', proc.stdout)
-    assert match, proc.stdout
-    print(f'topic hz state: {match.group(1)} Hz over {match.group(2)} intervals')
-    assert int(match.group(2)) == 1000
-    assert float(match.group(1)) == pytest.approx(100.0, rel=0.01)
+    """If hz reads state over 1001 messages, then 100 Hz within 1 %.
+
+    The real-time dynamics that falls 0.1 s behind (descheduled on a loaded machine) resyncs
+    and skips steps, and so publishes fewer than 100 a second for that reason alone: a reading
+    off by more than 1 % over a window in which the probe's own record of the states shows
+    such a skip is repeated (up to three times); off without one, it fails.
+    """
+    _, probe, _ = graph
+    for attempt in range(1, 4):
+        t0 = probe.now()
+        # 1001 messages: 1000 intervals of the middleware's receipt stamps, 10 s of real time.
+        proc = cli('topic', 'hz', f'{NS}/state', '--messages', '1001', timeout=180)
+        t1 = probe.now()
+        assert proc.returncode == 0, proc.stderr
+        match = re.fullmatch(r'average rate: (\d+\.\d{3})\n\tmin: \d+\.\d{3}s max: '
+                             r'\d+\.\d{3}s std dev: \d+\.\d{5}s window: (\d+)\n', proc.stdout)
+        assert match, proc.stdout
+        rate = float(match.group(1))
+        print(f'topic hz state: {rate} Hz over {match.group(2)} intervals')
+        assert int(match.group(2)) == 1000
+        if rate == pytest.approx(100.0, rel=0.01):
+            break
+        stamps = [m.t for m in probe.since(probe.states, t0) if m.t <= t1]
+        gap = max((b - a for a, b in zip(stamps, stamps[1:])), default=0.0)
+        if gap < STEP_SKIP_S:
+            break  # off with the dynamics publishing every step: the check below fails
+        print(f'attempt {attempt}: the dynamics skipped {gap:.3f} s of steps (resynced)')
+    assert rate == pytest.approx(100.0, rel=0.01)
 
 
 def test_hz_agrees_with_a_1khz_publisher_and_loses_nothing(graph):
