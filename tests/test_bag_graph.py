@@ -42,6 +42,17 @@ def metadata_count(bag):
         return -1
 
 
+def metadata_topic_counts(bag):
+    """``{topic: message count}`` of ``bag``'s live metadata.yaml ({} before its first)."""
+    try:
+        with open(os.path.join(bag, 'metadata.yaml'), encoding='utf-8') as stream:
+            info = yaml.safe_load(stream)['rosbag2_bagfile_information']
+        return {e['topic_metadata']['name']: e['message_count']
+                for e in info.get('topics_with_message_count') or []}
+    except (OSError, TypeError, KeyError, yaml.YAMLError):
+        return {}
+
+
 def metadata_count_and_end(bag):
     """(message count, last log time [ns]) of ``bag``'s metadata.yaml (as the recorder wrote)."""
     with open(os.path.join(bag, 'metadata.yaml'), encoding='utf-8') as stream:

@@ -29,7 +29,7 @@ from ampsphere_msgs.msg import EscState, RcFrame, RcOverride, ReceiverStatus, Ro
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from graphtools import alive, AMPSPHERE, ROOT, wait_for
 from helpers.graph_probe import GraphProbe, RECORD_QOS
-from helpers.stall import ESC_STALL_S, silent_before
+from helpers.stall import ESC_STALL_S, late_after_stall, silent_before
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 import yaml
@@ -155,8 +155,7 @@ class Run:
     def in_auto(self):
         """Whether the newest status has AUTO engaged with both loops overriding."""
         t = self.now() - 0.5
-        status = self.since('status', t)
-        return (status and status[-1][1].auto_engaged and status[-1][1].override_active
+        return (self.in_auto_at_all() and self.since('status', t)[-1][1].override_active
                 and {c for _, m in self.since('override', t)
                      for c in (0, 1) if m.channels_us[c] != NO_CHANGE} == {0, 1})
 
@@ -373,11 +372,6 @@ def test_dynamics_killed_the_receiver_reports_the_state_stale(run):
              message='the receiver reporting the robot state fresh again')
 
 
-def _failsafe_in_time(last, first, first_esc):
-    return (FAILSAFE_TIMEOUT - 0.005 <= first_esc - last <= FAILSAFE_TIMEOUT + 0.1
-            and first - last <= FAILSAFE_TIMEOUT + 0.1 + STATUS_PERIOD)
-
-
 def _kill_transmitter_until_the_receiver_ran(run):
     """Kill the transmitter; return the stamps of the failsafe's timing.
 
@@ -413,12 +407,12 @@ def _kill_transmitter_until_the_receiver_ran(run):
         assert run.pids()['receiver'] == receiver and alive(receiver), run.log()
         # The failsafe comes at the first ESC update after the timeout: a stall delays it only
         # if it spans that moment, i.e. ends at the failsafe's own update.
-        gap = silent_before([t for t, _ in run.since('esc', last)], first_esc)
-        if _failsafe_in_time(last, first, first_esc) or gap < ESC_STALL_S:
+        stamps = [t for t, _ in run.since('esc', last)]
+        if not late_after_stall(stamps, last, first_esc, FAILSAFE_TIMEOUT):
             return last, first, first_esc
         print(f'attempt {attempt}: failsafe {first_esc - last:.3f} s after the last frame, '
-              f'the receiver silent for {gap:.3f} s just before it (stalled); a new '
-              'transmitter')
+              f'the receiver silent for {silent_before(stamps, first_esc):.3f} s just before '
+              'it (stalled); a new transmitter')
         run.start_transmitter()
     pytest.fail(f'the receiver stalled for {ESC_STALL_S} s or more right before its failsafe '
                 f'in {ATTEMPTS} attempts')

@@ -25,7 +25,7 @@ from nav_msgs.msg import Odometry
 import pytest
 from rclpy.qos import ReliabilityPolicy
 from std_srvs.srv import Trigger
-from test_bag_graph import read_rosbags, stop
+from test_bag_graph import metadata_topic_counts, read_rosbags, stop
 
 pytestmark = pytest.mark.graph
 
@@ -140,14 +140,7 @@ BAG_STATES = 150  # and at least this many states of each robot in it (1.5 s at 
 
 def _state_counts(bag):
     """Messages of /red/state and /blue/state in the bag's live metadata.yaml (-1: none yet)."""
-    import yaml
-    try:
-        with open(bag / 'metadata.yaml', encoding='utf-8') as stream:
-            info = yaml.safe_load(stream)['rosbag2_bagfile_information']
-        counts = {e['topic_metadata']['name']: e['message_count']
-                  for e in info.get('topics_with_message_count') or []}
-    except (OSError, TypeError, KeyError, yaml.YAMLError):
-        counts = {}
+    counts = metadata_topic_counts(bag)
     return [counts.get(t, -1) for t in ('/red/state', '/blue/state')]
 
 

@@ -20,7 +20,7 @@ from ampsphere_msgs.msg import PidState
 from ampsphere_sim.model import simulate
 from graphtools import alive, AMPSPHERE, descendants, run_cli, wait_for
 from helpers.graph_probe import channels, GraphProbe
-from helpers.stall import stalled
+from helpers.stall import late_after_stall
 import numpy as np
 import pytest
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
@@ -199,9 +199,9 @@ def test_failsafe_when_frames_stop(processes):
             firsts = {name: next(e for e in probe.since(escs, last.t)
                                  if e.fault == FAULT_FAILSAFE)
                       for name, escs in probe.escs.items()}
-            late = [name for name, e in firsts.items()
-                    if e.t - last.t > FAILSAFE_TIMEOUT + 0.1
-                    and stalled([r.t for r in probe.since(probe.escs[name], last.t)], e.t)]
+            late = [name for name, e in firsts.items() if late_after_stall(
+                [r.t for r in probe.since(probe.escs[name], last.t)], last.t, e.t,
+                FAILSAFE_TIMEOUT)]
             if not late:
                 break
             # Late only because the receiver was descheduled across the timeout (helpers.stall):

@@ -16,6 +16,11 @@ def silent_before(stamps, t_first):
     return t_first - max(before) if before else 0.0
 
 
-def stalled(stamps, t_first):
-    """Tell whether the receiver was silent for ESC_STALL_S or more right before ``t_first``."""
-    return silent_before(stamps, t_first) >= ESC_STALL_S
+def late_after_stall(stamps, t_last_frame, t_first, timeout, slack=0.1):
+    """Tell whether a failsafe is late only because the receiver stalled right before it.
+
+    Late: its ESC state at ``t_first`` [s] comes more than ``timeout`` + ``slack`` after the
+    last frame; ``stamps``: the stamps [s] of that ESC's states since the last frame.
+    """
+    return (t_first - t_last_frame > timeout + slack
+            and silent_before(stamps, t_first) >= ESC_STALL_S)

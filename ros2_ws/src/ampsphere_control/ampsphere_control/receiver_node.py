@@ -97,7 +97,6 @@ class ReceiverNode(Node):
         self.servo = PanServo(ServoConfig.from_params(p))
         self.power_on = bool(p['power_on'])
         self.supply_voltage = float(p['nominal_supply_voltage'])
-        self._last_now = None
         self._last_now_ns = None
         self._last_esc_step = None
         self._status_period = 1.0 / p['status_rate_hz']
@@ -176,20 +175,22 @@ class ReceiverNode(Node):
     def now(self):
         """Node time [s] (simulated time under use_sim_time); a jump back resets the cores."""
         now_ns = self.clock.now_ns()
-        now = now_ns * 1e-9
-        if self._last_now is not None and now < self._last_now:
+        if self._last_now_ns is not None and now_ns < self._last_now_ns:
             self.get_logger().warning('time jumped back (simulation reset?): receiver reset')
             self.receiver.reset()
             self._last_esc_step = None
             self._next_pan = 0.0
             self._next_state_read = -math.inf
-        self._last_now, self._last_now_ns = now, now_ns
-        return now
+        self._last_now_ns = now_ns
+        return now_ns * 1e-9
 
-    def stamp_of(self, now):
-        """Return the stamp of ``now`` [s], a value :meth:`now` returned, to the nanosecond."""
-        return self.clock.stamp(self._last_now_ns if now == self._last_now
-                                else int(round(now * 1e9)))
+    def snapshot_stamp(self):
+        """Return the stamp of the last :meth:`now`, to the nanosecond.
+
+        Each callback takes now() once and computes its snapshot for it, so this is the time
+        the data of the message it publishes is for, however late it is published.
+        """
+        return self.clock.stamp(self._last_now_ns)
 
     # ---- inputs ---------------------------------------------------------------------------
 
@@ -306,7 +307,7 @@ class ReceiverNode(Node):
                 self.get_logger().warning('FAILSAFE: no accepted frame, ESCs neutral')
             else:
                 self.get_logger().info('link restored')
-        stamp = self.stamp_of(now)  # the time of the snapshot the ESCs step on
+        stamp = self.snapshot_stamp()  # the time ``now`` the ESCs step on
         for name, channel in (('roll', CH_ROLL), ('spin', CH_SPIN)):
             out = self.escs[name].step(outputs[channel], self.supply_voltage,
                                        dt if dt > 0.0 else 1e-9, power_on=self.power_on,
@@ -331,7 +332,7 @@ class ReceiverNode(Node):
     def publish_status(self, now):
         data = self.receiver.status(now)
         msg = ReceiverStatus()
-        msg.header.stamp = self.stamp_of(now)  # the ages in it count to this very time
+        msg.header.stamp = self.snapshot_stamp()  # the ages in it count to this very time
         for name in ReceiverStatus.get_fields_and_field_types():
             if name == 'header':
                 continue
@@ -351,7 +352,7 @@ class ReceiverNode(Node):
         now = self.now()
         data = self.receiver.status(now)
         arr = DiagnosticArray()
-        arr.header.stamp = self.stamp_of(now)
+        arr.header.stamp = self.snapshot_stamp()
         link = DiagnosticStatus(name=f'{self.get_namespace().strip("/")}: receiver link',
                                 hardware_id='rf_receiver')
         if data.failsafe:

@@ -36,7 +36,7 @@ def full_roll_metrics(run: Run, hold: float) -> dict:
     state = run.state()
     t_on = stick_on(run)
     t04 = since(t_on, first_time(state['t'], state['speed'] >= 0.4))
-    steady = window_mean(state['t'], state['speed'], t_on + (hold - 4.0), t_on + (hold - 0.5))
+    steady = window_mean(state['t'], state['speed'], t_on + hold - 4.0, t_on + hold - 0.5)
     return {'t_on': t_on, 'time_to_0_4': t04, 'steady_speed': steady}
 
 
