@@ -8,7 +8,7 @@ the graph publishes (the receiver's, the dynamics' and the loops' time: the ROS 
 in real time, so the checks do not depend on how loaded the machine is):
 
 * receiver: the dynamics treats its ESC states older than ``esc_timeout`` as 0 V -- the roll
-  motor no longer drives (torque <= 0) once the last ESC state is that old; the respawned
+  motor only brakes (torque x alpha_s_dot <= 0) once the last ESC state is that old; the respawned
   receiver's ESCs drive again (armed on its neutral start-up outputs), never while unarmed;
 * roll / spin PID: its override expires and the pilot's stick rules that channel within the
   override timeout;
@@ -216,18 +216,24 @@ def test_receiver_killed_motor_voltage_zero_then_esc_rearms_through_neutral(run)
     # got does not: on a loaded machine its reader lags, and what a killed writer had not yet
     # delivered is lost to it, not necessarily to the dynamics.)
     limit = run.t_dead + ESC_TIMEOUT + DELIVERY
-    wait_stamp(run, 'state', limit + 0.2, 'robot state')
-    after = [(t, m) for t, m in run.since('state', limit) if t <= limit + 0.2]
+    # Every state of the next second (the receiver is back only after RESPAWN_DELAY): a
+    # real-time dynamics descheduled for 0.2 s resyncs and publishes none for that stretch.
+    # At 0 V the motor only brakes: its torque opposes the shell's motion relative to the IDU
+    # (tau_l * alpha_s_dot <= 0, whichever way the pendulum swings back; the torque's own
+    # sign turns about 1.5 s after the voltage is cut, headless).
+    wait_stamp(run, 'state', limit + 1.0, 'robot state')
+    after = [(t, m) for t, m in run.since('state', limit) if t <= limit + 1.0]
     # The speed loop at 0.3 m/s drives and brakes by turns: driving in the last second will do.
     before = [m.roll_torque for t, m in list(run.rec['state']) if t_kill - 1.0 <= t <= t_kill]
     escs = [t - run.t_dead for t, _ in list(run.rec['esc']) if t_kill - 1.0 <= t]
     assert before and max(before) > 0.0, \
         ('the roll motor was not driving in the second before the kill', before[-10:],
          'ESC stamps - t_dead:', escs[-5:])
-    assert after and all(m.roll_torque <= 1e-6 for _, m in after), \
-        (f'the roll motor still drives {ESC_TIMEOUT} s after the receiver died',
-         [(round(t - run.t_dead, 3), m.roll_torque) for t, m in after], 'ESC stamps - t_dead:',
-         escs[-5:])
+    assert after and all(m.roll_torque * m.alpha_s_dot <= 1e-6 for _, m in after), \
+        (f'the roll motor still drives {ESC_TIMEOUT} s after the receiver died '
+         '(t - t_dead, torque, alpha_s_dot)',
+         [(round(t - run.t_dead, 3), m.roll_torque, m.alpha_s_dot) for t, m in after
+          if m.roll_torque * m.alpha_s_dot > 1e-6][:10], 'ESC stamps - t_dead:', escs[-5:])
     run.others_alive('receiver')
     t_back = run.wait_respawned('receiver', pid)
     wait_for(lambda: any(m.armed and m.voltage > 0.0 for _, m in run.since('esc', t_back)),
