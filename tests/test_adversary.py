@@ -303,12 +303,13 @@ def test_hostile_clock_leaves_a_fast_graph_alive(processes):
     assert len(loops) == 2 and all(c['clock_rejected'][1] > 0 for c in loops), counts
 
 
-def test_view_on_sim_time_survives_hostile_clock_and_states(processes):
-    """If the view on use_sim_time gets hostile /clock and states, it counts them and serves.
+def test_view_on_sim_time_reads_no_clock_and_survives_hostile_states(processes):
+    """If the view on use_sim_time meets hostile /clock and states, it counts them and serves.
 
     With use_sim_time rclpy's own TimeSource subscription raised in its callback on a negative
-    second (the node ended); the view's NodeClock now refuses and counts such a time, and a
-    state the scene cannot draw (NaN, 1e308, a negative stamp: the server's time is unsigned;
+    second (the node ended); the view now reads no /clock at all (its time is the stamp of
+    the newest state it draws: ``ros/state_clock.py``), so a hostile /clock cannot reach it,
+    and a state the scene cannot draw (NaN, 1e308, a negative stamp: the server's time is unsigned;
     malformed CDR, which its raw read gets as it was sent) is refused and counted too
     (``/diagnostics`` "NS/view: inputs"). Afterwards a Foxglove client still connects and
     gets the server's channels.
@@ -336,25 +337,27 @@ def test_view_on_sim_time_survives_hostile_clock_and_states(processes):
     address = wait_for(lambda: url() or view.poll() is not None, TIMEOUT,
                        message='the view listening')
     assert view.poll() is None, lines
-    adversary = Adversary(ns, seed=11, with_clock=True, raw=True)
+    adversary = Adversary(ns, seed=11, raw=True)
     source = f'diagnostics {ns.lstrip("/")}/view: inputs'
     try:
-        wait_for(lambda: {'/clock', f'{ns}/state'} <= set(adversary.targets()), TIMEOUT,
-                 message="the view's /clock and state subscriptions discovered")
-        targets = adversary.targets(['/clock', 'state'])
-        adversary.attack(targets, rate=20.0, duration=4.0)
+        wait_for(lambda: f'{ns}/state' in adversary.targets(), TIMEOUT,
+                 message="the view's state subscription discovered")
+        # Its readers are made together at start: none of them is on /clock.
+        assert not [i for i in adversary.node.get_subscriptions_info_by_topic('/clock')
+                    if i.node_name == 'view'], 'the view subscribes to /clock'
+        adversary.attack(adversary.targets(['state']), rate=20.0, duration=4.0)
 
         def counted():
             c = adversary.counts().get(source, {})
-            return (c.get('clock_rejected', (0, 0))[1] > 0
-                    and c.get('states_rejected_non_finite', (0, 0))[1] > 0
+            return (c.get('states_rejected_non_finite', (0, 0))[1] > 0
                     and c.get('states_rejected_bad_stamp', (0, 0))[1] > 0)
-        wait_for(counted, TIMEOUT, message='the view counted hostile /clock and states')
+        wait_for(counted, TIMEOUT, message='the view counted hostile states')
         counts = adversary.counts()[source]
     finally:
         adversary.close()
     assert view.poll() is None and alive(view.pid)
     assert counts['states_rejected_out_of_range'][1] > 0, counts
+    assert 'clock_rejected' not in counts, counts
     with FoxgloveClient(address) as client:
         client.wait_topics([f'{ns}/view/scene', f'{ns}/view/tf'])
     assert view.poll() is None

@@ -46,11 +46,11 @@ class InputCounts:
     client: Dict[str, int] = field(default_factory=lambda: dict.fromkeys(CLIENT_REASONS, 0))
     client_published: int = 0
 
-    def items(self, clock_rejected=0):
+    def items(self):
         """Return ``[(key, value)]`` as /diagnostics shows them."""
         out = [(f'states_rejected_{k}', v) for k, v in self.states.items()]
         out += [(f'client_rejected_{k}', v) for k, v in self.client.items()]
-        out += [('client_published', self.client_published), ('clock_rejected', clock_rejected)]
+        out.append(('client_published', self.client_published))
         return out
 
 

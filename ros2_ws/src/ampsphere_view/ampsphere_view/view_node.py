@@ -36,8 +36,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from .inputs import check_state, ClientMessageError, InputCounts, stamp_ns, twist_from_json
 from .niceness import nice_process
 from .ros.params_bridge import ParamBridge
-from .ros.polled_clock import PolledClock
 from .ros.relay import Relay
+from .ros.state_clock import StateClock
 from .scene import robot_color, SceneBuilder
 from .server import ViewServer, ViewServerError
 from .viewparams import view_config, VIEW_SPECS
@@ -86,12 +86,10 @@ class ViewNode(Node):
         declare_specs(self, VIEW_SPECS)
         cfg = view_config(values(self, VIEW_SPECS), where(self))
         self.cfg = cfg
-        # Under use_sim_time rclpy's own /clock subscription would wake the executor on every
-        # tick (about 1000 a second of wall time in fast lockstep) and raise in its callback
-        # on a hostile time: PolledClock replaces it by a raw reader the scene's timer takes,
-        # refusing and counting a tick that is no time (clock_rejected). The view's timers
-        # run on wall time.
-        self.clock = PolledClock(self)
+        # Under use_sim_time the view's time is the newest drawn state's stamp (StateClock:
+        # no /clock reader, which in fast lockstep would receive every tick). The view's
+        # timers run on wall time.
+        self.clock = StateClock(self)
         self.counts = InputCounts()
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         # Every thread, the middleware's too (os.nice alone left them at 0).
@@ -187,7 +185,6 @@ class ViewNode(Node):
         return robot.last  # paused or slow graph: the scene stays for new clients
 
     def _tick(self):
-        self.clock.poll()
         s = self.server
         # A channel no client subscribes to is not built (the SDK knows its sinks).
         tf_on, scene_on, world_on = s.tf.has_sinks(), s.scene.has_sinks(), s.world.has_sinks()
@@ -201,6 +198,7 @@ class ViewNode(Node):
             b.add_trail(t_ns * 1e-9, state)
             if first:
                 self.graph_time_ns = t_ns
+                self.clock.set(t_ns)
                 s.broadcast_time(t_ns)
             if tf_on:
                 s.tf.log(b.transforms(state, t_ns, WORLD_FRAME if robot.name else ''),
@@ -297,7 +295,7 @@ class ViewNode(Node):
             hardware_id=self.get_name(), level=DiagnosticStatus.OK,
             message='ok' if not refused else f'{refused} inputs refused')
         status.values = [KeyValue(key=k, value=str(v))
-                         for k, v in self.counts.items(self.clock.rejected)]
+                         for k, v in self.counts.items()]
         arr.status.append(status)
         self.diag_pub.publish(arr)
 
@@ -334,7 +332,6 @@ class ViewNode(Node):
     def destroy_node(self):
         self.relay.close()
         self.server.stop()
-        self.clock.destroy()
         self.relay_node.destroy_node()
         return super().destroy_node()
 

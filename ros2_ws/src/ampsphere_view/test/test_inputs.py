@@ -89,9 +89,9 @@ def test_counts_as_diagnostics_show_them():
     counts.states['non_finite'] += 2
     counts.client['malformed'] += 1
     counts.client_published = 5
-    items = dict(counts.items(clock_rejected=3))
+    items = dict(counts.items())
     assert items['states_rejected_non_finite'] == 2
     assert items['client_rejected_malformed'] == 1
-    assert items['client_published'] == 5 and items['clock_rejected'] == 3
+    assert items['client_published'] == 5 and 'clock_rejected' not in items  # reads no /clock
     assert sum(v for k, v in items.items() if k.endswith(('_rejected_queue_full',
                                                           'out_of_range'))) == 0
