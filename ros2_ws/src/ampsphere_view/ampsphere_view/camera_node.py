@@ -7,8 +7,10 @@ message), renders the world with ``camera.Renderer`` (pure NumPy) and publishes
 ``camera/camera_info`` (sensor_msgs/CameraInfo), stamped with the state's time, frame
 ``<prefix>camera_optical``. Beyond the video range the receiver's ``video_link_ok`` is false
 and the world is no longer sent: once a second a 'NO SIGNAL' frame says so, as the pilot's
-video receiver shows. It renders only while someone subscribes to the image. It runs in its
-own process, niced (``nice``), off the physics path; in
+video receiver shows. It renders only while someone subscribes to the image, and reads the
+state and status only then: an unwatched camera holds no reader of ``state``, which in fast
+lockstep would receive (and the dynamics send it) every tick, about 1500 a second of wall
+time. It runs in its own process, niced (``nice``), off the physics path; in
 fast mode it still renders at ``rate_hz`` of wall time (frames stamped with simulated time).
 """
 
@@ -52,8 +54,7 @@ class CameraNode(Node):
         self.model = CameraModel(cfg['width'], cfg['height'], math.radians(cfg['hfov_deg']))
         self.renderer = Renderer(self.model, self.world, cfg['samples'], cfg['max_distance'])
         self.quality = cfg['jpeg_quality']
-        self.state = LatestMessage(self, RobotState, 'state', LATEST)
-        self.status = LatestMessage(self, ReceiverStatus, 'receiver/status', LATEST)
+        self.state = self.status = None  # read only while the image is watched (_watch)
         self.image_pub = self.create_publisher(CompressedImage, 'camera/image/compressed',
                                                IMAGE_QOS)
         self.info_pub = self.create_publisher(CameraInfo, 'camera/camera_info', IMAGE_QOS)
@@ -67,6 +68,10 @@ class CameraNode(Node):
             f'camera {self.model.width}x{self.model.height} at {cfg["rate_hz"]:g} Hz, world '
             f'{self.world.name}, niceness +{cfg["nice"]}')
 
+    def destroy_node(self):
+        self._watch(False)
+        return super().destroy_node()
+
     def _camera_info(self):
         m = self.model
         info = CameraInfo()
@@ -79,8 +84,20 @@ class CameraNode(Node):
         info.p = m.p_matrix()
         return info
 
+    def _watch(self, watched):
+        """Hold the state and status readers while ``watched``, none otherwise."""
+        if watched and self.state is None:
+            self.state = LatestMessage(self, RobotState, 'state', LATEST)
+            self.status = LatestMessage(self, ReceiverStatus, 'receiver/status', LATEST)
+        elif not watched and self.state is not None:
+            self.state.destroy()
+            self.status.destroy()
+            self.state = self.status = None
+
     def _frame(self):
-        if self.image_pub.get_subscription_count() == 0:
+        watched = self.image_pub.get_subscription_count() > 0
+        self._watch(watched)
+        if not watched:
             return  # nobody watches: no rendering (like image_transport's lazy publishers)
         msg = self.state.take()
         if msg is None:
