@@ -226,8 +226,8 @@ def realtime_phase(probe, *up_args, latency=True):
 LOG_TIME = re.compile(r'\[(\d+\.\d+)\]')
 
 
-def fast_phase(probe, *up_args, teleop_args=(), ready=None):
-    """Fly water_straight on ``up --clock fast``: (RTF, CPU ms by node per 10 ms, waits).
+def fast_phase(probe, *up_args, teleop_args=(), ready=None, mission='water_straight'):
+    """Fly ``mission`` on ``up --clock fast``: (RTF, CPU ms by node per 10 ms, waits).
 
     The speed is the mission's: its simulated length over the wall time between teleop's
     "started" and "done" log lines (each stamped with the wall clock), so that neither the
@@ -241,7 +241,7 @@ def fast_phase(probe, *up_args, teleop_args=(), ready=None):
         if ready is not None:
             probe.spin_for(60, ready)
         diag = Diagnostics(probe)
-        teleop = start([AMPSPHERE, 'teleop', '--mission', 'water_straight', '--clock', 'sim',
+        teleop = start([AMPSPHERE, 'teleop', '--mission', str(mission), '--clock', 'sim',
                         *teleop_args])
 
         def read_log():

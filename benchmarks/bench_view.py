@@ -13,8 +13,9 @@ other, so that the machine's load is shared alike:
 
 Figures (``_figures.figure``): ``physics_deadline_miss_percent.SETUP`` (real time, 1 kHz
 loop, target < 0.1 %), ``graph_cpu_percent.SETUP`` (every process of ``up``, real time),
-``graph_rtf_fast.SETUP`` (fast lockstep flying water_straight: the median of ``--runs N``
-runs, default 3, the setups interleaved so that the load is shared alike) and
+``graph_rtf_fast.SETUP`` (fast lockstep flying ``shuttle_mission``: the median of ``--runs N``
+runs, default 3, the setups interleaved so that the load is shared alike, each round
+starting one setup later so that no setup always runs in the same place of a round) and
 ``rtf_loss_percent.SETUP`` against the same run's ``bare`` (target <= 10 %);
 ``graph_cpu_ms_per_tick_fast.SETUP`` / ``view_cpu_ms_per_tick_fast.SETUP``: CPU of all the
 graph's processes / of the view process per 10 ms of simulated time (median; ``by_process``:
@@ -29,6 +30,13 @@ waited for their client); ``load_average_1min`` at start and end.
 ``bare`` (a round's setups run back to back, so they share the load of those minutes).
 Real time: 10 s each. Prints one JSON object.
 
+The fast missions are ``shuttle_mission`` (full forward and full back on water, 25 s each,
+six times: 300 simulated seconds, about 18 s of wall time at 17x, within 10 m of the start and
+so of the transmitter's video range), not the 35 s water_straight of ``bench_graph`` (2 s
+of wall time): on this shared machine one bare 2 s mission spread by +-10 % between runs,
+as much as the target, and a mission ten times longer averages that drift out.
+
+
 ``--variant NAME NODE.PARAM=VALUE`` (repeatable) adds a view setup ``NAME``: ``view`` with
 ``--set NODE.PARAM=VALUE`` (e.g. ``--variant view_nice19 view.nice=19``), measured alike.
 """
@@ -39,6 +47,7 @@ from pathlib import Path
 import socket
 import statistics
 import sys
+import tempfile
 import threading
 import time
 
@@ -51,6 +60,21 @@ from ampsphere_bringup.domain import claim_domain_id  # noqa: E402
 from bench_graph import fast_phase, Probe, realtime_phase  # noqa: E402
 
 SETTLE_S = 8.0  # [s] after 'graph up', before the mission, in every setup
+SHUTTLES = 6  # forward-and-back legs of the fast mission (25 s forward, 25 s back each)
+
+
+def shuttle_mission(folder):
+    """Write the fast runs' mission into ``folder``; return its path."""
+    steps = ['  - at: 0.0\n    sticks: {roll: 0.0, spin: 0.0, pan: 0.0, mode: manual}']
+    for i in range(SHUTTLES):
+        steps.append(f'  - at: {50.0 * i + 2.0:.1f}\n    sticks: {{roll: 1.0}}')
+        steps.append(f'  - at: {50.0 * i + 27.0:.1f}\n    sticks: {{roll: -1.0}}')
+    steps.append(f'  - at: {50.0 * SHUTTLES + 2.0:.1f}\n    end: true')
+    path = Path(folder) / 'bench_shuttle.yaml'
+    path.write_text('name: bench_shuttle\ndescription: full forward and back on water, '
+                    f'{SHUTTLES} times (bench_view)\nmedium: water\nsteps:\n'
+                    + '\n'.join(steps) + '\n')
+    return path
 WATCHED = ('/ampsphere/view/scene', '/ampsphere/view/world', '/ampsphere/view/tf',
            '/ampsphere/state', '/ampsphere/camera/image/compressed')
 
@@ -159,20 +183,24 @@ def settled(condition):
     return ready
 
 
-def fast_runs(probe, watcher, configs, runs):
+def fast_runs(probe, watcher, configs, runs, mission):
     """Fast lockstep, every setup in turn, ``runs`` times: RTFs, CPU per tick, client msgs."""
     rtf = {name: [] for name in configs}
     cpu = {name: {} for name in configs}
     seen = {name: {} for name in configs}
-    for _ in range(runs):
-        for name, args in configs.items():
+    names = list(configs)
+    for r in range(runs):
+        # Each round starts one setup later: over len(configs) rounds every setup runs in
+        # every position once (the setup run third had measured slowest, whichever it was).
+        for name in names[r % len(names):] + names[:r % len(names)]:
+            args = configs[name]
             watcher.camera = name == 'view_camera'
             viewed = '--view' in args
             before = watcher.counts()
             # Every setup settles alike before its mission (a view setup also until the
             # client watches): a mission started at once shares the CPU with the graph's
             # own start-up (bare, not waiting for a client, measured slower than the view).
-            value, per_node, _ = fast_phase(probe, *args, ready=settled(
+            value, per_node, _ = fast_phase(probe, *args, mission=mission, ready=settled(
                 watcher.watching if viewed else (lambda: True)))
             after = watcher.counts()
             rtf[name].append(value)
@@ -210,7 +238,9 @@ def main(argv=None):
             watcher.camera = name == 'view_camera'
             _, cpu, diag = realtime_phase(probe, *args, latency=False)
             rt[name] = (miss(diag), cpu, int(diag.get('steps', 0)))
-        fast, cpu, seen = fast_runs(probe, watcher, configs, runs)
+        with tempfile.TemporaryDirectory(prefix='bench_view_') as folder:
+            fast, cpu, seen = fast_runs(probe, watcher, configs, runs,
+                                        shuttle_mission(folder))
     finally:
         watcher.close()
     figures = {}

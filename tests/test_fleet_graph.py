@@ -264,22 +264,26 @@ def test_the_view_relays_a_watched_state_best_effort_by_default(fleet):
     """If a client watches a robot's state through the view, then its relay reads it best effort.
 
     The dynamics offers it reliable; the relay (which decimates it anyway) by default
-    (relay_best_effort '.*') spares it a reliable reader's protocol.
+    (relay_best_effort '.*') spares it a reliable reader's protocol. In fast mode it reads
+    the robot's own ``/red/state_throttle`` for it (each robot of the fleet publishes one).
     """
     red, _, url = fleet
+    topic = '/red/state_throttle'
     with FoxgloveClient(url, decode=False) as client:
         client.wait_topics(['/red/state'])
         client.subscribe('/red/state')
         wait_for(lambda: client.received('/red/state'), RUN_TIMEOUT,
                  message='the relayed /red/state')
 
-        def relay_qos():
+        def relay_qos(name):
             return {i.node_name: i.qos_profile.reliability
-                    for i in red.node.get_subscriptions_info_by_topic('/red/state')}
-        wait_for(lambda: 'view_relay' in relay_qos(), RUN_TIMEOUT,
-                 message="the view's relay subscribed to /red/state")
-        qos = relay_qos()
+                    for i in red.node.get_subscriptions_info_by_topic(name)}
+        wait_for(lambda: 'view_relay' in relay_qos(topic), RUN_TIMEOUT,
+                 message=f"the view's relay subscribed to {topic}")
+        qos = relay_qos(topic)
         offered = {i.qos_profile.reliability
-                   for i in red.node.get_publishers_info_by_topic('/red/state')}
+                   for i in red.node.get_publishers_info_by_topic(topic)}
+        full = relay_qos('/red/state')
     assert offered == {ReliabilityPolicy.RELIABLE}, offered
     assert qos['view_relay'] == ReliabilityPolicy.BEST_EFFORT, qos
+    assert 'view_relay' not in full and 'view' not in full, full  # no reader every tick

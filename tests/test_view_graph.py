@@ -120,10 +120,12 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
     params = default_params()
     with GraphProbe(sim_time=True, record=('state', 'status')) as probe:
         # Every state relayed (no decimation, read reliable as the dynamics offers it, not
-        # best effort): the test matches transforms to states.
+        # best effort, from state itself rather than state_throttle): the test matches
+        # transforms to states.
         graph = start_fast(processes, probe, '--medium', 'land', '--view', '--port', '0',
                            '--set', 'view.relay_max_rate_hz=0.0',
-                           '--set', 'view.relay_best_effort=')
+                           '--set', 'view.relay_best_effort=',
+                           '--set', 'view.relay_throttled=false')
         url = view_url(graph)
         assert url.startswith('ws://127.0.0.1:')
         with FoxgloveClient(url) as client:
@@ -250,3 +252,56 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
                               p.orientation.w], quat_of_state(st))
         checked += 1
     assert checked > 0
+
+
+THROTTLE = f'{NS}/state_throttle'
+THROTTLE_PERIOD = 0.01  # [s] of wall time: the dynamics' state_throttle_rate_hz default
+
+
+def test_fast_view_reads_the_dynamics_throttled_state(processes):
+    """If the graph runs fast, then the view reads state_throttle, never every state.
+
+    In fast lockstep the dynamics also publishes the newest state on ``state_throttle``, at
+    most 100 a second of wall time (while someone reads it); the view's scene and, for a
+    client watching ``state``, its relay read that instead of ``state`` (a sample every tick),
+    and the relayed ``state`` channel carries its messages.
+    """
+    import time
+
+    from ampsphere_msgs.msg import RobotState
+
+    with GraphProbe(sim_time=True) as probe:
+        graph = start_fast(processes, probe, '--medium', 'water', '--view', '--port', '0',
+                           '--no-camera')
+        url = view_url(graph)
+
+        def readers(topic):
+            return {i.node_name for i in probe.node.get_subscriptions_info_by_topic(topic)}
+        with FoxgloveClient(url) as client:
+            client.wait_topics([STATE, TF])
+            client.subscribe(STATE, TF)
+            wait_for(lambda: {'view', 'view_relay'} <= readers(THROTTLE)
+                     and not {'view', 'view_relay'} & readers(STATE), RUN_TIMEOUT,
+                     message="the view's scene and relay on state_throttle, not on state")
+            n0 = len(client.received(STATE))
+            _, relayed = client.wait_message(STATE, lambda m: len(client.received(STATE)) > n0)
+            # The scene goes on in time with no reader of state (its transforms' stamps).
+            _, tf0 = client.wait_message(TF)
+            _, tf1 = client.wait_message(TF, lambda m: pb_ns(m.transforms[0].timestamp)
+                                         > pb_ns(tf0.transforms[0].timestamp))
+        received = []
+        probe.node.create_subscription(
+            RobotState, THROTTLE,
+            lambda m: received.append((time.monotonic(), stamp_ns(m.header.stamp))),
+            RECORD_QOS)
+        wait_for(lambda: len(received) > 50, RUN_TIMEOUT, message='50 throttled states')
+    assert graph.proc.poll() is None and not any('died' in x for x in list(graph.lines))
+    assert relayed.header.frame_id == 'ampsphere/odom'
+    assert pb_ns(tf1.transforms[0].timestamp) > pb_ns(tf0.transforms[0].timestamp)
+    # At most one per period of wall time at the publisher: a count over a span of the
+    # receiver's clock may exceed it only by what delivery jitter shifts across its ends.
+    wall = [w for w, _ in received]
+    span = wall[-1] - wall[0]
+    assert len(received) - 1 <= span / THROTTLE_PERIOD + 3, (len(received), span)
+    stamps = [t for _, t in received]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))  # newest states, in order

@@ -3,7 +3,8 @@
 Thin: parameters (``viewparams.VIEW_SPECS``) in, the Foxglove server (``server.ViewServer``)
 out. Every topic of the graph is offered, relayed as CDR with its ros2msg schema while a client
 subscribes to it (``ros/relay.py``, on a node of its own that no executor serves); the newest
-``state`` (read on demand) becomes, at ``scene_rate_hz`` of wall time, the transforms
+``state`` (read on demand; from ``state_throttle`` while the dynamics offers it, in fast
+mode) becomes, at ``scene_rate_hz`` of wall time, the transforms
 (``<ns>/view/tf``) and the server's time, at ``entity_rate_hz`` the robot's entities
 (``<ns>/view/scene``: frame-locked, they persist in Foxglove and move with the transforms) and
 at ``world_rate_hz`` the ground, water and transmitter (``<ns>/view/world``) -- built by
@@ -36,7 +37,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from .inputs import check_state, ClientMessageError, InputCounts, stamp_ns, twist_from_json
 from .niceness import nice_process
 from .ros.params_bridge import ParamBridge
-from .ros.relay import Relay
+from .ros.relay import Relay, THROTTLED
 from .ros.state_clock import StateClock
 from .scene import robot_color, SceneBuilder
 from .server import ViewServer, ViewServerError
@@ -72,11 +73,33 @@ WORLD_FRAME = 'world'   # several robots: world -> NAME/odom (as the fleet's /tf
 
 
 class ViewedRobot:
-    """One robot of the scene: its name ('' alone), builder, state reader, last good state."""
+    """One robot of the scene: its name ('' alone), builder, state reader, last good state.
 
-    def __init__(self, name, builder, state):
-        self.name, self.builder, self.state = name, builder, state
+    ``topic``: its state topic; the reader is on ``topic + '_throttle'`` while that has a
+    publisher (the dynamics in fast mode: at most 100 Hz of wall time instead of every tick),
+    else on ``topic`` (real time, ``bag play``): :meth:`read_from`.
+    """
+
+    def __init__(self, name, builder, topic):
+        self.name, self.builder, self.topic = name, builder, topic
+        self.state = None  # LatestMessage (raw) of ``source``
+        self.source = None
         self.last = None   # (state dict, stamp [ns]) of the newest good state
+
+    def read_from(self, node, throttled):
+        """Read the throttled topic (``throttled``) or the topic itself; keep the last state."""
+        source = self.topic + THROTTLED if throttled else self.topic
+        if source == self.source:
+            return
+        if self.state is not None:
+            self.state.destroy()
+        self.state = LatestMessage(node, RobotState, source, LATEST, raw=True)
+        self.source = source
+
+    def destroy(self):
+        if self.state is not None:
+            self.state.destroy()
+            self.state = None
 
 
 class ViewNode(Node):
@@ -125,23 +148,24 @@ class ViewNode(Node):
         self.relay_node = rclpy.create_node('view_relay', namespace=ns or '/',
                                             context=self.context, use_global_arguments=False)
         # The scene reads the newest state on demand (no message of it reaches Python unless
-        # the timer takes it); the relay subscribes to it only while a client watches it.
-        self.state = LatestMessage(self, RobotState, 'state', LATEST, raw=True)
+        # the timer takes it), from state_throttle while the dynamics offers it (fast mode);
+        # the relay subscribes to a topic only while a client watches it.
         # Several robots: one builder (own frames, colour, name) and state reader each.
-        self.robots = [ViewedRobot('', self.builder, self.state)]
+        self.robots = [ViewedRobot('', self.builder, 'state')]
         if cfg['robot_names']:
             self.robots = [ViewedRobot(name, SceneBuilder(
                 default_params(), world, name + '/', cfg['trail_seconds'],
                 (cfg['transmitter_x'], cfg['transmitter_y']),
                 (cfg['video_range'], cfg['control_range']), cfg['extent'], label=name,
-                color=robot_color(i)), LatestMessage(self, RobotState, f'/{name}/state',
-                                                     LATEST, raw=True))
+                color=robot_color(i)), f'/{name}/state')
                 for i, name in enumerate(cfg['robot_names'])]
+        self._choose_sources()
         self.graph_time_ns = None
         sim = bool(self.get_parameter('use_sim_time').value)
         self.relay = Relay(self.relay_node, self.server, exclude=cfg['relay_exclude'],
                            advertise=cfg['relay'], max_rate_hz=cfg['relay_max_rate_hz'],
                            best_effort=cfg['relay_best_effort'],
+                           throttled=cfg['relay_throttled'],
                            clock=(lambda: self.graph_time_ns) if sim else None)
         self.relay.start()
         self.publishers_out = {}
@@ -152,7 +176,7 @@ class ViewNode(Node):
         # Foxglove's teleop panel publishes at 10 Hz).
         self.create_timer(0.05, self._drain, clock=wall)
         self.create_timer(1.0 / cfg['scene_rate_hz'], self._tick, clock=wall)
-        self.create_timer(1.0, self.relay.advertise_graph, clock=wall)
+        self.create_timer(1.0, self._follow_graph, clock=wall)
         self.entity_every = max(1, round(cfg['scene_rate_hz'] / cfg['entity_rate_hz']))
         self.world_every = max(1, round(cfg['scene_rate_hz'] / cfg['world_rate_hz']))
         self.ticks = 0
@@ -161,6 +185,15 @@ class ViewNode(Node):
             self.create_timer(2.0, self._offer_services, clock=wall)
 
     # -- scene -----------------------------------------------------------------------------
+
+    def _follow_graph(self):
+        self.relay.advertise_graph()
+        self._choose_sources()
+
+    def _choose_sources(self):
+        """Each robot's scene reads its state_throttle while that has a publisher."""
+        for robot in self.robots:
+            robot.read_from(self, self.count_publishers(robot.topic + THROTTLED) > 0)
 
     def _take_state(self, robot):
         """Return a robot's newest good state and its stamp [ns], or its last good one, or None."""
@@ -332,6 +365,8 @@ class ViewNode(Node):
     def destroy_node(self):
         self.relay.close()
         self.server.stop()
+        for robot in self.robots:
+            robot.destroy()
         self.relay_node.destroy_node()
         return super().destroy_node()
 

@@ -34,6 +34,10 @@ VIEW_SPECS = (
     ParamSpec('relay_max_rate_hz', 100.0, 'Hz', 'a relayed topic faster than this (of wall '
               'time: fast mode) is decimated to it, and the relay wakes at most this often '
               '(taking what queued meanwhile); 0 = never', min=0.0, max=1e6, read_only=True),
+    ParamSpec('relay_throttled', True, '-', "read a watched topic T from its publisher's "
+              "T_throttle while that has one (the dynamics' state in fast mode: at most "
+              'state_throttle_rate_hz of wall time, instead of a state every tick) and relay '
+              'it on T; false: T itself, decimated by relay_max_rate_hz', read_only=True),
     ParamSpec('trail_seconds', 30.0, 's', 'length of the trail', min=0.1, max=3600.0,
               read_only=True),
     ParamSpec('extent', 15.0, 'm', 'half-width of the ground and water patch drawn around '

@@ -8,6 +8,7 @@
     entity_rate_hz: 2.0    # [Hz] robot entities and trail (they persist), 0.01-100, <= scene
     world_rate_hz: 1.0     # [Hz] ground / water / transmitter, 0.01-100, <= scene
     relay_max_rate_hz: 100.0  # [Hz] relayed topics faster are decimated (the relay wakes at most this often), 0-1e6; 0 = never
+    relay_throttled: true  # [-] read a watched T from its publisher's T_throttle while it has one (fast mode's state_throttle, <= 100 Hz of wall time); false: T itself
     trail_seconds: 30.0    # [s] length of the trail, 0.1-3600
     extent: 15.0           # [m] half-width of the ground and water patch, 0.5-500
     world: ''              # [-] world to draw ('' = the medium's)

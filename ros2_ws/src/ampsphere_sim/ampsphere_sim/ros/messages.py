@@ -3,6 +3,13 @@
 Each message is built once (:meth:`Outputs._make_messages`) and only refreshed per
 publication; outputs nobody subscribes to are not even built (a publication costs about
 0.04 ms). odom, imu and joint_states go out on every n-th state slot (``every``).
+
+In fast mode the newest state also goes out on ``state_throttle`` at most
+``state_throttle_rate_hz`` of wall time (the simulator's own decimation for viewers, as a
+simulator's GUI gets its poses at a fixed rate of wall time whatever the simulation's speed):
+a reader of ``state`` in fast lockstep receives a sample, and its middleware thread wakes,
+every tick -- 1500 a second at 15x -- which on two cores the graph already fills costs the
+whole graph speed (benchmarks/bench_view.py).
 """
 
 import math
@@ -16,6 +23,26 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, Imu, JointState
+
+
+class WallRate:
+    """At most ``rate_hz`` events a second of wall time: :meth:`due` says whether one is."""
+
+    def __init__(self, rate_hz):
+        self.period = 1.0 / rate_hz if rate_hz > 0 else float('inf')
+        self.next = -float('inf')
+
+    def due(self, now):
+        """Whether an event is due at ``now`` [s, monotonic]; if so, the next in a period.
+
+        >>> r = WallRate(100.0)
+        >>> [r.due(t) for t in (0.0, 0.004, 0.0101, 0.0102, 0.03)]
+        [True, False, True, False, True]
+        """
+        if now < self.next:
+            return False
+        self.next = now + self.period
+        return True
 
 
 def stamp(t_ns):
@@ -34,6 +61,10 @@ class Outputs:
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos)
         self.clock_pub = (self.create_publisher(Clock, '/clock', clock_qos) if self.fast
                           else None)
+        rate = self.p['state_throttle_rate_hz']
+        self.throttle_pub = (self.create_publisher(RobotState, 'state_throttle', qos)
+                             if self.fast and rate > 0 else None)
+        self.throttle = WallRate(rate)
 
     def _make_messages(self):
         """Build the output messages once; each publication only refreshes their values."""
@@ -80,6 +111,9 @@ class Outputs:
         for name, value in robot_state_fields(v).items():  # what the model's bags write too
             setattr(state, name, value)
         self.state_pub.publish(state)
+        if (self.throttle_pub is not None and self.throttle.due(time.monotonic())
+                and self.throttle_pub.get_subscription_count() > 0):
+            self.throttle_pub.publish(state)
         # Outputs nobody reads are not even built (a publication costs ~0.04 ms).
         publish_odom = False
         if n % every['odom'] == 0:  # /tf at the odometry rate

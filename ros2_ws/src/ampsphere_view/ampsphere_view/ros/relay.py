@@ -10,6 +10,13 @@ is ``ampsphere_bag``'s recorder (``record_node.Recorder``: one rcl wait set, raw
 adapted to the publishers, then best effort for the volatile topics ``relay_best_effort``
 matches: ``relay_qos``) with :class:`RelaySink` in place of its bag writer; its selector
 takes what is wanted now and its discovery also drops what no longer is.
+
+A watched topic ``T`` whose publisher also offers ``T_throttle`` (the dynamics' ``state`` in
+fast mode: ``state_throttle``, at most ``state_throttle_rate_hz`` of wall time) is read from
+``T_throttle`` and relayed on ``T``'s channel: the publisher's own decimation in place of the
+relay's, so that the view's middleware no longer receives ``T`` every tick (1500 a second in
+fast lockstep) to keep one in fifteen. A client watching ``T_throttle`` itself gets it on its
+own channel as well.
 """
 
 import logging
@@ -25,22 +32,53 @@ from ..relay_qos import compile_topics, relay_request
 _LOG = logging.getLogger(__name__)
 
 
+THROTTLED = '_throttle'  # suffix of a publisher's decimated copy of a topic
+
+
 class WantedTopics:
-    """The recorder's selector: the always-read topics plus what clients subscribe to now."""
+    """The recorder's selector: the always-read topics plus what clients subscribe to now.
+
+    ``throttled``: the ``T_throttle`` topics that have a publisher now (:meth:`offered`); a
+    watched ``T`` is then read from its ``T_throttle`` (:meth:`channels` says where to).
+    """
 
     def __init__(self, always=()):
         self.always = set(always)
         self.watched = {}  # topic -> number of client subscriptions
+        self.throttled = set()
         self.lock = threading.Lock()
         self.topics = []  # no explicitly requested topics (Recorder.missing)
 
     def take(self, name, types):
         with self.lock:
-            return name in self.always or self.watched.get(name, 0) > 0
+            if name in self.always:
+                return True
+            if self.watched.get(name, 0) > 0:
+                return name + THROTTLED not in self.throttled
+            return (name.endswith(THROTTLED) and name in self.throttled
+                    and self.watched.get(name[:-len(THROTTLED)], 0) > 0)
 
     def watch(self, name, delta):
         with self.lock:
             self.watched[name] = max(0, self.watched.get(name, 0) + delta)
+
+    def offered(self, throttled):
+        """Set the ``T_throttle`` topics that have a publisher now."""
+        with self.lock:
+            self.throttled = set(throttled)
+
+    def channels(self, name):
+        """Return the channels a message read on ``name`` goes to.
+
+        Itself, and ``T`` for a ``T_throttle`` read in ``T``'s place.
+        """
+        with self.lock:
+            if not name.endswith(THROTTLED) or name not in self.throttled:
+                return (name,)
+            base = name[:-len(THROTTLED)]
+            if self.watched.get(base, 0) <= 0:
+                return (name,)
+            return (base, name) if self.watched.get(name, 0) > 0 else (base,)
 
 
 class LazyRecorder(Recorder):
@@ -82,8 +120,9 @@ class LazyRecorder(Recorder):
 class RelaySink:
     """What the recorder writes to: the server's relay channels (duck-types BagWriter)."""
 
-    def __init__(self, server, max_rate_hz=0.0, clock=None):
+    def __init__(self, server, max_rate_hz=0.0, clock=None, wanted=None):
         self.server = server
+        self.wanted = wanted  # WantedTopics: where a T_throttle goes (None: to itself)
         self.defs = MessageDefinitionSource()
         self.lock = threading.Lock()
         self.topics = {}
@@ -105,15 +144,17 @@ class RelaySink:
             self.topics[name] = type_name
 
     def write(self, topic, data, log_time_ns, publish_time_ns=None, sequence=0):
-        if self.min_gap_ns:
-            now = time.monotonic_ns()
-            if now - self.last_ns.get(topic, -self.min_gap_ns) < self.min_gap_ns:
-                return
-            self.last_ns[topic] = now
         if self.clock is not None:
             graph_ns = self.clock()
             log_time_ns = graph_ns if graph_ns is not None else log_time_ns
-        self.server.relay(topic, data, log_time_ns)
+        channels = (topic,) if self.wanted is None else self.wanted.channels(topic)
+        for channel in channels:
+            if self.min_gap_ns:
+                now = time.monotonic_ns()
+                if now - self.last_ns.get(channel, -self.min_gap_ns) < self.min_gap_ns:
+                    continue
+                self.last_ns[channel] = now
+            self.server.relay(channel, data, log_time_ns)
 
     def poll(self, now_ns=None):
         pass
@@ -126,17 +167,19 @@ class Relay:
     regular expression of topics never offered; ``max_rate_hz``: decimate faster topics;
     ``clock``: callable returning the graph time [ns] for log times (None: receive time);
     ``best_effort``: a regular expression of topics read best effort ('' = none; the default
-    is the view parameter's).
+    is the view parameter's); ``throttled``: read a watched ``T`` from its ``T_throttle``
+    while that has a publisher.
     """
 
     def __init__(self, node, server, exclude='', advertise=True, max_rate_hz=0.0, clock=None,
-                 best_effort='.*'):
-        self.sink = RelaySink(server, max_rate_hz, clock)
+                 best_effort='.*', throttled=True):
+        self.wanted = WantedTopics()
+        self.sink = RelaySink(server, max_rate_hz, clock, self.wanted)
         self.exclude = compile_topics('relay_exclude', exclude)
         best_effort = compile_topics('relay_best_effort', best_effort)
         self.node = node
+        self.throttled = bool(throttled)
         self.advertise_all = advertise
-        self.wanted = WantedTopics()
         self.recorder = LazyRecorder(node, self.sink, self.wanted, polling_interval=0.5,
                                      depth=10, announce=lambda text: _LOG.debug('%s', text),
                                      min_pass_ns=self.sink.min_gap_ns,
@@ -149,10 +192,18 @@ class Relay:
         self.thread.start()
 
     def advertise_graph(self):
-        """Offer every topic of the graph to clients (call now and then; in any thread)."""
+        """Offer every topic of the graph to clients (call now and then; in any thread).
+
+        Also notes which ``T_throttle`` topics have a publisher (the relay reads them for
+        ``T``).
+        """
+        graph = self.node.get_topic_names_and_types()
+        if self.throttled:
+            self.wanted.offered(name for name, _ in graph if name.endswith(THROTTLED)
+                                and self.node.count_publishers(name) > 0)
         if not self.advertise_all:
             return
-        for name, types in self.node.get_topic_names_and_types():
+        for name, types in graph:
             if len(types) != 1 or name in self._skipped or name in self.sink.topics:
                 continue
             if self.exclude is not None and self.exclude.search(name):
