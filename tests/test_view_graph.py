@@ -259,24 +259,37 @@ THROTTLE_PERIOD = 0.01  # [s] of wall time: the dynamics' state_throttle_rate_hz
 
 
 def test_fast_view_reads_the_dynamics_throttled_state(processes):
-    """If the graph runs fast, then the view reads state_throttle, never every state.
+    """If the graph runs fast, then the view and camera read state_throttle, never every state.
 
     In fast lockstep the dynamics also publishes the newest state on ``state_throttle``, at
     most 100 a second of wall time (while someone reads it); the view's scene and, for a
     client watching ``state``, its relay read that instead of ``state`` (a sample every tick),
-    and the relayed ``state`` channel carries its messages.
+    and the relayed ``state`` channel carries its messages. The camera reads no state while
+    nobody watches its images, and ``state_throttle`` once someone does.
     """
     import time
 
     from ampsphere_msgs.msg import RobotState
+    from sensor_msgs.msg import CompressedImage
 
     with GraphProbe(sim_time=True) as probe:
-        graph = start_fast(processes, probe, '--medium', 'water', '--view', '--port', '0',
-                           '--no-camera')
+        graph = start_fast(processes, probe, '--medium', 'water', '--view', '--port', '0')
         url = view_url(graph)
 
         def readers(topic):
             return {i.node_name for i in probe.node.get_subscriptions_info_by_topic(topic)}
+        # Its image publisher seen: the node is built (it made its readers before, when it
+        # read every state from the start).
+        wait_for(lambda: probe.node.count_publishers(f'{NS}/camera/image/compressed') > 0
+                 and readers(THROTTLE) >= {'view'}, RUN_TIMEOUT,
+                 message="the camera's image publisher and the view's reader")
+        unwatched = readers(STATE) | readers(THROTTLE)
+        images = []
+        probe.node.create_subscription(CompressedImage, f'{NS}/camera/image/compressed',
+                                       images.append, RECORD_QOS)
+        wait_for(lambda: images and 'camera' in readers(THROTTLE), RUN_TIMEOUT,
+                 message='camera images, the camera reading state_throttle')
+        camera_on_state = 'camera' in readers(STATE)
         with FoxgloveClient(url) as client:
             client.wait_topics([STATE, TF])
             client.subscribe(STATE, TF)
@@ -296,6 +309,8 @@ def test_fast_view_reads_the_dynamics_throttled_state(processes):
             RECORD_QOS)
         wait_for(lambda: len(received) > 50, RUN_TIMEOUT, message='50 throttled states')
     assert graph.proc.poll() is None and not any('died' in x for x in list(graph.lines))
+    assert 'camera' not in unwatched, unwatched  # no reader at all while nobody watches
+    assert not camera_on_state
     assert relayed.header.frame_id == 'ampsphere/odom'
     assert pb_ns(tf1.transforms[0].timestamp) > pb_ns(tf0.transforms[0].timestamp)
     # At most one per period of wall time at the publisher: a count over a span of the

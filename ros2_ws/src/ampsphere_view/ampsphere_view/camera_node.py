@@ -10,14 +10,15 @@ and the world is no longer sent: once a second a 'NO SIGNAL' frame says so, as t
 video receiver shows. It renders only while someone subscribes to the image, and reads the
 state and status only then: an unwatched camera holds no reader of ``state``, which in fast
 lockstep would receive (and the dynamics send it) every tick, about 1500 a second of wall
-time. It runs in its own process, niced (``nice``), off the physics path; in
-fast mode it still renders at ``rate_hz`` of wall time (frames stamped with simulated time).
+time; a watched one reads ``state_throttle`` in fast mode (``ros/state_source.py``). It runs
+in its own process, niced (``nice``), off the physics path; in fast mode it still renders at
+``rate_hz`` of wall time (frames stamped with simulated time).
 """
 
 import math
 import time
 
-from ampsphere_msgs.msg import ReceiverStatus, RobotState
+from ampsphere_msgs.msg import ReceiverStatus
 from ampsphere_ros.clock import run_node
 from ampsphere_ros.latest import LatestMessage
 from ampsphere_ros.params import declare_specs, frame_prefix, values, where
@@ -30,6 +31,7 @@ from sensor_msgs.msg import CameraInfo, CompressedImage
 from .camera import CameraModel, encode_jpeg, no_signal_image, Renderer
 from .kinematics import camera_pose
 from .niceness import nice_process
+from .ros.state_source import StateSource
 from .viewparams import camera_config, CAMERA_SPECS
 from .worldview import load_scene_world, WorldViewError
 
@@ -87,7 +89,7 @@ class CameraNode(Node):
     def _watch(self, watched):
         """Hold the state and status readers while ``watched``, none otherwise."""
         if watched and self.state is None:
-            self.state = LatestMessage(self, RobotState, 'state', LATEST)
+            self.state = StateSource(self, 'state')
             self.status = LatestMessage(self, ReceiverStatus, 'receiver/status', LATEST)
         elif not watched and self.state is not None:
             self.state.destroy()
@@ -99,6 +101,7 @@ class CameraNode(Node):
         self._watch(watched)
         if not watched:
             return  # nobody watches: no rendering (like image_transport's lazy publishers)
+        self.state.follow()  # state_throttle while the dynamics offers it (fast mode)
         msg = self.state.take()
         if msg is None:
             return

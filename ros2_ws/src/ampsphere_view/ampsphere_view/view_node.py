@@ -23,9 +23,7 @@ import threading
 from ampsphere_bag.ros.util import import_message
 from ampsphere_msgs.msg import RobotState
 from ampsphere_ros.clock import run_node
-from ampsphere_ros.latest import LatestMessage
 from ampsphere_ros.params import declare_specs, frame_prefix, values, where
-from ampsphere_ros.qos import LATEST
 from ampsphere_sim.model.params import default_params
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Twist
@@ -37,8 +35,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 from .inputs import check_state, ClientMessageError, InputCounts, stamp_ns, twist_from_json
 from .niceness import nice_process
 from .ros.params_bridge import ParamBridge
-from .ros.relay import Relay, THROTTLED
+from .ros.relay import Relay
 from .ros.state_clock import StateClock
+from .ros.state_source import StateSource
 from .scene import robot_color, SceneBuilder
 from .server import ViewServer, ViewServerError
 from .viewparams import view_config, VIEW_SPECS
@@ -73,33 +72,15 @@ WORLD_FRAME = 'world'   # several robots: world -> NAME/odom (as the fleet's /tf
 
 
 class ViewedRobot:
-    """One robot of the scene: its name ('' alone), builder, state reader, last good state.
+    """One robot of the scene: its name ('' alone), builder, state source, last good state.
 
-    ``topic``: its state topic; the reader is on ``topic + '_throttle'`` while that has a
-    publisher (the dynamics in fast mode: at most 100 Hz of wall time instead of every tick),
-    else on ``topic`` (real time, ``bag play``): :meth:`read_from`.
+    ``state``: a raw :class:`~.ros.state_source.StateSource` of its state topic (from its
+    ``state_throttle`` while the dynamics offers it, in fast mode).
     """
 
-    def __init__(self, name, builder, topic):
-        self.name, self.builder, self.topic = name, builder, topic
-        self.state = None  # LatestMessage (raw) of ``source``
-        self.source = None
+    def __init__(self, name, builder, state):
+        self.name, self.builder, self.state = name, builder, state
         self.last = None   # (state dict, stamp [ns]) of the newest good state
-
-    def read_from(self, node, throttled):
-        """Read the throttled topic (``throttled``) or the topic itself; keep the last state."""
-        source = self.topic + THROTTLED if throttled else self.topic
-        if source == self.source:
-            return
-        if self.state is not None:
-            self.state.destroy()
-        self.state = LatestMessage(node, RobotState, source, LATEST, raw=True)
-        self.source = source
-
-    def destroy(self):
-        if self.state is not None:
-            self.state.destroy()
-            self.state = None
 
 
 class ViewNode(Node):
@@ -151,15 +132,14 @@ class ViewNode(Node):
         # the timer takes it), from state_throttle while the dynamics offers it (fast mode);
         # the relay subscribes to a topic only while a client watches it.
         # Several robots: one builder (own frames, colour, name) and state reader each.
-        self.robots = [ViewedRobot('', self.builder, 'state')]
+        self.robots = [ViewedRobot('', self.builder, StateSource(self, 'state', raw=True))]
         if cfg['robot_names']:
             self.robots = [ViewedRobot(name, SceneBuilder(
                 default_params(), world, name + '/', cfg['trail_seconds'],
                 (cfg['transmitter_x'], cfg['transmitter_y']),
                 (cfg['video_range'], cfg['control_range']), cfg['extent'], label=name,
-                color=robot_color(i)), f'/{name}/state')
+                color=robot_color(i)), StateSource(self, f'/{name}/state', raw=True))
                 for i, name in enumerate(cfg['robot_names'])]
-        self._choose_sources()
         self.graph_time_ns = None
         sim = bool(self.get_parameter('use_sim_time').value)
         self.relay = Relay(self.relay_node, self.server, exclude=cfg['relay_exclude'],
@@ -188,12 +168,8 @@ class ViewNode(Node):
 
     def _follow_graph(self):
         self.relay.advertise_graph()
-        self._choose_sources()
-
-    def _choose_sources(self):
-        """Each robot's scene reads its state_throttle while that has a publisher."""
-        for robot in self.robots:
-            robot.read_from(self, self.count_publishers(robot.topic + THROTTLED) > 0)
+        for robot in self.robots:  # each robot's state_throttle while it has a publisher
+            robot.state.follow()
 
     def _take_state(self, robot):
         """Return a robot's newest good state and its stamp [ns], or its last good one, or None."""
@@ -366,7 +342,7 @@ class ViewNode(Node):
         self.relay.close()
         self.server.stop()
         for robot in self.robots:
-            robot.destroy()
+            robot.state.destroy()
         self.relay_node.destroy_node()
         return super().destroy_node()
 

@@ -28,11 +28,9 @@ from ampsphere_bag.msgdefs import full_type, MessageDefinitionSource
 from ampsphere_bag.record_node import Recorder
 
 from ..relay_qos import compile_topics, relay_request
+from .state_source import THROTTLED
 
 _LOG = logging.getLogger(__name__)
-
-
-THROTTLED = '_throttle'  # suffix of a publisher's decimated copy of a topic
 
 
 class WantedTopics:

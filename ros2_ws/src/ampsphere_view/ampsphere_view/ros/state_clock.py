@@ -7,7 +7,8 @@ scene already reads the newest ``state`` (its stamp is the graph's time: the dyn
 it with the tick it publishes on ``/clock``), so :class:`StateClock` removes rclpy's ``/clock``
 subscription and sets the node's ROS clock (the diagnostics' stamps) from that stamp instead:
 one reader fewer for the view's middleware to receive every tick on and for the dynamics to
-send to (benchmarks/bench_view.py measured the view's CPU 35 % lower without it). A state
+send to (a same-run A/B of fast missions measured the view's CPU 0.027-0.034 ms a tick
+without it, 0.040-0.049 with it). A state
 that is no time is refused by the scene (``states_rejected_bad_stamp``) and never reaches
 here; a paused graph publishes no state, so the view's time stops with it, as ``/clock``'s.
 In real time it does nothing. ``use_sim_time`` is fixed at start (read-only; a set is refused):
