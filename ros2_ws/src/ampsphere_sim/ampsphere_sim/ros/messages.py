@@ -8,8 +8,7 @@ In fast mode the newest state also goes out on ``state_throttle`` at most
 ``state_throttle_rate_hz`` of wall time (the simulator's own decimation for viewers, as a
 simulator's GUI gets its poses at a fixed rate of wall time whatever the simulation's speed):
 a reader of ``state`` in fast lockstep receives a sample, and its middleware thread wakes,
-every tick -- 1500 a second at 15x -- which on two cores the graph already fills costs the
-whole graph speed (benchmarks/bench_view.py).
+every tick -- 1500 a second at 15x -- where a viewer drawing at 20 Hz needs one in seventy.
 """
 
 import math
