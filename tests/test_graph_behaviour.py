@@ -554,6 +554,7 @@ def teleop_reads_clock(node):
 
 
 IDLE_MATCH_S = 5.0  # [s] simulated: the most two compared runs' motor-on times may differ
+MAX_RUNS = 5  # runs of the mission at most, until two started within IDLE_MATCH_S
 
 
 def run_water_straight(processes):
@@ -606,19 +607,26 @@ def test_fast_mission_is_reproducible(processes):
 
     The two runs compared must start alike: at 18x real time (this machine, quiet) one run
     idled 40 s of simulated time before its mission and the other 2 s, and the battery's 38 s
-    of idle draw alone parted them by 5.6 mm after 12 s. So a third run is made when the first
-    two started more than IDLE_MATCH_S apart, and the two closest are compared (never a
-    wider bound); no close pair in three runs fails.
+    of idle draw alone parted them by 5.6 mm after 12 s. So runs are added (up to MAX_RUNS)
+    until two started within IDLE_MATCH_S, and the two closest are compared (never a wider
+    bound); no close pair in MAX_RUNS runs fails. (Three were once not enough in a fresh
+    clone's xdist run: motor on at 22.58, 10.24 and 2.10 s -- 5 s simulated is 0.3 s of
+    teleop's start-up at 18x.)
     """
-    runs = [run_water_straight(processes)]
-    processes.reap()
-    runs.append(run_water_straight(processes))
-    if abs(runs[0][0] - runs[1][0]) > IDLE_MATCH_S:
-        processes.reap()
+    runs = []
+
+    def closest():
+        pairs = sorted(((a, b) for i, a in enumerate(runs) for b in runs[i + 1:]),
+                       key=lambda ab: abs(ab[0][0] - ab[1][0]))
+        return pairs[0] if pairs else None
+    while len(runs) < MAX_RUNS:
+        if runs:
+            processes.reap()
         runs.append(run_water_straight(processes))
-    pairs = sorted(((a, b) for i, a in enumerate(runs) for b in runs[i + 1:]),
-                   key=lambda ab: abs(ab[0][0] - ab[1][0]))
-    (on_1, first), (on_2, second) = pairs[0]
+        pair = closest()
+        if pair is not None and abs(pair[0][0] - pair[1][0]) <= IDLE_MATCH_S:
+            break
+    (on_1, first), (on_2, second) = closest()
     assert abs(on_1 - on_2) <= IDLE_MATCH_S, \
         f'no two runs started within {IDLE_MATCH_S} s: {[round(r[0], 2) for r in runs]}'
     spread = [abs(a - b) for a, b in zip(first, second)]
