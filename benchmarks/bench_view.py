@@ -31,11 +31,11 @@ waited for their client); ``load_average_1min`` at start and end.
 Real time: 10 s each. Prints one JSON object.
 
 The fast missions are ``shuttle_mission`` (full forward and full back on water, 25 s each,
-six times: 300 simulated seconds, about 18 s of wall time at 17x, within 10 m of the start and
+six times: 302 simulated seconds, about 18 s of wall time at 17x, within 10 m of the start and
 so of the transmitter's video range), not the 35 s water_straight of ``bench_graph`` (2 s
-of wall time): on this shared machine one bare 2 s mission spread by +-10 % between runs,
-as much as the target, and a mission ten times longer averages that drift out.
-
+of wall time, over which one bare run spread by +-10 %, as much as the target): the longer
+mission averages the short fluctuations; the drift between rounds stays (bare 13.8-19.6x in
+one run of 2026-12-24), which the paired figure and the rotation address.
 
 ``--variant NAME NODE.PARAM=VALUE`` (repeatable) adds a view setup ``NAME``: ``view`` with
 ``--set NODE.PARAM=VALUE`` (e.g. ``--variant view_nice19 view.nice=19``), measured alike.
@@ -61,6 +61,8 @@ from bench_graph import fast_phase, Probe, realtime_phase  # noqa: E402
 
 SETTLE_S = 8.0  # [s] after 'graph up', before the mission, in every setup
 SHUTTLES = 6  # forward-and-back legs of the fast mission (25 s forward, 25 s back each)
+WATCHED = ('/ampsphere/view/scene', '/ampsphere/view/world', '/ampsphere/view/tf',
+           '/ampsphere/state', '/ampsphere/camera/image/compressed')
 
 
 def shuttle_mission(folder):
@@ -75,8 +77,6 @@ def shuttle_mission(folder):
                     f'{SHUTTLES} times (bench_view)\nmedium: water\nsteps:\n'
                     + '\n'.join(steps) + '\n')
     return path
-WATCHED = ('/ampsphere/view/scene', '/ampsphere/view/world', '/ampsphere/view/tf',
-           '/ampsphere/state', '/ampsphere/camera/image/compressed')
 
 
 def free_port():
@@ -191,7 +191,7 @@ def fast_runs(probe, watcher, configs, runs, mission):
     names = list(configs)
     for r in range(runs):
         # Each round starts one setup later: over len(configs) rounds every setup runs in
-        # every position once (the setup run third had measured slowest, whichever it was).
+        # every position once, so that a drift within rounds favours none of them.
         for name in names[r % len(names):] + names[:r % len(names)]:
             args = configs[name]
             watcher.camera = name == 'view_camera'
