@@ -304,15 +304,15 @@ def test_hostile_clock_leaves_a_fast_graph_alive(processes):
 
 
 def test_view_on_sim_time_reads_no_clock_and_survives_hostile_states(processes):
-    """If the view on use_sim_time meets hostile /clock and states, it counts them and serves.
+    """If the view on use_sim_time reads no /clock and gets hostile states, it counts them.
 
     With use_sim_time rclpy's own TimeSource subscription raised in its callback on a negative
     second (the node ended); the view now reads no /clock at all (its time is the stamp of
-    the newest state it draws: ``ros/state_clock.py``), so a hostile /clock cannot reach it,
-    and a state the scene cannot draw (NaN, 1e308, a negative stamp: the server's time is unsigned;
-    malformed CDR, which its raw read gets as it was sent) is refused and counted too
-    (``/diagnostics`` "NS/view: inputs"). Afterwards a Foxglove client still connects and
-    gets the server's channels.
+    the newest state it draws: ``ros/state_clock.py``), so a hostile /clock cannot reach it
+    (the test asserts it holds no /clock reader). A state the scene cannot draw (NaN, 1e308,
+    a negative stamp: the server's time is unsigned; malformed CDR, which its raw read gets as
+    it was sent) is refused and counted (``/diagnostics`` "NS/view: inputs"). Afterwards a
+    Foxglove client still connects and gets the server's channels.
     """
     import re
 

@@ -140,13 +140,12 @@ class ViewNode(Node):
                 (cfg['video_range'], cfg['control_range']), cfg['extent'], label=name,
                 color=robot_color(i)), StateSource(self, f'/{name}/state', raw=True))
                 for i, name in enumerate(cfg['robot_names'])]
-        self.graph_time_ns = None
         sim = bool(self.get_parameter('use_sim_time').value)
         self.relay = Relay(self.relay_node, self.server, exclude=cfg['relay_exclude'],
                            advertise=cfg['relay'], max_rate_hz=cfg['relay_max_rate_hz'],
                            best_effort=cfg['relay_best_effort'],
                            throttled=cfg['relay_throttled'],
-                           clock=(lambda: self.graph_time_ns) if sim else None)
+                           clock=(lambda: self.clock.latest_ns) if sim else None)
         self.relay.start()
         self.publishers_out = {}
         self.services_offered = set()
@@ -206,8 +205,7 @@ class ViewNode(Node):
             b = robot.builder
             b.add_trail(t_ns * 1e-9, state)
             if first:
-                self.graph_time_ns = t_ns
-                self.clock.set(t_ns)
+                self.clock.set(t_ns)  # on sim time also the relay's log time
                 s.broadcast_time(t_ns)
             if tf_on:
                 s.tf.log(b.transforms(state, t_ns, WORLD_FRAME if robot.name else ''),

@@ -49,5 +49,6 @@ def test_the_node_clock_follows_the_states_on_sim_time_only(node):
         assert now == t_ns
         clock.set(t_ns + 10_000_000)
         assert node.get_clock().now().nanoseconds == t_ns + 10_000_000
-    else:  # wall time: the states' stamps are not the node's time
+    else:  # wall time: the states' stamps are not the node's time (nor the relay's)
+        assert clock.latest_ns is None
         assert now >= before and abs(now - t_ns) > 10**9

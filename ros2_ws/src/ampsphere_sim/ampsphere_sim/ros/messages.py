@@ -15,6 +15,7 @@ import math
 import time
 
 from ampsphere_msgs.msg import RobotState
+from ampsphere_ros.wall_rate import WallRate
 from ampsphere_sim.frames import body_rates, idu_quaternion, world_to_body
 from ampsphere_sim.state_fields import robot_state_fields
 from builtin_interfaces.msg import Time
@@ -22,26 +23,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState, Imu, JointState
-
-
-class WallRate:
-    """At most ``rate_hz`` events a second of wall time: :meth:`due` says whether one is."""
-
-    def __init__(self, rate_hz):
-        self.period = 1.0 / rate_hz if rate_hz > 0 else float('inf')
-        self.next = -float('inf')
-
-    def due(self, now):
-        """Whether an event is due at ``now`` [s, monotonic]; if so, the next in a period.
-
-        >>> r = WallRate(100.0)
-        >>> [r.due(t) for t in (0.0, 0.004, 0.0101, 0.0102, 0.03)]
-        [True, False, True, False, True]
-        """
-        if now < self.next:
-            return False
-        self.next = now + self.period
-        return True
 
 
 def stamp(t_ns):

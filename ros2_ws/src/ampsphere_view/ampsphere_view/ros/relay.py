@@ -26,6 +26,7 @@ import time
 from ampsphere_bag.errors import BagError
 from ampsphere_bag.msgdefs import full_type, MessageDefinitionSource
 from ampsphere_bag.record_node import Recorder
+from ampsphere_ros.wall_rate import WallRate
 
 from ..relay_qos import compile_topics, relay_request
 from .state_source import THROTTLED
@@ -124,8 +125,8 @@ class RelaySink:
         self.defs = MessageDefinitionSource()
         self.lock = threading.Lock()
         self.topics = {}
-        self.min_gap_ns = int(1e9 / max_rate_hz) if max_rate_hz > 0 else 0
-        self.last_ns = {}
+        self.max_rate_hz = max_rate_hz
+        self.rates = {}  # channel -> WallRate (decimation)
         self.clock = clock
 
     def add_topic(self, name, type_name, qos_profiles=None, type_hash=None, **_):
@@ -147,11 +148,12 @@ class RelaySink:
             log_time_ns = graph_ns if graph_ns is not None else log_time_ns
         channels = (topic,) if self.wanted is None else self.wanted.channels(topic)
         for channel in channels:
-            if self.min_gap_ns:
-                now = time.monotonic_ns()
-                if now - self.last_ns.get(channel, -self.min_gap_ns) < self.min_gap_ns:
+            if self.max_rate_hz > 0:
+                rate = self.rates.get(channel)
+                if rate is None:
+                    rate = self.rates[channel] = WallRate(self.max_rate_hz)
+                if not rate.due(time.monotonic()):
                     continue
-                self.last_ns[channel] = now
             self.server.relay(channel, data, log_time_ns)
 
     def poll(self, now_ns=None):
@@ -180,7 +182,8 @@ class Relay:
         self.advertise_all = advertise
         self.recorder = LazyRecorder(node, self.sink, self.wanted, polling_interval=0.5,
                                      depth=10, announce=lambda text: _LOG.debug('%s', text),
-                                     min_pass_ns=self.sink.min_gap_ns,
+                                     min_pass_ns=int(1e9 / max_rate_hz) if max_rate_hz > 0
+                                     else 0,
                                      best_effort=best_effort)
         self._skipped = set()
         self.stop = False
