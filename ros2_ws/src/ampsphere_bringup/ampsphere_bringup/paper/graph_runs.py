@@ -26,6 +26,35 @@ def _recording(bag, topics) -> bool:
     return all((counts.get(name, {}).get('message_count') or 0) > 0 for name in topics)
 
 
+def _state_count(bag) -> int:
+    info, _ = load_metadata(str(bag))
+    return topics_from_metadata(info).get(READY_TOPICS[0], {}).get('message_count') or 0
+
+
+def _pause_and_drain(cli, bag, log, timeout=30.0, quiet_s=1.0):
+    """Pause the graph, then wait until the recorder has written what it still had to take.
+
+    In fast lockstep the recorder lags the graph (a reliable reader catching up from the
+    publishers' history): stopped straight after teleop, a bag of a fresh clone's demo under
+    load ended 7 simulated seconds before its mission did (pid_heading_step: no state in the
+    heading's last two seconds). Paused, the graph publishes no more states; once the bag's
+    count of them has not moved for ``quiet_s`` (its metadata is rewritten every 0.5 s), the
+    recorder has caught up.
+    """
+    subprocess.run([cli, 'service', 'call', '--no-daemon', '/ampsphere/pause_simulation',
+                    'std_srvs/srv/Trigger'], stdout=log, stderr=log, timeout=timeout,
+                   preexec_fn=die_with_parent, check=False)
+    deadline = time.monotonic() + timeout
+    last, since = -1, time.monotonic()
+    while time.monotonic() < deadline:
+        count = _state_count(bag)
+        if count != last:
+            last, since = count, time.monotonic()
+        elif time.monotonic() - since >= quiet_s:
+            return
+        time.sleep(0.1)
+
+
 class GraphRunError(RuntimeError):
     """A graph run could not be completed (the message says why and where the log is)."""
 
@@ -90,6 +119,7 @@ def run_mission(cli: str, run: GraphRun, bag, log, *, startup_timeout: float = 6
             raise GraphRunError(f'{run.name}: teleop exited with status {teleop.returncode}')
         if procs[0].poll() is not None:
             raise GraphRunError(f'{run.name}: a node of the graph died during the mission')
+        _pause_and_drain(cli, bag, log)
     finally:
         for proc in reversed(procs):
             end_group(proc, grace=20.0)
