@@ -31,8 +31,11 @@ STATE, ODOM = f'{NS}/state', f'{NS}/odom'
 
 
 def view_url(graph):
+    """Wait for the URL the view prints, in ``graph.lines`` (or ``graph``: a list of lines)."""
+    lines = getattr(graph, 'lines', graph)
+
     def find():
-        for line in list(graph.lines):
+        for line in list(lines):
             m = re.search(r'view: listening on (ws://127\.0\.0\.1:\d+)', line)
             if m:
                 return m.group(1)
@@ -320,3 +323,33 @@ def test_fast_view_reads_the_dynamics_throttled_state(processes):
     assert len(received) - 1 <= span / THROTTLE_PERIOD + 3, (len(received), span)
     stamps = [t for _, t in received]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))  # newest states, in order
+
+
+def test_view_started_beside_a_fast_graph_follows_its_simulated_time(processes):
+    """If ``ampsphere view`` stayed on wall time beside a graph on /clock, then this fails.
+
+    Started after the graph (``--clock auto``, the default), it finds ``/clock`` published
+    and runs on simulated time: a relayed ``state``'s log time is the graph's time (within
+    the few simulated seconds the scene's 20 Hz of wall time may trail at 18x), not the
+    wall clock's 1.8e18 ns since 1970.
+    """
+    import subprocess
+    import threading
+
+    from graphtools import AMPSPHERE
+
+    with GraphProbe(sim_time=True, record=()) as probe:
+        start_fast(processes, probe, '--medium', 'water', '--no-camera')
+        view = processes.start([AMPSPHERE, 'view', '--port', '0'], stderr=subprocess.STDOUT)
+        lines = []
+        threading.Thread(target=lambda: lines.extend(view.stdout), daemon=True).start()
+        url = view_url(lines)
+        with FoxgloveClient(url) as client:
+            client.wait_topics([STATE])
+            client.subscribe(STATE)
+            client.wait_message(STATE, lambda m: len(client.received(STATE)) >= 5)
+            relayed = client.received(STATE)
+    assert any('simulated time (/clock)' in line for line in lines), ''.join(lines)
+    offsets = [abs(log_ns - stamp_ns(m.header.stamp)) * 1e-9 for log_ns, m in relayed]
+    assert max(offsets) < 10.0, offsets
+    assert all(stamp_ns(m.header.stamp) > 0 for _, m in relayed)

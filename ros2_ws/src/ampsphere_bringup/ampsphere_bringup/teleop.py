@@ -8,7 +8,6 @@ With ``--clock auto`` (the default) it uses simulated time when the graph publis
 import argparse
 import os
 import sys
-import time
 
 from .graph import check_namespace, GraphError, parse_set
 from .up import resolve_executable
@@ -34,21 +33,6 @@ def build_parser(prog):
     parser.add_argument('--set', action='append', default=[], metavar='PARAM=VALUE',
                         help='any other teleop parameter (repeatable)')
     return parser
-
-
-def clock_is_published(timeout=5.0):
-    import rclpy
-    rclpy.init()
-    try:
-        node = rclpy.create_node('ampsphere_teleop_probe', start_parameter_services=False)
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if node.count_publishers('/clock') > 0:
-                return True
-            rclpy.spin_once(node, timeout_sec=0.05)
-        return False
-    finally:
-        rclpy.try_shutdown()
 
 
 def robot_binding(robot, world):
@@ -88,6 +72,7 @@ def main(argv=None, prog='ampsphere teleop'):
         sets['mission'] = args.mission
     if args.transmitter_id is not None:
         sets['transmitter_id'] = args.transmitter_id
+    from ampsphere_ros.clock import clock_is_published
     sim = args.clock == 'sim' or (args.clock == 'auto' and clock_is_published())
     if sim:
         sets['use_sim_time'] = True

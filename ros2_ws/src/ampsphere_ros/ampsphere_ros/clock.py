@@ -28,6 +28,7 @@ import gc
 import os
 import signal
 import threading
+import time
 
 from builtin_interfaces.msg import Time
 import rclpy
@@ -227,6 +228,30 @@ def make_executor(sim=True):
         return SingleThreadedExecutor()
     from rclpy.experimental.events_executor import EventsExecutor
     return EventsExecutor()
+
+
+def clock_is_published(timeout=5.0):
+    """Return whether a node publishes ``/clock`` (a graph on simulated time) within ``timeout`` s.
+
+    Looks from an rclpy context of its own, shut down before it returns, so that the caller
+    may ``rclpy.init`` afterwards as if it had not run. ``timeout`` [s] of wall time: how long
+    discovery may take to show the publisher.
+    """
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node('ampsphere_clock_probe', context=context,
+                                 start_parameter_services=False)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if node.count_publishers('/clock') > 0:
+                return True
+            executor.spin_once(timeout_sec=0.05)
+        return False
+    finally:
+        context.try_shutdown()
 
 
 def run_node(node_class, args=None):

@@ -1,4 +1,9 @@
-"""``ampsphere view``: the Foxglove view beside a running graph (the view node, in-process)."""
+"""``ampsphere view``: the Foxglove view beside a running graph (the view node, in-process).
+
+With ``--clock auto`` (the default) the view runs on simulated time when the graph publishes
+``/clock`` (``ampsphere up --clock fast``, ``bag play --clock``), as ``ampsphere teleop``
+does: the server's time and the relayed messages' log times are then the graph's.
+"""
 
 import argparse
 import re
@@ -22,13 +27,20 @@ def build_parser(prog):
     parser.add_argument('--medium', choices=('water', 'land'), default=None,
                         help="the graph's medium (flat world to draw; default water)")
     parser.add_argument('--world', default=None, help='world to draw (name or YAML path)')
+    parser.add_argument('--clock', choices=('auto', 'realtime', 'sim'), default='auto',
+                        help='sim: use_sim_time (the graph on /clock); auto (default): sim '
+                             'if /clock is published when the view starts')
     parser.add_argument('--set', action='append', default=[], metavar='PARAM=VALUE',
                         help='any view parameter (repeatable), e.g. trail_seconds=60')
     return parser
 
 
-def ros_args(args):
-    """Return the view node's --ros-args for the parsed options (ValueError if bad)."""
+def ros_args(args, sim=False):
+    """Return the view node's --ros-args for the parsed options (ValueError if bad).
+
+    ``sim``: run on simulated time (``use_sim_time``), unless ``--set use_sim_time=...``
+    says otherwise.
+    """
     if not 0 <= args.port <= 65535:
         raise ValueError(f'--port must lie in 0-65535, got {args.port}')
     ns = args.namespace.rstrip('/')
@@ -44,20 +56,44 @@ def ros_args(args):
         out += ['-p', f'medium:={args.medium}']
     if args.world:
         out += ['-p', f'world:={args.world}']
+    sets = []
     for item in args.set:
         name, sep, value = item.partition('=')
         if not sep or not name:
             raise ValueError(f'--set {item}: expected PARAM=VALUE')
+        sets.append(name)
         out += ['-p', f'{name}:={value}']
+    if sim and 'use_sim_time' not in sets:
+        out += ['-p', 'use_sim_time:=true']
     return out
+
+
+def uses_sim_time(args):
+    """Whether to add ``use_sim_time``: ``--clock sim``, or auto and /clock published.
+
+    Not looked up when ``--set use_sim_time=...`` decides it.
+    """
+    if any(item.partition('=')[0] == 'use_sim_time' for item in args.set):
+        return False
+    if args.clock == 'auto':
+        from ampsphere_ros.clock import clock_is_published
+        return clock_is_published(timeout=3.0)
+    return args.clock == 'sim'
 
 
 def main(argv=None, prog='ampsphere view'):
     args = build_parser(prog).parse_args(argv)
     try:
-        ros = ros_args(args)
+        ros_args(args)  # the user's mistakes first, before any graph lookup
     except ValueError as exc:
         sys.stderr.write(f'{prog}: error: {exc}\n')
         return 2
+    sim = uses_sim_time(args)
+    ros = ros_args(args, sim)
+    if sim or args.clock != 'auto':
+        sys.stderr.write(f'{prog}: {"simulated time (/clock)" if sim else "wall-clock time"}\n')
+    elif not any(item.startswith('use_sim_time=') for item in args.set):
+        sys.stderr.write(f'{prog}: wall-clock time (no /clock published; --clock sim to '
+                         'follow a graph started later on /clock)\n')
     from .view_node import main as node_main
     return node_main(['view'] + ros)
