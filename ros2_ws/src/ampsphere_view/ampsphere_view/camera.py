@@ -30,6 +30,19 @@ FOG_DISTANCES = 3.0  # [-] haze: 1 - exp(-d / (3 max_distance)), 28 % at max_dis
 SUN_COLOR = np.array([1.0, 0.98, 0.85], dtype=np.float32)
 
 
+def rows_times(v, m):
+    """``v @ m`` for (N, 3) rows ``v`` and a (3, 3) matrix or (3,) vector ``m``, without BLAS.
+
+    Element-wise NumPy only: a product this large (76800 rays) runs on OpenBLAS's thread pool,
+    whose idle threads then spin on the other core; measured, a 28.6 ms render took 56.8 ms
+    of CPU (the same with ``OPENBLAS_NUM_THREADS=1``: 28.5 ms), taken from the graph beside it.
+    """
+    m = np.asarray(m, dtype=v.dtype)
+    if m.ndim == 1:
+        return v[:, 0] * m[0] + v[:, 1] * m[1] + v[:, 2] * m[2]
+    return v[:, 0:1] * m[0] + v[:, 1:2] * m[1] + v[:, 2:3] * m[2]
+
+
 class CameraModel:
     """A pinhole camera: ``width`` x ``height`` pixels, horizontal field of view ``hfov`` [rad].
 
@@ -89,7 +102,7 @@ class Renderer:
         y left, z up in the world; ``t`` [s] the time of the waves.
         """
         m = self.model
-        d = m.rays @ np.asarray(rotation, dtype=np.float32).T
+        d = rows_times(m.rays, np.asarray(rotation, dtype=np.float32).T)
         o = np.asarray(position, dtype=np.float32)
         color = self._sky(d)
         zmin, zmax = self._bounds(o, t)
@@ -160,7 +173,7 @@ class Renderer:
     def _sky(self, d):
         up = np.sqrt(np.clip(d[:, 2:3], 0.0, 1.0))
         sky = SKY_HORIZON * (1.0 - up) + SKY_ZENITH * up
-        sun = np.clip((d @ self.sun - 0.9990) / 0.0006, 0.0, 1.0)[:, None]
+        sun = np.clip((rows_times(d, self.sun) - 0.9990) / 0.0006, 0.0, 1.0)[:, None]
         return (sky * (1.0 - sun) + SUN_COLOR * sun).astype(np.float32)
 
     def _normals(self, x, y, t, water):
@@ -187,7 +200,7 @@ class Renderer:
             n = self._normals(x[g], y[g], t, water=False)
             check = ((np.floor(x[g]) + np.floor(y[g])) % 2.0)[:, None].astype(np.float32)
             albedo = SAND * (0.85 + 0.15 * check)
-            light = 0.45 + 0.55 * np.clip(n @ self.sun, 0.0, 1.0)[:, None]
+            light = 0.45 + 0.55 * np.clip(rows_times(n, self.sun), 0.0, 1.0)[:, None]
             out[g] = albedo * light
         if wet.any():
             n = self._normals(x[wet], y[wet], t, water=True)

@@ -10,6 +10,7 @@ from ampsphere_view.camera import (
     encode_jpeg,
     no_signal_image,
     Renderer,
+    rows_times,
 )
 from ampsphere_view.kinematics import camera_pose
 from ampsphere_view.worldview import load_scene_world
@@ -109,3 +110,15 @@ def test_bad_camera_settings_are_refused():
         CameraModel(width=4)
     with pytest.raises(ValueError, match='quality'):
         encode_jpeg(np.zeros((8, 8, 3), np.uint8), quality=0)
+
+
+def test_rows_times_is_the_matrix_product():
+    """If the BLAS-free product differed from ``@``, every ray and shade would be wrong."""
+    rng = np.random.default_rng(3)
+    v = rng.normal(size=(1000, 3)).astype(np.float32)
+    m = rng.normal(size=(3, 3)).astype(np.float32)
+    s = rng.normal(size=3).astype(np.float32)
+    assert np.allclose(rows_times(v, m), v @ m, atol=1e-5)
+    assert np.allclose(rows_times(v, m.T), v @ m.T, atol=1e-5)
+    assert np.allclose(rows_times(v, s), v @ s, atol=1e-5)
+    assert rows_times(v, m).shape == (1000, 3) and rows_times(v, s).shape == (1000,)
