@@ -308,6 +308,21 @@ def engage_auto(probe):
     return statuses[-1].t
 
 
+def keep_auto(probe, rearmed):
+    """Re-engage AUTO if the receiver has left it; append the time [s] to ``rearmed`` if so.
+
+    After any failsafe the receiver inhibits AUTO until the switch is seen in MANUAL (the
+    pilot must re-arm it). In fast lockstep a test process starved of CPU (its Foxglove
+    client decoding ~1.8 kHz of relayed states beside its transmitter thread) can fall
+    ``lockstep_timeout`` behind, be dropped, and see its link fail: re-armed here, as the
+    pilot would, and reported by the caller.
+    """
+    statuses = probe.statuses
+    if statuses and not statuses[-1].auto_engaged:
+        rearmed.append(statuses[-1].t)
+        engage_auto(probe)
+
+
 def wait_setpoint_subscriber(publisher, count=1):
     wait_for(lambda: publisher.get_subscription_count() >= count, STARTUP_TIMEOUT,
              message=f'{count} subscriber(s) of {publisher.topic_name}')
@@ -587,8 +602,11 @@ def run_water_straight(processes):
         states = list(probe.states)
         assert graph.proc.poll() is None, graph.log()
     failsafes = [line for line in graph.lines if 'FAILSAFE' in line]
-    print(f'run: roll motor on at {t_on:.2f} s; failsafe log lines: {len(failsafes)}')
-    return t_on, [at(states, t_on + t).x for t in SAMPLE_TIMES]
+    fallbacks = [line.strip() for line in graph.lines if 'lockstep: ' in line
+                 and ' silent for ' in line]
+    print(f'run: roll motor on at {t_on:.2f} s; failsafe log lines: {len(failsafes)}; '
+          f'lockstep fallbacks: {fallbacks}')
+    return t_on, [at(states, t_on + t).x for t in SAMPLE_TIMES], bool(fallbacks)
 
 
 def test_fast_mission_is_reproducible(processes):
@@ -611,21 +629,28 @@ def test_fast_mission_is_reproducible(processes):
     until two started within IDLE_MATCH_S, and the two closest are compared (never a wider
     bound); no close pair in MAX_RUNS runs fails. (Three were once not enough in a fresh
     clone's xdist run: motor on at 22.58, 10.24 and 2.10 s -- 5 s simulated is 0.3 s of
-    teleop's start-up at 18x.)
+    teleop's start-up at 18x.) A run whose lockstep fell back (a participant silent for
+    ``lockstep_timeout``, then no longer waited for: liveness chosen over determinism, by
+    design) is not compared; fewer than two others fail.
     """
-    runs = []
+    runs, fell_back = [], []
 
     def closest():
         pairs = sorted(((a, b) for i, a in enumerate(runs) for b in runs[i + 1:]),
                        key=lambda ab: abs(ab[0][0] - ab[1][0]))
         return pairs[0] if pairs else None
-    while len(runs) < MAX_RUNS:
-        if runs:
+    while len(runs) + len(fell_back) < MAX_RUNS:
+        if runs or fell_back:
             processes.reap()
-        runs.append(run_water_straight(processes))
+        t_on, samples, fallback = run_water_straight(processes)
+        # A lockstep fallback (a participant silent for lockstep_timeout of wall time, then
+        # not waited for) gives up the lockstep's determinism by design: such a run is not
+        # compared.
+        (fell_back if fallback else runs).append((t_on, samples))
         pair = closest()
         if pair is not None and abs(pair[0][0] - pair[1][0]) <= IDLE_MATCH_S:
             break
+    assert len(runs) >= 2, f'{len(fell_back)} of {MAX_RUNS} runs fell back from the lockstep'
     (on_1, first), (on_2, second) = closest()
     assert abs(on_1 - on_2) <= IDLE_MATCH_S, \
         f'no two runs started within {IDLE_MATCH_S} s: {[round(r[0], 2) for r in runs]}'
