@@ -265,7 +265,7 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
 
 
 THROTTLE = f'{NS}/state_throttle'
-THROTTLE_PERIOD = 0.01  # [s] of wall time: the dynamics' state_throttle_rate_hz default
+THROTTLE_PERIOD = 0.02  # [s] of wall time: the dynamics' state_throttle_rate_hz default
 
 
 def test_fast_view_reads_the_dynamics_throttled_state(processes):

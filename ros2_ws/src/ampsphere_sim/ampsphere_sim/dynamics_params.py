@@ -38,11 +38,12 @@ NODE_PARAMETERS = (
               'fast mode: odom, imu and joint_states at most at this rate of simulated time, '
               'which saves the fast graph a publication each per tick (0 = their own rates)',
               min=0.0, max=1000.0, read_only=True),
-    ParamSpec('state_throttle_rate_hz', 100.0, 'Hz',
+    ParamSpec('state_throttle_rate_hz', 50.0, 'Hz',
               'fast mode: the newest state also on state_throttle at most this often of wall '
               'time, while someone subscribes (viewers: the Foxglove view reads it for its '
-              'scene and its relay of state, instead of a state every tick); 0 = not '
-              'published', min=0.0, max=1000.0, read_only=True),
+              'scene and its relay of state, instead of a state every tick; 50 Hz is smooth '
+              'in a plot and costs the graph half of 100 Hz); 0 = not published',
+              min=0.0, max=1000.0, read_only=True),
     ParamSpec('battery_rate_hz', 5.0, 'Hz', 'rate of battery', min=0.1, max=100.0,
               read_only=True),
     ParamSpec('diagnostics_rate_hz', 1.0, 'Hz', 'rate of /diagnostics', min=0.1, max=100.0,

@@ -13,7 +13,7 @@
     imu_rate_hz: 100.0       # [Hz] imu
     joint_states_rate_hz: 100.0  # [Hz] joint_states
     fast_sensor_rate_hz: 20.0    # [Hz] fast mode: odom, imu, joint_states at most this (sim time)
-    state_throttle_rate_hz: 100.0  # [Hz] fast mode: state also on state_throttle at most this (wall)
+    state_throttle_rate_hz: 50.0  # [Hz] fast mode: state also on state_throttle at most this (wall)
     battery_rate_hz: 5.0     # [Hz] battery
     diagnostics_rate_hz: 1.0 # [Hz] /diagnostics
     clock_mode: realtime     # [-] 'realtime' (wall clock) or 'fast' (publishes /clock)

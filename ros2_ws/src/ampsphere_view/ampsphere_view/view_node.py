@@ -47,6 +47,7 @@ STATE_FIELDS = ('x', 'y', 'z', 'phi', 'theta', 'psi', 'alpha_s', 'alpha_r', 'cam
                 'medium', 'speed')
 SERVICE_TYPES = ('std_srvs/srv/Trigger', 'std_srvs/srv/SetBool')
 DIAGNOSTICS_PERIOD = 1.0  # [s] of wall time
+DRAIN_HZ = 20.0  # [Hz] of wall time: client messages are published at least this often
 
 
 def state_dict(msg):
@@ -151,10 +152,14 @@ class ViewNode(Node):
         self.services_offered = set()
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         # Client messages arrive on the SDK's threads; the executor publishes them (the
-        # EventsExecutor has no guard conditions: a 20 Hz drain, 50 ms of teleop latency;
-        # Foxglove's teleop panel publishes at 10 Hz).
-        self.create_timer(0.05, self._drain, clock=wall)
-        self.create_timer(1.0 / cfg['scene_rate_hz'], self._tick, clock=wall)
+        # EventsExecutor has no guard conditions: drained at DRAIN_HZ at least, 50 ms of
+        # teleop latency; Foxglove's teleop panel publishes at 10 Hz). One timer wakes for
+        # both, the scene built every scene_every-th wake: each wake of this process costs the
+        # fast lockstep beside it more than the work it does.
+        self.scene_every = math.ceil(DRAIN_HZ / cfg['scene_rate_hz'] - 1e-9)
+        self.wakes = 0
+        self.create_timer(1.0 / (cfg['scene_rate_hz'] * self.scene_every), self._wake,
+                          clock=wall)
         self.create_timer(1.0, self._follow_graph, clock=wall)
         self.entity_every = max(1, round(cfg['scene_rate_hz'] / cfg['entity_rate_hz']))
         self.world_every = max(1, round(cfg['scene_rate_hz'] / cfg['world_rate_hz']))
@@ -191,6 +196,12 @@ class ViewNode(Node):
                 self.get_logger().warning(f'robot state refused ({reason}): the scene keeps '
                                           'the last good one', throttle_duration_sec=5.0)
         return robot.last  # paused or slow graph: the scene stays for new clients
+
+    def _wake(self):
+        self._drain()
+        if self.wakes % self.scene_every == 0:
+            self._tick()
+        self.wakes += 1
 
     def _tick(self):
         s = self.server

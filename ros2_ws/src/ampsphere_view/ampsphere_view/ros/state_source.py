@@ -1,11 +1,11 @@
 """A robot's state read on demand, from ``state_throttle`` while the dynamics offers it.
 
 In fast mode the dynamics publishes ``state`` every tick (1500 a second of wall time at 15x)
-and the newest state on ``state_throttle`` at most 100 times a second of wall time; a reader
-of ``state`` would receive every tick's sample, its middleware thread waking for each, to
-use one at 10 or 20 Hz. :class:`StateSource` reads ``state_throttle`` while it has a publisher
-and ``state`` otherwise (real time, ``bag play``); :meth:`follow` looks again (call it now
-and then, e.g. once a second).
+and the newest state on ``state_throttle`` at most 50 times a second of wall time
+(``state_throttle_rate_hz``); a reader of ``state`` would receive every tick's sample, its
+middleware thread waking for each, to use one at 10 or 20 Hz. :class:`StateSource` reads
+``state_throttle`` while it has a publisher and ``state`` otherwise (real time, ``bag
+play``); :meth:`follow` looks again (call it now and then, e.g. once a second).
 """
 
 from ampsphere_msgs.msg import RobotState
