@@ -90,10 +90,14 @@ def main(argv=None, prog='ampsphere view'):
         return 2
     sim = uses_sim_time(args)
     ros = ros_args(args, sim)
-    if sim or args.clock != 'auto':
-        sys.stderr.write(f'{prog}: {"simulated time (/clock)" if sim else "wall-clock time"}\n')
-    elif not any(item.startswith('use_sim_time=') for item in args.set):
+    if any(item.partition('=')[0] == 'use_sim_time' for item in args.set):
+        pass  # the user's own --set decides
+    elif sim:
+        sys.stderr.write(f'{prog}: simulated time (/clock)\n')
+    elif args.clock == 'auto':
         sys.stderr.write(f'{prog}: wall-clock time (no /clock published; --clock sim to '
                          'follow a graph started later on /clock)\n')
+    else:
+        sys.stderr.write(f'{prog}: wall-clock time\n')
     from .view_node import main as node_main
     return node_main(['view'] + ros)
