@@ -29,8 +29,12 @@ from test_graph_behaviour import engage_auto, Graph, RUN_TIMEOUT
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
 NS = '/ampsphere'
-ATTEMPTS = 4  # runs of a listing at most, until it holds what the graph holds
-SPIN = ('--spin-time', '3')
+# --spin-time [s] of each run of a listing, until it holds what the graph holds: a fresh
+# participant whose first announcements a busy remote one missed is learnt of at that one's
+# next periodic announcement (Fast DDS: every 3 s), so the later runs spin longer than that.
+# (A loaded fresh clone's 'node list --no-daemon' lacked 1-4 of the graph's 7 nodes in four
+# runs of 3 s each.)
+SPIN_TIMES = (3, 5, 8, 12)
 HELPERS = Path(__file__).resolve().parent / 'helpers'
 
 
@@ -76,9 +80,9 @@ def cli(*args, timeout=120, **kw):
 
 
 def until(ok, *args, **kw):
-    """Run the verb ``args`` until ``ok(proc)`` holds (ATTEMPTS runs at most); the last run."""
-    for attempt in range(ATTEMPTS):
-        proc = cli(*args, *SPIN, **kw)
+    """Run the verb ``args`` until ``ok(proc)`` holds (one run per SPIN_TIMES); the last run."""
+    for attempt, spin in enumerate(SPIN_TIMES):
+        proc = cli(*args, '--spin-time', str(spin), **kw)
         if ok(proc):
             break
         print(f'run {attempt + 1} of {" ".join(args)} lacked what the graph holds: '
