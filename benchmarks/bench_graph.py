@@ -226,22 +226,19 @@ def realtime_phase(probe, *up_args, latency=True):
 LOG_TIME = re.compile(r'\[(\d+\.\d+)\]')
 
 
-def fast_phase(probe, *up_args, teleop_args=(), ready=None, mission='water_straight'):
-    """Fly ``mission`` on ``up --clock fast``: (RTF, CPU ms by node per 10 ms, waits).
+def fast_phase(probe, *up_args, teleop_args=()):
+    """Fly water_straight on ``up --clock fast``: (RTF, CPU ms by node per 10 ms, waits).
 
     The speed is the mission's: its simulated length over the wall time between teleop's
     "started" and "done" log lines (each stamped with the wall clock), so that neither the
-    graph's start nor the probe's own /clock reading count. ``ready``: a condition the
-    mission waits for (up to 60 s) once the graph is up, e.g. a client watching it.
+    graph's start nor the probe's own /clock reading count.
     """
     up = start([AMPSPHERE, 'up', '--clock', 'fast', *up_args])
     cpu, marks = {}, {}
     try:
         wait_graph_up(up)
-        if ready is not None:
-            probe.spin_for(60, ready)
         diag = Diagnostics(probe)
-        teleop = start([AMPSPHERE, 'teleop', '--mission', str(mission), '--clock', 'sim',
+        teleop = start([AMPSPHERE, 'teleop', '--mission', 'water_straight', '--clock', 'sim',
                         *teleop_args])
 
         def read_log():

@@ -314,9 +314,7 @@ def test_view_on_sim_time_reads_no_clock_and_survives_hostile_states(processes):
     it was sent) is refused and counted (``/diagnostics`` "NS/view: inputs"). Afterwards a
     Foxglove client still connects and gets the server's channels.
     """
-    import re
-
-    from helpers.foxglove_client import FoxgloveClient
+    from helpers.foxglove_client import FoxgloveClient, view_url_in
 
     ns = '/hostile_view'
     view = processes.start(
@@ -328,13 +326,7 @@ def test_view_on_sim_time_reads_no_clock_and_survives_hostile_states(processes):
     threading.Thread(target=lambda: [lines.append(x) for x in view.stdout],
                      daemon=True).start()
 
-    def url():
-        for line in list(lines):
-            m = re.search(r'view: listening on (ws://127\.0\.0\.1:\d+)', line)
-            if m:
-                return m.group(1)
-        return None
-    address = wait_for(lambda: url() or view.poll() is not None, TIMEOUT,
+    address = wait_for(lambda: view_url_in(lines) or view.poll() is not None, TIMEOUT,
                        message='the view listening')
     assert view.poll() is None, lines
     adversary = Adversary(ns, seed=11, raw=True)

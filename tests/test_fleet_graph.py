@@ -14,12 +14,11 @@ with the figures of its own states; resetting red puts red alone back at its sta
 
 import json
 import math
-import re
 import subprocess
 import threading
 
 from graphtools import AMPSPHERE, Processes, run_cli, wait_for
-from helpers.foxglove_client import FoxgloveClient
+from helpers.foxglove_client import FoxgloveClient, view_url_in
 from helpers.graph_probe import channels, GraphProbe
 from nav_msgs.msg import Odometry
 import pytest
@@ -32,7 +31,6 @@ pytestmark = pytest.mark.graph
 STARTUP_TIMEOUT = 180.0   # [s] wall, a loaded machine
 RUN_TIMEOUT = 120.0
 RED_ID, BLUE_ID = 0x1001, 0x1002
-VIEW_URL = r'view: listening on (ws://127\.0\.0\.1:\d+)'
 WORLD = f"""description: two robots side by side on flat ground (test_fleet_graph)
 ground: {{profile: [[0.0, 0.0]], friction: 0.8}}
 robots:
@@ -73,8 +71,7 @@ def fleet(tmp_path_factory):
             raise AssertionError(f'red {red.states[-1]} {red.latest(red.statuses)}; blue '
                                  f'{blue.states[-1]} {blue.latest(blue.statuses)}; '
                                  + ''.join(lines[-30:])) from None
-        url = next(m.group(1) for m in (re.search(VIEW_URL, line) for line in list(lines))
-                   if m)
+        url = view_url_in(lines)
         yield red, blue, url
     finally:
         for probe in (red, blue):

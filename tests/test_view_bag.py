@@ -110,12 +110,11 @@ def test_bag_viz_refuses_a_bag_without_states(tmp_path):
 @pytest.mark.graph
 def test_bag_play_with_the_view_attached_replays_the_scene(tmp_path, processes):
     """If the view did not follow a replayed bag, then no transform would move along x."""
-    import re
     import subprocess
     import threading
 
     from graphtools import AMPSPHERE, wait_for
-    from helpers.foxglove_client import FoxgloveClient
+    from helpers.foxglove_client import FoxgloveClient, view_url_in
 
     bag = tmp_path / 'run'
     make_run(bag)
@@ -124,14 +123,7 @@ def test_bag_play_with_the_view_attached_replays_the_scene(tmp_path, processes):
     lines = []
     threading.Thread(target=lambda: lines.extend(view.stdout), daemon=True).start()
 
-    def url():
-        for line in list(lines):
-            m = re.search(r'view: listening on (ws://127\.0\.0\.1:\d+)', line)
-            if m:
-                return m.group(1)
-        return None
-
-    address = wait_for(url, 120, message='the view to print its URL')
+    address = wait_for(lambda: view_url_in(lines), 120, message='the view to print its URL')
     with FoxgloveClient(address) as client:
         processes.start([AMPSPHERE, 'bag', 'play', str(bag), '--loop'])
         client.wait_topics(['/ampsphere/view/tf', '/ampsphere/state'], timeout=120)

@@ -10,11 +10,11 @@ messages (simulated time, ``--clock fast``), never on wall-time rates.
 
 import json
 import math
-import re
 
+from ampsphere_sim.dynamics_params import NODE_PARAMETERS
 from ampsphere_sim.model.params import default_params
 from diagnostic_msgs.msg import DiagnosticArray
-from helpers.foxglove_client import FoxgloveClient, twist_cdr
+from helpers.foxglove_client import FoxgloveClient, twist_cdr, view_url_in
 from helpers.graph_probe import GraphProbe, RECORD_QOS
 from mcap_ros2._dynamic import generate_dynamic
 import numpy as np
@@ -33,14 +33,7 @@ STATE, ODOM = f'{NS}/state', f'{NS}/odom'
 def view_url(graph):
     """Wait for the URL the view prints, in ``graph.lines`` (or ``graph``: a list of lines)."""
     lines = getattr(graph, 'lines', graph)
-
-    def find():
-        for line in list(lines):
-            m = re.search(r'view: listening on (ws://127\.0\.0\.1:\d+)', line)
-            if m:
-                return m.group(1)
-        return None
-    return wait_for(find, RUN_TIMEOUT, message='the view to print its URL')
+    return wait_for(lambda: view_url_in(lines), RUN_TIMEOUT, message='the view to print its URL')
 
 
 def stamp_ns(stamp):
@@ -265,17 +258,20 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
 
 
 THROTTLE = f'{NS}/state_throttle'
-THROTTLE_PERIOD = 0.02  # [s] of wall time: the dynamics' state_throttle_rate_hz default
+# [s] of wall time: one over the dynamics' state_throttle_rate_hz default
+THROTTLE_PERIOD = 1.0 / next(spec.default for spec in NODE_PARAMETERS
+                             if spec.name == 'state_throttle_rate_hz')
 
 
 def test_fast_view_reads_the_dynamics_throttled_state(processes):
     """If the graph runs fast, then the view and camera read state_throttle, never every state.
 
     In fast lockstep the dynamics also publishes the newest state on ``state_throttle``, at
-    most 100 a second of wall time (while someone reads it); the view's scene and, for a
-    client watching ``state``, its relay read that instead of ``state`` (a sample every tick),
-    and the relayed ``state`` channel carries its messages. The camera reads no state while
-    nobody watches its images, and ``state_throttle`` once someone does.
+    most ``state_throttle_rate_hz`` (50) a second of wall time (while someone reads it); the
+    view's scene and, for a client watching ``state``, its relay read that instead of
+    ``state`` (a sample every tick), and the relayed ``state`` channel carries its messages.
+    The camera reads no state while nobody watches its images, and ``state_throttle`` once
+    someone does.
     """
     import time
 

@@ -10,6 +10,7 @@ the FileDescriptorSet they publish (``google.protobuf``), ``ros2msg`` / ``cdr`` 
 
 import base64
 import json
+import re
 import struct
 import threading
 import time
@@ -19,6 +20,16 @@ from mcap_ros2._dynamic import generate_dynamic
 from websockets.sync.client import connect
 
 SUBPROTOCOL = 'foxglove.sdk.v1'
+VIEW_URL = re.compile(r'view: listening on (ws://127\.0\.0\.1:\d+)')
+
+
+def view_url_in(lines):
+    """Return the URL the view printed among ``lines`` ("view: listening on ws://..."), or None."""
+    for line in list(lines):
+        m = VIEW_URL.search(line)
+        if m:
+            return m.group(1)
+    return None
 
 
 def protobuf_class(schema_name, schema_b64):

@@ -56,16 +56,19 @@ def ros_args(args, sim=False):
         out += ['-p', f'medium:={args.medium}']
     if args.world:
         out += ['-p', f'world:={args.world}']
-    sets = []
     for item in args.set:
         name, sep, value = item.partition('=')
         if not sep or not name:
             raise ValueError(f'--set {item}: expected PARAM=VALUE')
-        sets.append(name)
         out += ['-p', f'{name}:={value}']
-    if sim and 'use_sim_time' not in sets:
+    if sim and not _sets_sim_time(args):
         out += ['-p', 'use_sim_time:=true']
     return out
+
+
+def _sets_sim_time(args):
+    """Whether the user's own ``--set use_sim_time=...`` decides the clock."""
+    return any(item.partition('=')[0] == 'use_sim_time' for item in args.set)
 
 
 def uses_sim_time(args):
@@ -73,7 +76,7 @@ def uses_sim_time(args):
 
     Not looked up when ``--set use_sim_time=...`` decides it.
     """
-    if any(item.partition('=')[0] == 'use_sim_time' for item in args.set):
+    if _sets_sim_time(args):
         return False
     if args.clock == 'auto':
         from ampsphere_ros.clock import clock_is_published
@@ -90,7 +93,7 @@ def main(argv=None, prog='ampsphere view'):
         return 2
     sim = uses_sim_time(args)
     ros = ros_args(args, sim)
-    if any(item.partition('=')[0] == 'use_sim_time' for item in args.set):
+    if _sets_sim_time(args):
         pass  # the user's own --set decides
     elif sim:
         sys.stderr.write(f'{prog}: simulated time (/clock)\n')
