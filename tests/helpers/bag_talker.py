@@ -9,7 +9,10 @@ for gaps. The helper first waits until every publisher has ``--wait-subs`` match
 subscriptions (then ``--settle`` seconds for the other side's discovery to finish), prints
 ``READY T0`` (T0: its start on CLOCK_MONOTONIC), publishes on schedule (message ``i`` of a
 topic at ``t0 + i / RATE``; a late loop catches up) and prints one JSON line
-``{"sent": {topic: n}, "elapsed_s": ..., "rate": {topic: achieved msg/s}}``. With
+``{"sent": {topic: n}, "elapsed_s": ..., "rate": {topic: achieved msg/s}, "late_s": {topic: s}}``:
+the achieved rate is (n - 1) over the span from the first publish call to the last, as they
+happened (a loop that fell behind and caught up in a burst shortens it), and ``late_s`` the
+most a publish call came after its schedule. With
 ``--linger`` it waits that long afterwards so reliable data can be delivered before the
 process exits.
 """
@@ -133,6 +136,23 @@ def _publishers(node, args):
     return pubs
 
 
+class _Record:
+    """When one topic's publish calls really happened, against their schedule."""
+
+    def __init__(self):
+        self.first = self.last = None
+        self.late = 0.0
+
+    def published(self, t, due):
+        self.first = t if self.first is None else self.first
+        self.last = t
+        self.late = max(self.late, t - due)
+
+    def rate(self, sent):
+        span = (self.last - self.first) if self.first is not None else 0.0
+        return (sent - 1) / span if span > 0 else 0.0
+
+
 def talk(node, args):
     """Wait for the subscribers, publish every topic on schedule, print what was sent."""
     pubs = _publishers(node, args)
@@ -141,15 +161,17 @@ def talk(node, args):
     time.sleep(args.settle)
     t0 = time.monotonic()
     print(f'READY {t0:.6f}', flush=True)  # t0: CLOCK_MONOTONIC, the same for every process
+    records = [_Record() for _ in pubs]
     while True:
         now = time.monotonic() - t0
         pending = False
         next_due = math.inf
-        for p in pubs:
+        for p, record in zip(pubs, records):
             _, pub, make, rate, count, sent = p
             due = min(count, int(now * rate) + 1)
             while sent < due:
                 pub.publish(make(sent, node))
+                record.published(time.monotonic() - t0, sent / rate)
                 sent += 1
             p[5] = sent
             if sent < count:
@@ -162,8 +184,8 @@ def talk(node, args):
             time.sleep(wait - 0.0003)
     elapsed = time.monotonic() - t0
     print(json.dumps({'sent': {p[0]: p[5] for p in pubs}, 'elapsed_s': elapsed,
-                      'rate': {p[0]: (p[5] - 1) / elapsed if elapsed > 0 else 0.0
-                               for p in pubs}}), flush=True)
+                      'rate': {p[0]: r.rate(p[5]) for p, r in zip(pubs, records)},
+                      'late_s': {p[0]: r.late for p, r in zip(pubs, records)}}), flush=True)
     time.sleep(args.linger)
 
 if __name__ == '__main__':
