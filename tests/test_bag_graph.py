@@ -15,6 +15,7 @@ import sys
 import time
 
 from graphtools import AMPSPHERE, Processes, ROOT, run_cli, wait_for
+import numpy as np
 import pytest
 import yaml
 
@@ -236,11 +237,23 @@ def test_play_rate_topics_remap_clock(processes, recorded, tmp_path):
     assert [d for _, d, _ in fast['/fast_chatter']] == [d for _, d, _ in original['/chatter']]
     assert len(fast['/imu']) == 150
 
-    def span(items):
-        return (items[-1][0] - items[0][0]) / 1e9
+    # The player's publish calls (their source stamps, the bag's publish times) against the
+    # recorded log times it schedules them by: a slope of 1 / rate. Not the recorder's
+    # receipt times: a recorder or player descheduled at either end of the 0.75 s played
+    # moves a span by a fifth; a robust (Theil-Sen) slope of 300 points is not moved by a
+    # minority of late ones.
+    from ampsphere_bag.reader import BagReader
+    from scipy.stats import theilslopes
 
-    assert span(fast['/fast_chatter']) == pytest.approx(span(original['/chatter']) / 2,
-                                                        rel=0.2)
+    with BagReader(recorded['bag']) as reader:
+        scheduled = [m.log_time_ns for m in reader.messages(['/chatter'])]
+    with BagReader(str(bag_c)) as reader:
+        published = [m.publish_time_ns for m in reader.messages(['/fast_chatter'])]
+    assert len(published) == len(scheduled) == 300
+    slope = theilslopes(np.subtract(published, published[0]) * 1e-9,
+                        np.subtract(scheduled, scheduled[0]) * 1e-9).slope
+    print(f'--rate 2: played {slope:.4f} s per recorded second')
+    assert slope == pytest.approx(0.5, rel=0.02)
     clock_ns = [m.clock.sec * 10**9 + m.clock.nanosec for _, _, m in fast['/clock']]
     start = original['/chatter'][0][0]
     end = max(items[-1][0] for items in original.values())

@@ -25,6 +25,7 @@ import pytest
 from rclpy.qos import ReliabilityPolicy
 from std_srvs.srv import Trigger
 from test_bag_graph import metadata_topic_counts, read_rosbags, stop
+from test_graph_behaviour import PATIENT_LOCKSTEP
 
 pytestmark = pytest.mark.graph
 
@@ -47,7 +48,7 @@ def fleet(tmp_path_factory):
     red = blue = None
     try:
         up = processes.start([AMPSPHERE, 'up', '--world', str(world), '--clock', 'fast',
-                              '--no-camera', '--view', '--port', '0'],
+                              '--no-camera', '--view', '--port', '0', *PATIENT_LOCKSTEP],
                              stdout=subprocess.DEVNULL)
         lines = []
         threading.Thread(target=lambda: [lines.append(x) for x in up.stderr],

@@ -11,7 +11,9 @@ test_fast_mission_is_reproducible: tight enough to fail when only the first robo
 are waited for) and the single robot's 5 cm after a stick change (the mission's start phase
 against the pilot's 70 Hz frame grid differs between runs). Red's mission completing after
 blue's pilot has gone shows that a robot whose inputs stop does not hold up the others: the
-lockstep drops a participant without publishers, per robot, as it does for a single robot.
+lockstep drops a participant without publishers, per robot, as it does for a single robot (the
+probes are no transmitters, so blue's pilot leaving leaves ``/blue/rc/frame`` without one);
+a pilot merely starved of CPU is waited for (TEST_LOCKSTEP_TIMEOUT, 5 s, not 0.5).
 """
 
 import subprocess
@@ -21,6 +23,7 @@ from graphtools import AMPSPHERE, Processes, wait_for
 from helpers.graph_probe import GraphProbe
 import pytest
 from std_srvs.srv import Trigger
+from test_graph_behaviour import PATIENT_LOCKSTEP
 
 pytestmark = pytest.mark.graph
 
@@ -90,7 +93,8 @@ def fly(tmp_path):
     probes = {}
     try:
         up = processes.start([AMPSPHERE, 'up', '--world', str(world), '--clock', 'fast',
-                              '--paused', '--no-camera'], stdout=subprocess.DEVNULL)
+                              '--paused', '--no-camera', *PATIENT_LOCKSTEP],
+                             stdout=subprocess.DEVNULL)
         log = drain(up)
         wait_for(lambda: any('[up] graph up:' in x for x in list(log)) or up.poll() is not None,
                  STARTUP_TIMEOUT, message='[up] graph up')
@@ -98,7 +102,7 @@ def fly(tmp_path):
         pilots = {}
         for name, (stick, neutral, end) in MISSIONS.items():
             probes[name] = GraphProbe(namespace='/' + name, sim_time=True,
-                                      record=('state', 'esc'))
+                                      record=('state', 'esc'), transmitter=False)
             mission = tmp_path / f'{name}.yaml'
             mission.write_text(mission_text(name, stick, neutral, end))
             wait_for(lambda n=name: probes[n].node.count_subscribers(f'/{n}/rc/frame') > 0,

@@ -74,9 +74,24 @@ def wait_sim(probe, records, t, message):
              message=f'{message} (simulated t >= {t:.2f} s)')
 
 
+# [s] of wall time the lockstep waits for a silent participant in the fast tests (default
+# 0.5 s). There the pilot is the probe, in this process, or a teleop beside it: one starved of
+# CPU for 0.5 s (the probe decodes thousands of messages a second beside the graph on two
+# cores) would be dropped from the lockstep, its frames would arrive seconds of simulated time
+# late and the receiver would fail safe -- a failure of the machine, not of the control being
+# tested. The lockstep waits this long instead; a test that silences the probe pays it once
+# (a pilot that exits is dropped at once: its publisher has left).
+TEST_LOCKSTEP_TIMEOUT = 5.0
+PATIENT_LOCKSTEP = ('--set', f'dynamics.lockstep_timeout={TEST_LOCKSTEP_TIMEOUT}')
+
+
 def start_fast(processes, probe, *args):
-    """Start ``up --clock fast ARGS``; return once the receiver has subscribed to rc/frame."""
-    graph = Graph(processes, '--clock', 'fast', *args)
+    """Start ``up --clock fast ARGS``; return once the receiver has subscribed to rc/frame.
+
+    The lockstep waits up to TEST_LOCKSTEP_TIMEOUT for the probe (a later ``--set
+    dynamics.lockstep_timeout=...`` in ``args`` wins).
+    """
+    graph = Graph(processes, '--clock', 'fast', *PATIENT_LOCKSTEP, *args)
     wait_for(lambda: probe.clock_s is not None and probe.subscribers(probe.frame_pub) > 0,
              STARTUP_TIMEOUT, message='/clock and the receiver subscribed to rc/frame')
     return graph
@@ -578,8 +593,9 @@ def run_water_straight(processes):
     Return (t_on, samples): the receiver time [s] at which the roll ESC first drove the motor
     and x [m] at SAMPLE_TIMES after it.
     """
-    with GraphProbe(sim_time=True, record=('state', 'esc')) as probe:
-        graph = Graph(processes, '--clock', 'fast', '--paused', '--medium', 'water')
+    with GraphProbe(sim_time=True, record=('state', 'esc'), transmitter=False) as probe:
+        graph = Graph(processes, '--clock', 'fast', '--paused', '--medium', 'water',
+                      *PATIENT_LOCKSTEP)
         node = probe.node
         wait_for(lambda: node.count_subscribers('/ampsphere/rc/frame') > 0, STARTUP_TIMEOUT,
                  message='the receiver')
@@ -629,9 +645,10 @@ def test_fast_mission_is_reproducible(processes):
     until two started within IDLE_MATCH_S, and the two closest are compared (never a wider
     bound); no close pair in MAX_RUNS runs fails. (Three were once not enough in a fresh
     clone's xdist run: motor on at 22.58, 10.24 and 2.10 s -- 5 s simulated is 0.3 s of
-    teleop's start-up at 18x.) A run whose lockstep fell back (a participant silent for
-    ``lockstep_timeout``, then no longer waited for: liveness chosen over determinism, by
-    design) is not compared; fewer than two others fail.
+    teleop's start-up at 18x.) The lockstep waits TEST_LOCKSTEP_TIMEOUT for a starved
+    teleop (the probe is no transmitter: teleop's exit drops it at once); a run whose lockstep
+    still fell back (a participant silent that long, then no longer waited for: liveness
+    chosen over determinism, by design) is not compared; fewer than two others fail.
     """
     runs, fell_back = [], []
 

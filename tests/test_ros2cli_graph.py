@@ -323,15 +323,35 @@ def test_echo_and_its_topic_echo_alias(graph):
 
 
 def test_the_ros2_command_serves_the_same_output(graph):
-    # Three listings of one graph compared: each spins long enough for the whole graph.
-    long_spin = ('--spin-time', '8')
-    env_cmd = ['bash', '-c', 'source tools/env.sh && ros2 node list --spin-time 8']
-    via_env = subprocess.run(env_cmd, cwd=ROOT, capture_output=True, text=True, timeout=120,
-                             env=dict(os.environ), check=False)
-    via_exec = cli('exec', 'ros2', 'node', 'list', *long_spin)
-    ours = cli('node', 'list', *long_spin)
-    assert via_env.returncode == via_exec.returncode == 0, via_env.stderr + via_exec.stderr
-    assert set(via_env.stdout.split()) == set(via_exec.stdout.split()) == set(ours.stdout.split())
+    """``ros2 node list`` through tools/env.sh, through ``exec`` and ours list the same nodes.
+
+    Each spins long enough for the whole graph (8 s); a listing that lacks nodes the others
+    found (discovery is slower on a loaded machine: a missed announcement is repeated only
+    every few seconds) is run again, spinning longer; a name only one listing has stays in
+    the union, so the others can never reach it and the check fails.
+    """
+    def via_env(spin):
+        return subprocess.run(
+            ['bash', '-c', f'source tools/env.sh && ros2 node list --spin-time {spin}'],
+            cwd=ROOT, capture_output=True, text=True, timeout=120, env=dict(os.environ),
+            check=False)
+    runs = {'env.sh': via_env,
+            'exec': lambda spin: cli('exec', 'ros2', 'node', 'list', '--spin-time', str(spin)),
+            'ours': lambda spin: cli('node', 'list', '--spin-time', str(spin))}
+    listed = {}
+    for name, run in runs.items():
+        proc = run(8)
+        assert proc.returncode == 0, proc.stderr
+        listed[name] = set(proc.stdout.split())
+    for spin in (12, 16):
+        union = set().union(*listed.values())
+        for name, run in runs.items():
+            if listed[name] < union:
+                print(f'{name} lacked {sorted(union - listed[name])}: run again, {spin} s')
+                proc = run(spin)
+                assert proc.returncode == 0, proc.stderr
+                listed[name] = set(proc.stdout.split())
+    assert listed['env.sh'] == listed['exec'] == listed['ours'], listed
 
 
 # The listings compared through the daemon and without it (--no-daemon): the same lines.

@@ -273,8 +273,6 @@ def test_fast_view_reads_the_dynamics_throttled_state(processes):
     The camera reads no state while nobody watches its images, and ``state_throttle`` once
     someone does.
     """
-    import time
-
     from ampsphere_msgs.msg import RobotState
     from sensor_msgs.msg import CompressedImage
 
@@ -311,7 +309,8 @@ def test_fast_view_reads_the_dynamics_throttled_state(processes):
         received = []
         probe.node.create_subscription(
             RobotState, THROTTLE,
-            lambda m: received.append((time.monotonic(), stamp_ns(m.header.stamp))),
+            lambda m, info: received.append((info['source_timestamp'],
+                                             stamp_ns(m.header.stamp))),
             RECORD_QOS)
         wait_for(lambda: len(received) > 50, RUN_TIMEOUT, message='50 throttled states')
     assert graph.proc.poll() is None and not any('died' in x for x in list(graph.lines))
@@ -319,11 +318,15 @@ def test_fast_view_reads_the_dynamics_throttled_state(processes):
     assert not camera_on_state
     assert relayed.header.frame_id == 'ampsphere/odom'
     assert pb_ns(tf1.transforms[0].timestamp) > pb_ns(tf0.transforms[0].timestamp)
-    # At most one per period of wall time at the publisher: a count over a span of the
-    # receiver's clock may exceed it only by what delivery jitter shifts across its ends.
-    wall = [w for w, _ in received]
-    span = wall[-1] - wall[0]
-    assert len(received) - 1 <= span / THROTTLE_PERIOD + 3, (len(received), span)
+    # At most one per period of wall time at the publisher. Timed by the publisher's own
+    # write stamps (source_timestamp): this process, recording every state beside the graph,
+    # may take the first message up late and the last at once: timed by its receipt, the
+    # count would exceed the period's by that delay. Each write follows its decision by a
+    # little, so the span of writes may fall short of the decisions' by the first one's
+    # delay: one period more at most.
+    sources = [w for w, _ in received]
+    span = (sources[-1] - sources[0]) * 1e-9
+    assert len(received) - 1 <= span / THROTTLE_PERIOD + 1, (len(received), span)
     stamps = [t for _, t in received]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))  # newest states, in order
 

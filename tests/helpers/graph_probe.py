@@ -75,7 +75,13 @@ class GraphProbe:
     """A test's node in the graph: transmitter, setpoints, service calls and records."""
 
     def __init__(self, namespace='/ampsphere', sim_time=False, frame_period=0.02,
-                 cmd_vel_period=0.1, record=('state', 'esc', 'status')):
+                 cmd_vel_period=0.1, record=('state', 'esc', 'status'), transmitter=True):
+        """``transmitter=False``: no ``rc/frame`` publisher (another process is the pilot).
+
+        A probe's publisher, even silent, counts as one of ``rc/frame``'s: with it the fast
+        lockstep could not see the pilot's publisher leave, and would drop the pilot only
+        after ``lockstep_timeout``, logging it silent.
+        """
         self.sim_time = sim_time
         self.frame_period = frame_period
         self.cmd_vel_period = cmd_vel_period
@@ -99,7 +105,8 @@ class GraphProbe:
         self._next_cmd_vel = None
 
         n = self.node
-        self.frame_pub = n.create_publisher(RcFrame, 'rc/frame', COMMAND_QOS)
+        self.frame_pub = (n.create_publisher(RcFrame, 'rc/frame', COMMAND_QOS) if transmitter
+                          else None)
         self.speed_pub = n.create_publisher(Float64, 'setpoint/speed', COMMAND_QOS)
         self.heading_pub = n.create_publisher(Float64, 'setpoint/heading', COMMAND_QOS)
         self.cmd_vel_pub = n.create_publisher(Twist, 'cmd_vel', COMMAND_QOS)
@@ -198,6 +205,8 @@ class GraphProbe:
 
     def transmit(self, pulses, transmitter_id=None):
         """Send frames with these 9 pulses from the next frame on (until :meth:`silence`)."""
+        if self.frame_pub is None:
+            raise RuntimeError('this probe was made with transmitter=False')
         with self.lock:
             if transmitter_id is not None:
                 self._transmitter_id = transmitter_id
