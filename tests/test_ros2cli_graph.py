@@ -174,18 +174,21 @@ STEP_SKIP_S = 0.05  # [s] a gap between two states' stamps this long: the dynami
 
 
 def test_hz_of_state_reads_100_hz(graph):
-    """If hz reads state over 1001 messages, then 100 Hz within 1 %.
+    """If hz reads state over 1000 intervals, then 100 Hz within 1 %.
 
-    The real-time dynamics that falls 0.1 s behind (descheduled on a loaded machine) resyncs
-    and skips steps, and so publishes fewer than 100 a second for that reason alone: a reading
-    off by more than 1 % over a window in which the probe's own record of the states shows
-    such a skip is repeated (up to three times); off without one, it fails.
+    The window is the last 1000 of 1100 intervals: the first second is hz's own start-up, when
+    the new process is busiest (a receipt stamped late there shortens the span). The real-time
+    dynamics that falls 0.1 s behind (descheduled on a loaded machine) resyncs and skips
+    steps, and so publishes fewer than 100 a second for that reason alone: a reading off by
+    more than 1 % over a window in which the probe's own record of the states shows such a
+    skip is repeated (up to three times); off without one, it fails.
     """
     _, probe, _ = graph
     for attempt in range(1, 4):
         t0 = probe.now()
-        # 1001 messages: 1000 intervals of the middleware's receipt stamps, 10 s of real time.
-        proc = cli('topic', 'hz', f'{NS}/state', '--messages', '1001', timeout=180)
+        # 1101 messages, the last 1000 intervals of the middleware's receipt stamps (10 s).
+        proc = cli('topic', 'hz', f'{NS}/state', '--messages', '1101', '--window', '1000',
+                   timeout=180)
         t1 = probe.now()
         assert proc.returncode == 0, proc.stderr
         match = re.fullmatch(r'average rate: (\d+\.\d{3})\n\tmin: \d+\.\d{3}s max: '
