@@ -323,21 +323,6 @@ def engage_auto(probe):
     return statuses[-1].t
 
 
-def keep_auto(probe, rearmed):
-    """Re-engage AUTO if the receiver has left it; append the time [s] to ``rearmed`` if so.
-
-    After any failsafe the receiver inhibits AUTO until the switch is seen in MANUAL (the
-    pilot must re-arm it). In fast lockstep a test process starved of CPU (its Foxglove
-    client decoding ~1.8 kHz of relayed states beside its transmitter thread) can fall
-    ``lockstep_timeout`` behind, be dropped, and see its link fail: re-armed here, as the
-    pilot would, and reported by the caller.
-    """
-    statuses = probe.statuses
-    if statuses and not statuses[-1].auto_engaged:
-        rearmed.append(statuses[-1].t)
-        engage_auto(probe)
-
-
 def wait_setpoint_subscriber(publisher, count=1):
     wait_for(lambda: publisher.get_subscription_count() >= count, STARTUP_TIMEOUT,
              message=f'{count} subscriber(s) of {publisher.topic_name}')

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from rclpy.qos import ReliabilityPolicy
 from scipy.spatial.transform import Rotation
-from test_graph_behaviour import engage_auto, keep_auto, RUN_TIMEOUT, start_fast, wait_for
+from test_graph_behaviour import engage_auto, RUN_TIMEOUT, start_fast, wait_for
 
 pytestmark = pytest.mark.graph
 
@@ -75,7 +75,7 @@ def _view_inputs(diagnostics):
     return {}
 
 
-def _json_twist_drives_and_bad_json_is_counted(client, probe, rearmed):
+def _json_twist_drives_and_bad_json_is_counted(client, probe):
     """Drive by a JSON Twist, send bad JSON, return the view's counters once they show it."""
     diagnostics = []
     probe.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append,
@@ -87,7 +87,6 @@ def _json_twist_drives_and_bad_json_is_counted(client, probe, rearmed):
                            'angular': {'x': 0.0, 'y': 0.0, 'z': 0.0}}).encode()
 
     def moved():
-        keep_auto(probe, rearmed)
         client.publish(8, twist(0.3))
         s = probe.latest(probe.states)
         return s is not None and math.hypot(s.x, s.y) > 0.3
@@ -112,10 +111,7 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
     with odom, the relayed state decodes with its ros2msg schema, a parameter of the graph is
     read and set, and the reset_simulation service called from Foxglove takes the robot back.
     Then a Twist in JSON (what Foxglove's teleop panel may send) drives it again, and
-    malformed or non-finite JSON is refused and counted by the view, which lives on. Should
-    the receiver leave AUTO on a failsafe (this process's transmitter starved and dropped
-    from the lockstep), AUTO is re-armed before the next Twist, as a pilot would
-    (``keep_auto``, printed).
+    malformed or non-finite JSON is refused and counted by the view, which lives on.
     """
     params = default_params()
     with GraphProbe(sim_time=True, record=('state', 'status')) as probe:
@@ -160,10 +156,8 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
             # Drive: AUTO from the test's transmitter, the speed from the Foxglove client.
             engage_auto(probe)
             client.advertise(7, f'{NS}/cmd_vel', 'geometry_msgs/msg/Twist', 'cdr')
-            rearmed = []  # AUTO re-engaged after a failsafe at these times [s] (keep_auto)
 
             def moved():
-                keep_auto(probe, rearmed)
                 client.publish(7, twist_cdr(0.3, 0.0))
                 s = probe.latest(probe.states)
                 return s is not None and math.hypot(s.x, s.y) > 0.5
@@ -214,8 +208,7 @@ def test_view_serves_scene_transforms_relay_and_teleop(processes):
             wait_for(lambda: any(math.hypot(s.x, s.y) < 0.05
                                  for s in probe.since(probe.states, t_reset)), RUN_TIMEOUT,
                      message='the robot back at the start after reset_simulation')
-            json_counts = _json_twist_drives_and_bad_json_is_counted(client, probe, rearmed)
-            print(f'AUTO re-engaged after a failsafe at {rearmed} s')
+            json_counts = _json_twist_drives_and_bad_json_is_counted(client, probe)
             # Only now (the graph queries take time; the zero Twist after the reset may not
             # wait): the relay's QoS on state, as the probe's graph sees it.
 

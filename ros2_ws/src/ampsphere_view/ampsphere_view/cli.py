@@ -35,11 +35,10 @@ def build_parser(prog):
     return parser
 
 
-def ros_args(args, sim=False):
+def ros_args(args):
     """Return the view node's --ros-args for the parsed options (ValueError if bad).
 
-    ``sim``: run on simulated time (``use_sim_time``), unless ``--set use_sim_time=...``
-    says otherwise.
+    The clock is not among them: :func:`uses_sim_time` decides it after these are checked.
     """
     if not 0 <= args.port <= 65535:
         raise ValueError(f'--port must lie in 0-65535, got {args.port}')
@@ -61,8 +60,6 @@ def ros_args(args, sim=False):
         if not sep or not name:
             raise ValueError(f'--set {item}: expected PARAM=VALUE')
         out += ['-p', f'{name}:={value}']
-    if sim and not _sets_sim_time(args):
-        out += ['-p', 'use_sim_time:=true']
     return out
 
 
@@ -72,12 +69,10 @@ def _sets_sim_time(args):
 
 
 def uses_sim_time(args):
-    """Whether to add ``use_sim_time``: ``--clock sim``, or auto and /clock published.
+    """Whether ``--clock`` means simulated time: ``sim``, or ``auto`` and /clock published.
 
-    Not looked up when ``--set use_sim_time=...`` decides it.
+    (Not asked when the user's own ``--set use_sim_time=...`` decides.)
     """
-    if _sets_sim_time(args):
-        return False
     if args.clock == 'auto':
         from ampsphere_ros.clock import clock_is_published
         return clock_is_published(timeout=3.0)
@@ -87,15 +82,14 @@ def uses_sim_time(args):
 def main(argv=None, prog='ampsphere view'):
     args = build_parser(prog).parse_args(argv)
     try:
-        ros_args(args)  # the user's mistakes first, before any graph lookup
+        ros = ros_args(args)  # the user's mistakes first, before any graph lookup
     except ValueError as exc:
         sys.stderr.write(f'{prog}: error: {exc}\n')
         return 2
-    sim = uses_sim_time(args)
-    ros = ros_args(args, sim)
     if _sets_sim_time(args):
         pass  # the user's own --set decides
-    elif sim:
+    elif uses_sim_time(args):
+        ros += ['-p', 'use_sim_time:=true']
         sys.stderr.write(f'{prog}: simulated time (/clock)\n')
     elif args.clock == 'auto':
         sys.stderr.write(f'{prog}: wall-clock time (no /clock published; --clock sim to '
