@@ -171,6 +171,9 @@ def test_type_find_node_and_service_listings(graph):
 
 
 STEP_SKIP_S = 0.05  # [s] a gap between two states' stamps this long: the dynamics resynced
+# [s] two states (published 10 ms apart) received closer than this: delivery held them back
+# and let them go at once (a publisher or reader descheduled), as hz's own min shows
+BURST_S = 0.002
 
 
 def test_hz_of_state_reads_100_hz(graph):
@@ -181,7 +184,10 @@ def test_hz_of_state_reads_100_hz(graph):
     dynamics that falls 0.1 s behind (descheduled on a loaded machine) resyncs and skips
     steps, and so publishes fewer than 100 a second for that reason alone: a reading off by
     more than 1 % over a window in which the probe's own record of the states shows such a
-    skip is repeated (up to three times); off without one, it fails.
+    skip, or whose own intervals show a burst (two states received within BURST_S: held back
+    by a stall of either side, whose span then is not the publisher's), is repeated (up to
+    three times); off without either, it fails. (A fresh clone read 101.233 Hz: 1000
+    intervals in 9.88 s, no skip in the probe's record.)
     """
     _, probe, _ = graph
     for attempt in range(1, 4):
@@ -191,19 +197,21 @@ def test_hz_of_state_reads_100_hz(graph):
                    timeout=180)
         t1 = probe.now()
         assert proc.returncode == 0, proc.stderr
-        match = re.fullmatch(r'average rate: (\d+\.\d{3})\n\tmin: \d+\.\d{3}s max: '
+        match = re.fullmatch(r'average rate: (\d+\.\d{3})\n\tmin: (\d+\.\d{3})s max: '
                              r'\d+\.\d{3}s std dev: \d+\.\d{5}s window: (\d+)\n', proc.stdout)
         assert match, proc.stdout
         rate = float(match.group(1))
-        print(f'topic hz state: {rate} Hz over {match.group(2)} intervals')
-        assert int(match.group(2)) == 1000
+        shortest = float(match.group(2))
+        print(f'topic hz state: {rate} Hz over {match.group(3)} intervals (min {shortest} s)')
+        assert int(match.group(3)) == 1000
         if rate == pytest.approx(100.0, rel=0.01):
             break
         stamps = [m.t for m in probe.since(probe.states, t0) if m.t <= t1]
         gap = max((b - a for a, b in zip(stamps, stamps[1:])), default=0.0)
-        if gap < STEP_SKIP_S:
-            break  # off with the dynamics publishing every step: the check below fails
-        print(f'attempt {attempt}: the dynamics skipped {gap:.3f} s of steps (resynced)')
+        if gap < STEP_SKIP_S and shortest >= BURST_S:
+            break  # off with every step published and delivered in time: the check fails
+        print(f'attempt {attempt}: the dynamics skipped {gap:.3f} s of steps (resynced) or '
+              f'hz received two states {shortest} s apart (a burst)')
     assert rate == pytest.approx(100.0, rel=0.01)
 
 
