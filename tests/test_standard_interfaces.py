@@ -36,6 +36,9 @@ def _wrap(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
+MOVED = 0.05  # [m] and [rad]: rolled and turned this far, the robot has moved
+
+
 class Recorder:
     """Full RobotState and TFMessage records of a probe, by stamp [ns]."""
 
@@ -50,6 +53,13 @@ class Recorder:
         node.create_subscription(TFMessage, '/tf', self._tf, RECORD_QOS)
         self.node = node
         self.TFMessage = TFMessage
+
+    def moved_stamps(self):
+        """How many stamps of both state and /tf have the robot rolled and turned."""
+        with self.lock:
+            return sum(1 for stamp in set(self.states) & set(self.tf)
+                       if abs(self.states[stamp].x) > MOVED
+                       and abs(self.states[stamp].psi) > MOVED)
 
     def subscribe_static(self):
         self.node.create_subscription(self.TFMessage, '/tf_static', self.static.append,
@@ -91,15 +101,18 @@ def test_tf_tree_matches_state_and_static_frames_reach_a_late_subscriber(process
         rec = Recorder(probe)
         start_fast(processes, probe, '--medium', 'land')
         probe.transmit(channels(roll=1.0, spin=0.6))
-        wait_for(lambda: len(rec.tf) > 60 and max(rec.tf) * 1e-9 > 3.0, TIMEOUT,
-                 message='3 s of /tf')
+        # Until the lockstep has seen two of the probe's frames it does not wait for them, so
+        # a starved test process may find seconds of simulated time gone by before the robot
+        # moves: wait for the motion itself, not for a simulated time.
+        wait_for(lambda: rec.moved_stamps() >= 40, TIMEOUT,
+                 message='40 stamps of both state and /tf with the robot rolled and turned '
+                         f'(|x| and |psi| > {MOVED})')
         rec.subscribe_static()
         wait_for(lambda: rec.static, TIMEOUT, message='/tf_static for a late subscriber')
         with rec.lock:
             states, tf = dict(rec.states), dict(rec.tf)
         static = rec.static[0].transforms
     common = sorted(set(states) & set(tf))
-    assert len(common) > 40
     parents = _tree(tf[common[-1]].values(), static)
     fins = [c for c in parents if c.startswith(PREFIX + 'fin_')]
     assert len(fins) == 16 and all(parents[f] == PREFIX + 'shell' for f in fins)
@@ -107,7 +120,6 @@ def test_tf_tree_matches_state_and_static_frames_reach_a_late_subscriber(process
     assert parents[PREFIX + 'camera'] == PREFIX + 'base_link'
     assert parents[PREFIX + 'camera_optical'] == PREFIX + 'camera'  # the images' frame
     worst = 0.0
-    moved = False
     for stamp in common:
         s, frames = states[stamp], tf[stamp]
         base = frames[PREFIX + 'base_link']
@@ -122,9 +134,8 @@ def test_tf_tree_matches_state_and_static_frames_reach_a_late_subscriber(process
                   _wrap(2 * math.atan2(rotator.z, rotator.w) - s.alpha_r)]
         assert abs(shell.x) + abs(shell.z) < 1e-12 and abs(rotator.x) + abs(rotator.y) < 1e-12
         worst = max(worst, max(abs(e) for e in errors))
-        moved = moved or (abs(s.x) > 0.05 and abs(s.psi) > 0.05)
-    print(f'{len(common)} stamps compared; largest difference {worst:.3g}')
-    assert moved, 'the robot should have rolled and turned'
+    print(f'{len(common)} stamps compared (from {common[0] * 1e-9:.2f} to '
+          f'{common[-1] * 1e-9:.2f} s); largest difference {worst:.3g}')
     assert worst <= 1e-6
 
 
