@@ -254,19 +254,46 @@ def clock_is_published(timeout=5.0):
         context.try_shutdown()
 
 
+# Set by SIGINT or SIGTERM in a process run by run_node or run_nodes: the spin loops end.
+_stop_requested = threading.Event()
+
+
+def running():
+    """Whether a spin loop should go on: rclpy is up and no SIGINT or SIGTERM has come.
+
+    The loops of :func:`run_node` and :func:`run_nodes` (and the dynamics node's physics
+    loops they drive) test this between callbacks. rclpy's own signal handler would instead
+    raise KeyboardInterrupt inside whatever callback runs, which the EventsExecutor reports as
+    a FATAL "Exception in '...' callback" (and a shutdown racing a callback's publish, as an
+    error): a Ctrl-C that looks like a crash. Each loop waits at most 0.5 s between tests.
+    """
+    return rclpy.ok() and not _stop_requested.is_set()
+
+
+def _init_stopping_on_signals(args):
+    """``rclpy.init`` without rclpy's signal handlers; SIGINT and SIGTERM end ``running()``.
+
+    Return the handlers replaced, for :func:`_restore_signals`.
+    """
+    _stop_requested.clear()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    return {sig: signal.signal(sig, lambda *_: _stop_requested.set())
+            for sig in (signal.SIGINT, signal.SIGTERM)}
+
+
+def _restore_signals(previous):
+    for sig, handler in previous.items():
+        signal.signal(sig, handler)
+
+
 def run_node(node_class, args=None):
     """Create ``node_class()`` and spin it on :func:`make_executor`; bad parameters exit 2.
 
     A user's bad parameter is one fatal line and exit code 2 (only the construction maps
     ValueError to it: an exception from a callback while spinning is a crash, with its
-    traceback). SIGINT and SIGTERM end the spin between callbacks: rclpy's own handler would
-    raise KeyboardInterrupt inside whatever callback runs, which the EventsExecutor reports
-    as a FATAL "Exception in callback" on every Ctrl-C.
+    traceback). SIGINT and SIGTERM end the spin between callbacks (:func:`running`).
     """
-    stop = threading.Event()
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    previous = {sig: signal.signal(sig, lambda *_: stop.set())
-                for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = _init_stopping_on_signals(args)
     node = None
     try:
         try:
@@ -278,13 +305,12 @@ def run_node(node_class, args=None):
         executor.add_node(node)
         gc.collect()
         gc.freeze()  # what exists now is never traversed again: collections stay short
-        while rclpy.ok() and not stop.is_set():
+        while running():
             executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+        _restore_signals(previous)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
@@ -299,12 +325,13 @@ def run_nodes(build, logger_name, args=None, errors=()):
     dynamics node's physics loop, which serves every node's callbacks between its steps)
     drives the executor; without one, the executor spins. A user's mistake -- ValueError or
     ParameterException (a bad parameter, world or argument), or one of ``errors`` -- raised
-    while building is one fatal line under ``logger_name`` and exit status 2. Ctrl-C and an
-    external shutdown end it with 0; an exception after the shutdown has begun is a callback
-    racing SIGINT (not an error), one while rclpy is still up is a crash (raised). The nodes
-    are destroyed in reverse order and rclpy shut down in every case.
+    while building is one fatal line under ``logger_name`` and exit status 2. SIGINT and
+    SIGTERM end the loops between callbacks (:func:`running`; the drivers' loops test it
+    too) and exit 0, as does an external shutdown; an exception after an external shutdown
+    has begun is a callback racing it (not an error), one while rclpy is still up is a crash
+    (raised). The nodes are destroyed in reverse order and rclpy shut down in every case.
     """
-    rclpy.init(args=args)
+    previous = _init_stopping_on_signals(args)
     nodes = []
     try:
         try:
@@ -319,14 +346,15 @@ def run_nodes(build, logger_name, args=None, errors=()):
         if drivers:
             drivers[0].run(executor)
         else:
-            while rclpy.ok():
+            while running():
                 executor.spin_once(timeout_sec=0.5)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
-    except Exception:  # noqa: B902 - a callback racing the SIGINT shutdown: not an error
+    except Exception:  # noqa: B902 - a callback racing an external shutdown: not an error
         if rclpy.ok():
             raise
     finally:
+        _restore_signals(previous)
         for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()

@@ -24,11 +24,11 @@ import os
 import time
 
 from ampsphere_msgs.msg import RcFrame, RcOverride
+from ampsphere_ros.clock import running
 from ampsphere_ros.latest import header_stamp_ns, LatestMessage
 from ampsphere_sim.dynamics_params import fast_slots
 from ampsphere_sim.input_checks import check_participant_stamp, FUTURE_TOLERANCE_NS
 from ampsphere_sim.lockstep import Lockstep, LockstepGroup
-import rclpy
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -120,7 +120,7 @@ class FastLoop:
         gc.freeze()
         self.wall_start = time.monotonic()
         sim_at_start = 0
-        while rclpy.ok():
+        while running():
             if tick % pubs_every == 0:
                 self.publish_outputs(self.last_output)
             self.clock_pub.publish(self.clock_msg(self.sim_time_ns))
@@ -139,7 +139,7 @@ class FastLoop:
                 executor.spin_once(timeout_sec=0.0)
                 if fifo and self._fifo != self.lockstep_group.active():
                     self._lockstep_priority()
-            while self.paused and rclpy.ok():
+            while self.paused and running():
                 executor.spin_once(timeout_sec=0.05)
                 self.wall_start, sim_at_start = time.monotonic(), self.sim_time_ns
                 needed = self.sim_time_ns
@@ -215,7 +215,7 @@ class FastLoop:
         waiting_for = lagging
         deadline = start + self.p['lockstep_timeout']
         nudge = start + LOCKSTEP_NUDGE
-        while rclpy.ok():
+        while running():
             timeout = min(deadline, nudge) - time.monotonic()
             if all(p.name in node.participants for node, p in lagging):
                 # Only the read-on-demand ones lag, and nothing will call back: look again
@@ -259,7 +259,7 @@ class FastLoop:
         deadline = time.monotonic() + self.p['startup_timeout']
         warned = False
         group = self.lockstep_group
-        while rclpy.ok() and group.silent():
+        while running() and group.silent():
             if time.monotonic() > deadline:
                 missing = ('' if len(group.members) == 1 else ' for ' + ', '.join(
                     node.get_namespace() for node in group.silent()))

@@ -10,8 +10,8 @@ import os
 import threading
 import time
 
+from ampsphere_ros.clock import running
 from ampsphere_sim.dynamics_params import parse_cpus
-import rclpy
 
 # AMPSPHERE_DEBUG_MISSES=1: log every deadline miss of the real-time loop (its delay and cost).
 DEBUG_MISSES = os.environ.get('AMPSPHERE_DEBUG_MISSES', '') not in ('', '0')
@@ -30,7 +30,7 @@ class RealtimeLoop:
 
     def spin_until(self, executor, deadline, condition=None):
         """Serve callbacks until the monotonic ``deadline`` (or ``condition()`` holds)."""
-        while rclpy.ok():
+        while running():
             if condition is not None and condition():
                 return True
             remaining = deadline - time.monotonic()
@@ -61,7 +61,7 @@ class RealtimeLoop:
         self.wall_start = time.monotonic()
         next_start = self.wall_start
         k = 0
-        while rclpy.ok():
+        while running():
             if self.paused:
                 executor.spin_once(timeout_sec=0.01)
                 next_start = time.monotonic()
