@@ -203,6 +203,9 @@ def test_bag_record_all_and_analyze_all_robots(fleet, tmp_path):
         assert summary['topics_used']['state'] == f'{ns}/state'
 
 
+BLUE_MAX_SPEED = 1.0  # [m/s] above the robot's full speed on land (0.6 m/s)
+
+
 def at_start(state):
     return math.hypot(state.x, state.y) < 0.02   # red starts at (0, 0)
 
@@ -222,7 +225,7 @@ def test_resetting_one_robot_leaves_the_other_where_it_is(fleet):
     blue.silence()
     wait_for(lambda: red.latest(red.statuses).failsafe and blue.latest(blue.statuses).failsafe,
              RUN_TIMEOUT, message='both in failsafe (pilots silent)')
-    blue_x = blue.latest(blue.states).x
+    blue_from = len(blue.states) - 1
     assert red.call(Trigger, 'reset_simulation', Trigger.Request()).success
     wait_for(lambda: at_start(red.latest(red.states)), RUN_TIMEOUT,
              message="red's recorded state back at its start")
@@ -234,9 +237,18 @@ def test_resetting_one_robot_leaves_the_other_where_it_is(fleet):
     assert states[first].t - states[last_away].t == pytest.approx(period, abs=1e-6)
     wait_for(lambda: len(red.states) > first + 20, RUN_TIMEOUT, message='red states after reset')
     assert all(at_start(s) for s in list(red.states)[first:])
-    # blue coasts on backward (neutral ESCs): never back toward its start at x = 0
-    assert blue.latest(blue.states).x <= blue_x + 0.01
-    assert blue.latest(blue.states).x < -0.1
+    # Blue coasts on: its track has no jump across red's reset (a reset of blue would move
+    # it 0.1 m or more at once) and it stays away from its start. Not "never back toward its
+    # start": a pendulum robot whose drive is cut rolls on, stops and rolls back (the headless
+    # model, from 0.6 m/s backward on land: 0.33 m on in 1 s, then 0.10 m back), so where in
+    # that its last recorded state fell decided the old check.
+    wait_for(lambda: len(blue.states) > blue_from + 40, RUN_TIMEOUT,
+             message='blue states after the reset')
+    track = list(blue.states)[blue_from:]
+    steps = [(b.x - a.x, b.y - a.y, b.t - a.t) for a, b in zip(track, track[1:])]
+    jumps = [s for s in steps if math.hypot(s[0], s[1]) > BLUE_MAX_SPEED * s[2] + 1e-3]
+    assert not jumps, f'blue jumped (dx, dy, dt): {jumps[:3]}'
+    assert track[-1].x < -0.1 and track[-1].t > track[0].t
 
 
 def test_the_view_shows_every_robot_with_its_name(fleet):
