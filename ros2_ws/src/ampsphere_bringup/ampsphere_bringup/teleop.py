@@ -27,7 +27,9 @@ def build_parser(prog):
                         help='the world the graph runs (with --robot): where the robots and '
                              'their transmitter ids are listed')
     parser.add_argument('--clock', choices=('auto', 'realtime', 'sim'), default='auto',
-                        help='sim: use_sim_time; auto: sim if /clock is published')
+                        help='sim: use_sim_time; auto: sim if the graph publishes /clock '
+                             '(decided as soon as discovery shows it: up to 10 s with no '
+                             'graph)')
     parser.add_argument('--transmitter-id', type=int, default=None,
                         help='transmitter id (default: the receiver default, 0x5A17)')
     parser.add_argument('--set', action='append', default=[], metavar='PARAM=VALUE',
@@ -72,7 +74,11 @@ def main(argv=None, prog='ampsphere teleop'):
         sets['mission'] = args.mission
     if args.transmitter_id is not None:
         sets['transmitter_id'] = args.transmitter_id
-    from ampsphere_ros.clock import clock_is_published
+    from ampsphere_ros.clock import clock_is_published, CLOCK_LOOKUP_TIMEOUT
+    if args.clock == 'auto':
+        sys.stderr.write(f'{prog}: looking for the graph and its /clock (up to '
+                         f'{CLOCK_LOOKUP_TIMEOUT:g} s; --clock '
+                         'sim or realtime decides without looking)\n')
     sim = args.clock == 'sim' or (args.clock == 'auto' and clock_is_published())
     if sim:
         sets['use_sim_time'] = True

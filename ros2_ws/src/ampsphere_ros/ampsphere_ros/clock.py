@@ -230,12 +230,49 @@ def make_executor(sim=True):
     return EventsExecutor()
 
 
-def clock_is_published(timeout=5.0):
-    """Return whether a node publishes ``/clock`` (a graph on simulated time) within ``timeout`` s.
+# The simulator's state: a graph that publishes it without /clock runs on wall time.
+STATE_TYPE = 'ampsphere_msgs/msg/RobotState'
+CLOCK_LOOKUP_TIMEOUT = 10.0  # [s] wall: how long to look for a graph at all
+# [s] wall: a state publisher this long without /clock is a graph on wall time. Above Fast
+# DDS's default heartbeat period of a reliable writer (3 s), after which a lost discovery
+# message (the /clock publisher's, sent with the state's) is repaired.
+CLOCK_LOOKUP_SETTLE = 4.0
 
-    Looks from an rclpy context of its own, shut down before it returns, so that the caller
-    may ``rclpy.init`` afterwards as if it had not run. ``timeout`` [s] of wall time: how long
-    discovery may take to show the publisher.
+
+def clock_decision(elapsed, clock_seen, state_seen_at, timeout=CLOCK_LOOKUP_TIMEOUT,
+                   settle=CLOCK_LOOKUP_SETTLE):
+    """Whether a graph runs on /clock, from what discovery has shown so far (pure).
+
+    ``elapsed`` [s] since the lookup began; ``clock_seen``: a /clock publisher is known;
+    ``state_seen_at`` [s, on the same count] when a publisher of the simulator's state was
+    first seen (None: not yet). Return True (simulated time), False (wall time) or None
+    (look again). A /clock publisher decides at once; the simulator's state for ``settle`` s
+    with no /clock beside it (the same process publishes both: their discovery comes
+    together) is a graph on wall time; nothing of either by ``timeout``, no graph (yet).
+
+    >>> clock_decision(0.3, True, None), clock_decision(1.0, False, 0.4)
+    (True, None)
+    >>> clock_decision(4.5, False, 0.4), clock_decision(10.0, False, None)
+    (False, False)
+    """
+    if clock_seen:
+        return True
+    if state_seen_at is not None and elapsed - state_seen_at >= settle:
+        return False
+    if elapsed >= timeout:
+        return False
+    return None
+
+
+def clock_is_published(timeout=CLOCK_LOOKUP_TIMEOUT, settle=CLOCK_LOOKUP_SETTLE):
+    """Return whether the graph runs on simulated time: a node publishes ``/clock``.
+
+    Decided by :func:`clock_decision` as discovery shows the graph: at once when ``/clock``
+    has a publisher, ``settle`` s after the simulator's state is seen without one, else
+    after ``timeout`` s (no graph found: wall time). A fixed wait was either long for a graph
+    on wall time or, on a loaded machine, too short to discover a graph on /clock (3 s was
+    once). Looks from an rclpy context of its own, shut down before it returns, so that the
+    caller may ``rclpy.init`` afterwards as if it had not run.
     """
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -244,14 +281,25 @@ def clock_is_published(timeout=5.0):
                                  start_parameter_services=False)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if node.count_publishers('/clock') > 0:
-                return True
+        start = time.monotonic()
+        state_seen_at = None
+        while True:
+            elapsed = time.monotonic() - start
+            if state_seen_at is None and _publishes_type(node, STATE_TYPE):
+                state_seen_at = elapsed
+            decided = clock_decision(elapsed, node.count_publishers('/clock') > 0,
+                                     state_seen_at, timeout, settle)
+            if decided is not None:
+                return decided
             executor.spin_once(timeout_sec=0.05)
-        return False
     finally:
         context.try_shutdown()
+
+
+def _publishes_type(node, type_name):
+    """Whether some topic of ``type_name`` has a publisher (as discovery shows it now)."""
+    return any(type_name in types and node.count_publishers(name) > 0
+               for name, types in node.get_topic_names_and_types())
 
 
 # Set by SIGINT or SIGTERM in a process run by run_node or run_nodes: the spin loops end.

@@ -2,7 +2,8 @@
 
 With ``--clock auto`` (the default) the view runs on simulated time when the graph publishes
 ``/clock`` (``ampsphere up --clock fast``, ``bag play --clock``), as ``ampsphere teleop``
-does: the server's time and the relayed messages' log times are then the graph's.
+does: the server's time and the relayed messages' log times are then the graph's. It decides
+as discovery shows the graph (``ampsphere_ros.clock.clock_is_published``).
 """
 
 import argparse
@@ -29,7 +30,8 @@ def build_parser(prog):
     parser.add_argument('--world', default=None, help='world to draw (name or YAML path)')
     parser.add_argument('--clock', choices=('auto', 'realtime', 'sim'), default='auto',
                         help='sim: use_sim_time (the graph on /clock); auto (default): sim '
-                             'if /clock is published when the view starts')
+                             'if the graph publishes /clock (decided as soon as discovery '
+                             'shows it: up to 10 s with no graph)')
     parser.add_argument('--set', action='append', default=[], metavar='PARAM=VALUE',
                         help='any view parameter (repeatable), e.g. trail_seconds=60')
     return parser
@@ -75,7 +77,7 @@ def uses_sim_time(args):
     """
     if args.clock == 'auto':
         from ampsphere_ros.clock import clock_is_published
-        return clock_is_published(timeout=3.0)
+        return clock_is_published()
     return args.clock == 'sim'
 
 
@@ -86,6 +88,11 @@ def main(argv=None, prog='ampsphere view'):
     except ValueError as exc:
         sys.stderr.write(f'{prog}: error: {exc}\n')
         return 2
+    if args.clock == 'auto' and not _sets_sim_time(args):
+        from ampsphere_ros.clock import CLOCK_LOOKUP_TIMEOUT
+        sys.stderr.write(f'{prog}: looking for the graph and its /clock (up to '
+                         f'{CLOCK_LOOKUP_TIMEOUT:g} s; --clock '
+                         'sim or realtime decides without looking)\n')
     if _sets_sim_time(args):
         pass  # the user's own --set decides
     elif uses_sim_time(args):

@@ -29,7 +29,7 @@ def test_a_set_use_sim_time_decides_and_is_not_doubled(monkeypatch, capsys):
     """``--set use_sim_time=false`` with ``--clock auto``: no lookup, the user's one only."""
     import ampsphere_ros.clock
 
-    def no_lookup(timeout):
+    def no_lookup(*args, **kwargs):
         raise AssertionError('looked for /clock though the user set use_sim_time')
     monkeypatch.setattr(ampsphere_ros.clock, 'clock_is_published', no_lookup)
     argv = node_argv(monkeypatch, '--set', 'use_sim_time=false')
