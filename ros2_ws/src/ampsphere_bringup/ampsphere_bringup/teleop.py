@@ -74,11 +74,9 @@ def main(argv=None, prog='ampsphere teleop'):
         sets['mission'] = args.mission
     if args.transmitter_id is not None:
         sets['transmitter_id'] = args.transmitter_id
-    from ampsphere_ros.clock import clock_is_published, CLOCK_LOOKUP_TIMEOUT
+    from ampsphere_ros.clock import clock_is_published, CLOCK_LOOKUP_NOTE
     if args.clock == 'auto':
-        sys.stderr.write(f'{prog}: looking for the graph and its /clock (up to '
-                         f'{CLOCK_LOOKUP_TIMEOUT:g} s; --clock '
-                         'sim or realtime decides without looking)\n')
+        sys.stderr.write(f'{prog}: {CLOCK_LOOKUP_NOTE}\n')
     sim = args.clock == 'sim' or (args.clock == 'auto' and clock_is_published())
     if sim:
         sets['use_sim_time'] = True

@@ -239,6 +239,11 @@ CLOCK_LOOKUP_TIMEOUT = 10.0  # [s] wall: how long to look for a graph at all
 CLOCK_LOOKUP_SETTLE = 4.0
 
 
+# What a command with --clock auto says before it looks.
+CLOCK_LOOKUP_NOTE = (f'looking for the graph and its /clock (up to {CLOCK_LOOKUP_TIMEOUT:g} s; '
+                     '--clock sim or realtime decides without looking)')
+
+
 def clock_decision(elapsed, clock_seen, state_seen_at, timeout=CLOCK_LOOKUP_TIMEOUT,
                    settle=CLOCK_LOOKUP_SETTLE):
     """Whether a graph runs on /clock, from what discovery has shown so far (pure).

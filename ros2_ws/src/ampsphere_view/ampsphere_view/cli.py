@@ -89,10 +89,8 @@ def main(argv=None, prog='ampsphere view'):
         sys.stderr.write(f'{prog}: error: {exc}\n')
         return 2
     if args.clock == 'auto' and not _sets_sim_time(args):
-        from ampsphere_ros.clock import CLOCK_LOOKUP_TIMEOUT
-        sys.stderr.write(f'{prog}: looking for the graph and its /clock (up to '
-                         f'{CLOCK_LOOKUP_TIMEOUT:g} s; --clock '
-                         'sim or realtime decides without looking)\n')
+        from ampsphere_ros.clock import CLOCK_LOOKUP_NOTE
+        sys.stderr.write(f'{prog}: {CLOCK_LOOKUP_NOTE}\n')
     if _sets_sim_time(args):
         pass  # the user's own --set decides
     elif uses_sim_time(args):
