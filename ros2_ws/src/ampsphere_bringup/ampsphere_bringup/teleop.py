@@ -74,10 +74,8 @@ def main(argv=None, prog='ampsphere teleop'):
         sets['mission'] = args.mission
     if args.transmitter_id is not None:
         sets['transmitter_id'] = args.transmitter_id
-    from ampsphere_ros.clock import clock_is_published, CLOCK_LOOKUP_NOTE
-    if args.clock == 'auto':
-        sys.stderr.write(f'{prog}: {CLOCK_LOOKUP_NOTE}\n')
-    sim = args.clock == 'sim' or (args.clock == 'auto' and clock_is_published())
+    from ampsphere_ros.clock import sim_time_chosen
+    sim = sim_time_chosen(args.clock, say=lambda text: sys.stderr.write(f'{prog}: {text}\n'))
     if sim:
         sets['use_sim_time'] = True
     sys.stderr.write(f'{prog}: transmitter {sets.get("transmitter_id", 0x5A17):#x} on '

@@ -301,6 +301,19 @@ def clock_is_published(timeout=CLOCK_LOOKUP_TIMEOUT, settle=CLOCK_LOOKUP_SETTLE)
         context.try_shutdown()
 
 
+def sim_time_chosen(choice, say=None):
+    """Whether ``--clock CHOICE`` means simulated time (the CLIs' ``auto|realtime|sim``).
+
+    ``sim`` yes, ``realtime`` no; ``auto`` looks (:func:`clock_is_published`), first passing
+    :data:`CLOCK_LOOKUP_NOTE` to ``say`` (a callable taking the text), if given.
+    """
+    if choice == 'auto':
+        if say is not None:
+            say(CLOCK_LOOKUP_NOTE)
+        return clock_is_published()
+    return choice == 'sim'
+
+
 def _publishes_type(node, type_name):
     """Whether some topic of ``type_name`` has a publisher (as discovery shows it now)."""
     return any(type_name in types and node.count_publishers(name) > 0
@@ -380,8 +393,7 @@ def run_nodes(build, logger_name, args=None, errors=()):
     ParameterException (a bad parameter, world or argument), or one of ``errors`` -- raised
     while building is one fatal line under ``logger_name`` and exit status 2. SIGINT and
     SIGTERM end the loops between callbacks (:func:`running`; the drivers' loops test it
-    too) and exit 0, as does an external shutdown; an exception after an external shutdown
-    has begun is a callback racing it (not an error), one while rclpy is still up is a crash
+    too) and exit 0, as does an external shutdown; an exception from a callback is a crash
     (raised). The nodes are destroyed in reverse order and rclpy shut down in every case.
     """
     previous = _init_stopping_on_signals(args)
@@ -403,9 +415,6 @@ def run_nodes(build, logger_name, args=None, errors=()):
                 executor.spin_once(timeout_sec=0.5)
     except ExternalShutdownException:
         pass
-    except Exception:  # noqa: B902 - a callback racing an external shutdown: not an error
-        if rclpy.ok():
-            raise
     finally:
         _restore_signals(previous)
         for node in reversed(nodes):

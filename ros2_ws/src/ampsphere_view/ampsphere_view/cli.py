@@ -70,15 +70,14 @@ def _sets_sim_time(args):
     return any(item.partition('=')[0] == 'use_sim_time' for item in args.set)
 
 
-def uses_sim_time(args):
+def uses_sim_time(args, say=None):
     """Whether ``--clock`` means simulated time: ``sim``, or ``auto`` and /clock published.
 
-    (Not asked when the user's own ``--set use_sim_time=...`` decides.)
+    (Not asked when the user's own ``--set use_sim_time=...`` decides.) ``say``: told what
+    an ``auto`` lookup is about to do.
     """
-    if args.clock == 'auto':
-        from ampsphere_ros.clock import clock_is_published
-        return clock_is_published()
-    return args.clock == 'sim'
+    from ampsphere_ros.clock import sim_time_chosen
+    return sim_time_chosen(args.clock, say)
 
 
 def main(argv=None, prog='ampsphere view'):
@@ -88,12 +87,9 @@ def main(argv=None, prog='ampsphere view'):
     except ValueError as exc:
         sys.stderr.write(f'{prog}: error: {exc}\n')
         return 2
-    if args.clock == 'auto' and not _sets_sim_time(args):
-        from ampsphere_ros.clock import CLOCK_LOOKUP_NOTE
-        sys.stderr.write(f'{prog}: {CLOCK_LOOKUP_NOTE}\n')
     if _sets_sim_time(args):
         pass  # the user's own --set decides
-    elif uses_sim_time(args):
+    elif uses_sim_time(args, say=lambda text: sys.stderr.write(f'{prog}: {text}\n')):
         ros += ['-p', 'use_sim_time:=true']
         sys.stderr.write(f'{prog}: simulated time (/clock)\n')
     elif args.clock == 'auto':
